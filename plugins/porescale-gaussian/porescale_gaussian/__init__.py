@@ -1,0 +1,1 @@
+"""Truncated Gaussian kernel plugin for porescale."""

@@ -1,0 +1,5 @@
+import sys
+
+from porescale.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""Analytic references, error metrics, comparison runner and plots."""

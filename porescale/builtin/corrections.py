@@ -1,0 +1,63 @@
+"""Kernel / gradient corrections selectable by name: ``none``, ``shepard``, ``bonet_lok``."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from porescale.correction import correct
+from porescale.hooks import hookimpl
+from porescale.interfaces import CorrectionBase
+
+
+class NoCorrection(CorrectionBase):
+    """Plain SPH kernel and gradient (no correction)."""
+
+    name = "none"
+
+    def apply(self, particles, pairs, fields) -> int:
+        pairs.w_corr = pairs.w
+        pairs.grad_corr = pairs.grad_w
+        return 0
+
+
+class ShepardCorrection(CorrectionBase):
+    """Shepard (zeroth-order) kernel and gradient correction, Kunz Eq. 13-14."""
+
+    name = "shepard"
+
+    def apply(self, particles, pairs, fields) -> int:
+        res = correct(pairs, particles.volume, order=0)
+        pairs.w_corr = res.w
+        pairs.grad_corr = res.grad
+        fields["shepard"] = res.shepard
+        return 0
+
+
+class BonetLokParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    min_singular: float = Field(
+        0.1, gt=0.0, lt=1.0,
+        description="fall back to the Shepard gradient where the smallest singular value of M_i is below this "
+                    "(M_i = identity on a full support)",
+    )
+
+
+class BonetLokCorrection(CorrectionBase):
+    """Bonet & Lok (1999) corrected kernel and gradient, Kunz Eq. 13-16 (the reference)."""
+
+    name = "bonet_lok"
+    Params = BonetLokParams
+
+    def apply(self, particles, pairs, fields) -> int:
+        res = correct(pairs, particles.volume, order=1, min_singular=self.params.min_singular)
+        pairs.w_corr = res.w
+        pairs.grad_corr = res.grad
+        fields["shepard"] = res.shepard
+        fields["correction_matrix"] = res.matrix
+        fields["correction_fallback"] = res.fallback
+        return res.n_fallback
+
+
+@hookimpl
+def porescale_corrections():
+    return [NoCorrection, ShepardCorrection, BonetLokCorrection]

@@ -1,0 +1,99 @@
+"""Built-in scenes.
+
+``rotating_disk`` — the kinematic demo of the core (no dynamics yet): a disk of particles with a
+free edge in rigid rotation v = Omega e_z x (r - c).  It exercises the whole pipeline (neighbours,
+pair cache, kernel correction, shared fields, time loop, output) against an exact reference:
+
+* the trajectory: a rotation by Omega t (integration error of the scheme);
+* the velocity field is linear in position, so with the Bonet–Lok correction (Kunz Eq. 13-16) its
+  SPH gradient is exact on every particle, including the edge where the kernel support is
+  truncated: vorticity 2 Omega and divergence 0 to round-off.  Without correction the edge
+  particles show O(1) errors.  The reference errors report both.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from porescale.engine import SceneSetup
+from porescale.geometry import disk_lattice
+from porescale.hooks import hookimpl
+from porescale.interfaces import SceneBase
+from porescale.particles import ParticleSet, Phase
+
+
+class RotatingDiskParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    radius: float = Field(1.0e-4, gt=0.0, description="disk radius [m]")
+    omega: float = Field(100.0, description="angular velocity [rad/s]")
+    rho: float = Field(1000.0, gt=0.0, description="density [kg/m^3]")
+    mu: float = Field(1.0e-3, gt=0.0, description="dynamic viscosity [Pa s]")
+    particles_per_radius: float = Field(20.0, ge=3.0, description="R / dx when resolution.dx is not given")
+
+
+class RotatingDisk(SceneBase):
+    """Rigid rotation of a free disk: exact trajectory and exact linear velocity field."""
+
+    name = "rotating_disk"
+    Params = RotatingDiskParams
+    requires = ("velocity_gradient",)
+    diagnostic_names = ("vorticity_error_max", "divergence_max", "position_error_max", "kinetic_energy")
+
+    def default_dx(self) -> float:
+        return self.params.radius / self.params.particles_per_radius
+
+    def build(self, sim) -> SceneSetup:
+        P = self.params
+        pos = disk_lattice((0.0, 0.0), P.radius, sim.dx)
+        ps = ParticleSet.from_arrays(pos, Phase.NONWETTING, sim.dx ** 2,
+                                     {Phase.NONWETTING: P.rho}, {Phase.NONWETTING: P.mu})
+        ps.velocity[:] = self.velocity(ps.position, 0.0)
+        self._initial = ps.position.copy()
+        pad = P.radius + 4.0 * sim.h
+        return SceneSetup(ps, (-pad, -pad), (pad, pad),
+                          notes=["kinematic demo: prescribed rigid rotation, no momentum equation is solved"])
+
+    def velocity(self, position: np.ndarray, t: float) -> np.ndarray:
+        w = self.params.omega
+        return np.column_stack([-w * position[:, 1], w * position[:, 0]])
+
+    def exact_position(self, t: float, ident: np.ndarray) -> np.ndarray:
+        a = self.params.omega * t
+        c, s = math.cos(a), math.sin(a)
+        x0 = self._initial[ident]
+        return np.column_stack([c * x0[:, 0] - s * x0[:, 1], s * x0[:, 0] + c * x0[:, 1]])
+
+    def _errors(self, sim) -> dict[str, float]:
+        g = sim.fields["velocity_gradient"]
+        w = self.params.omega
+        scale = abs(w) if w != 0 else 1.0
+        vort = g[:, 1, 0] - g[:, 0, 1]
+        div = g[:, 0, 0] + g[:, 1, 1]
+        p = sim.particles
+        pos_err = np.linalg.norm(p.position - self.exact_position(sim.time, p.ident), axis=1)
+        return {
+            "vorticity_error_max": float(np.max(np.abs(vort - 2.0 * w)) / (2.0 * scale)),
+            "divergence_max": float(np.max(np.abs(div)) / scale),
+            "position_error_max": float(np.max(pos_err) / sim.dx),
+        }
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        out = self._errors(sim)
+        p = sim.particles
+        out["kinetic_energy"] = float(0.5 * np.sum(p.density * p.volume * np.sum(p.velocity ** 2, axis=1)))
+        return out
+
+    def reference_errors(self, sim) -> dict[str, float]:
+        return self._errors(sim)
+
+    def snapshot_fields(self, sim) -> dict[str, np.ndarray]:
+        g = sim.fields["velocity_gradient"]
+        return {"vorticity": g[:, 1, 0] - g[:, 0, 1], "divergence": g[:, 0, 0] + g[:, 1, 1]}
+
+
+@hookimpl
+def porescale_scenes():
+    return [RotatingDisk]

@@ -1,0 +1,219 @@
+"""Bonet & Lok (1999) kernel and gradient correction, Kunz et al. (2015) Eq. 13-16.
+
+Per particle i, over the neighbours j that the sum being corrected includes (``include[j]``):
+
+* Shepard (zeroth order), Eq. 13-14:
+  ``S_i = sum_j V_j W_ij``, ``gamma_i = sum_j V_j grad_i W_ij / S_i``,
+  ``W~_ij = W_ij / S_i``, ``grad W~_ij = (grad_i W_ij - W_ij gamma_i) / S_i`` (quotient rule);
+  then ``sum_j V_j grad W~_ij = 0`` exactly.
+* First order, Eq. 15-16: ``M_i = sum_j V_j grad W~_ij (x) (r_j - r_i)`` (row = gradient
+  component, column = position component), ``L_i = M_i^-1``, corrected gradient
+  ``L_i grad W~_ij``.  Gradients of linear fields are then exact, also on truncated supports.
+
+A near-singular ``M_i`` (isolated particles, filaments one particle thick, one-sided supports)
+falls back to ``L_i = I`` (the Shepard gradient); such rows are counted and flagged, never NaN.
+The criterion is the smallest singular value of ``M_i`` (``M_i`` is the identity for a full
+support, so the threshold is relative by construction).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True, parallel=True)
+def shepard_kernel(ptr, idx, w, grad_w, volume, include, w_out, grad_out, shepard_out):
+    """Fill the Shepard-corrected kernel and gradient (Eq. 13-14); returns nothing.
+
+    Pairs whose neighbour is not in ``include`` get zero corrected values (they take no part in
+    the corrected sum).  Rows with S_i == 0 (no included neighbour) keep zeros.
+    """
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        s = 0.0
+        gx = 0.0
+        gy = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if include[j]:
+                v = volume[j]
+                s += v * w[k]
+                gx += v * grad_w[k, 0]
+                gy += v * grad_w[k, 1]
+        shepard_out[i] = s
+        if s > 0.0:
+            gx /= s
+            gy /= s
+            inv = 1.0 / s
+            for k in range(ptr[i], ptr[i + 1]):
+                if include[idx[k]]:
+                    w_out[k] = w[k] * inv
+                    grad_out[k, 0] = (grad_w[k, 0] - w[k] * gx) * inv
+                    grad_out[k, 1] = (grad_w[k, 1] - w[k] * gy) * inv
+                else:
+                    w_out[k] = 0.0
+                    grad_out[k, 0] = 0.0
+                    grad_out[k, 1] = 0.0
+        else:
+            for k in range(ptr[i], ptr[i + 1]):
+                w_out[k] = 0.0
+                grad_out[k, 0] = 0.0
+                grad_out[k, 1] = 0.0
+
+
+@nb.njit(cache=True, parallel=True)
+def first_order_correction(ptr, idx, rij, volume, include, min_singular, grad, matrix_out, fallback_out):
+    """Multiply the (Shepard) gradient ``grad`` in place by L_i = M_i^-1 (Eq. 15-16).
+
+    ``matrix_out[i]`` receives L_i (the identity where the row fell back); ``fallback_out[i]`` is
+    True where the smallest singular value of M_i is below ``min_singular`` or M_i is not finite.
+    Returns the number of fallback rows.
+    """
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        m00 = 0.0
+        m01 = 0.0
+        m10 = 0.0
+        m11 = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if include[j]:
+                v = volume[j]
+                # r_j - r_i = -r_ij
+                m00 -= v * grad[k, 0] * rij[k, 0]
+                m01 -= v * grad[k, 0] * rij[k, 1]
+                m10 -= v * grad[k, 1] * rij[k, 0]
+                m11 -= v * grad[k, 1] * rij[k, 1]
+        det = m00 * m11 - m01 * m10
+        fro2 = m00 * m00 + m01 * m01 + m10 * m10 + m11 * m11
+        disc = fro2 * fro2 - 4.0 * det * det
+        if disc < 0.0:
+            disc = 0.0
+        smin2 = 0.5 * (fro2 - math.sqrt(disc))
+        ok = math.isfinite(det) and math.isfinite(fro2) and smin2 >= min_singular * min_singular and det != 0.0
+        if ok:
+            inv = 1.0 / det
+            l00 = m11 * inv
+            l01 = -m01 * inv
+            l10 = -m10 * inv
+            l11 = m00 * inv
+            for k in range(ptr[i], ptr[i + 1]):
+                gx = grad[k, 0]
+                gy = grad[k, 1]
+                grad[k, 0] = l00 * gx + l01 * gy
+                grad[k, 1] = l10 * gx + l11 * gy
+            fallback_out[i] = False
+        else:
+            l00 = 1.0
+            l01 = 0.0
+            l10 = 0.0
+            l11 = 1.0
+            fallback_out[i] = True
+        matrix_out[i, 0, 0] = l00
+        matrix_out[i, 0, 1] = l01
+        matrix_out[i, 1, 0] = l10
+        matrix_out[i, 1, 1] = l11
+    count = 0
+    for i in range(n):
+        if fallback_out[i]:
+            count += 1
+    return count
+
+
+class CorrectionResult:
+    """What a correction computed: corrected kernel and gradient per pair, plus per-particle data."""
+
+    def __init__(self, w, grad, shepard, matrix=None, fallback=None):
+        self.w = w
+        self.grad = grad
+        self.shepard = shepard
+        self.matrix = matrix
+        self.fallback = fallback
+
+    @property
+    def n_fallback(self) -> int:
+        return 0 if self.fallback is None else int(np.count_nonzero(self.fallback))
+
+
+def correct(pairs, volume: np.ndarray, order: int, include: np.ndarray | None = None,
+            min_singular: float = 0.1) -> CorrectionResult:
+    """Corrected kernel values and gradients over the pair cache ``pairs``.
+
+    ``order`` 0: Shepard only; 1: Shepard + first-order (Bonet–Lok) gradient correction.
+    ``include`` (bool per particle) restricts the neighbour set of the corrected sums (for
+    example fluid particles only for the colour normal, Kunz Fig. 3b).
+    """
+    n = pairs.ptr.shape[0] - 1
+    if include is None:
+        include = np.ones(n, dtype=np.bool_)
+    volume = np.ascontiguousarray(volume, dtype=np.float64)
+    w_out = np.empty_like(pairs.w)
+    grad_out = np.empty_like(pairs.grad_w)
+    shep = np.empty(n)
+    shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, volume, include, w_out, grad_out, shep)
+    if order == 0:
+        return CorrectionResult(w_out, grad_out, shep)
+    matrix = np.empty((n, 2, 2))
+    fallback = np.empty(n, dtype=np.bool_)
+    first_order_correction(pairs.ptr, pairs.idx, pairs.rij, volume, include, float(min_singular),
+                           grad_out, matrix, fallback)
+    return CorrectionResult(w_out, grad_out, shep, matrix, fallback)
+
+
+@nb.njit(cache=True, parallel=True)
+def gradient_difference(ptr, idx, grad, volume, phi, out):
+    """(grad phi)_i = sum_j V_j (phi_j - phi_i) grad_ij — the difference form used throughout."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        gx = 0.0
+        gy = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            d = volume[j] * (phi[j] - phi[i])
+            gx += d * grad[k, 0]
+            gy += d * grad[k, 1]
+        out[i, 0] = gx
+        out[i, 1] = gy
+
+
+@nb.njit(cache=True, parallel=True)
+def gradient_sum(ptr, idx, grad, volume, phi, out):
+    """(grad phi)_i = sum_j V_j phi_j grad_ij (exact for linear phi only with a corrected gradient)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        gx = 0.0
+        gy = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            d = volume[j] * phi[j]
+            gx += d * grad[k, 0]
+            gy += d * grad[k, 1]
+        out[i, 0] = gx
+        out[i, 1] = gy
+
+
+@nb.njit(cache=True, parallel=True)
+def velocity_gradient(ptr, idx, grad, volume, vel, out):
+    """(grad v)_i[a, b] = d v_a / d x_b = sum_j V_j (v_j,a - v_i,a) grad_ij,b (MODELS-REFERENCE 5.4)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        g00 = 0.0
+        g01 = 0.0
+        g10 = 0.0
+        g11 = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            v = volume[j]
+            du = v * (vel[j, 0] - vel[i, 0])
+            dv = v * (vel[j, 1] - vel[i, 1])
+            g00 += du * grad[k, 0]
+            g01 += du * grad[k, 1]
+            g10 += dv * grad[k, 0]
+            g11 += dv * grad[k, 1]
+        out[i, 0, 0] = g00
+        out[i, 0, 1] = g01
+        out[i, 1, 0] = g10
+        out[i, 1, 1] = g11

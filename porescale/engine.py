@@ -1,0 +1,326 @@
+"""The time loop.  It knows no model by name: it asks the selected plugins what to do.
+
+Once per run the engine builds the **plan** (which stages run, in which order, and who provides
+each) from the scene and the selected models; nothing the scene does not need is in it.  The plan
+is printed in the run log and stored in the HDF5 metadata.
+
+Each step: lifecycle hook ``before_step`` -> time-step choice (the smallest of the limits the
+scheme and models report, times the CFL factor, or the fixed ``time.dt``) -> ``scheme.advance``
+(which calls ``sim.update_pairs()`` whenever it needs neighbours, pair cache, correction and the
+required fields) -> periodic wrap and state checks -> diagnostics -> hook ``after_step`` -> output.
+A non-finite state or an escaped particle stops the run with a ``SimulationError`` naming the
+step, the time and the cause; the outputs written before remain readable.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from porescale import __version__
+from porescale import fields as field_defs
+from porescale.config import ResolvedConfig
+from porescale.errors import SimulationError
+from porescale.interfaces import KINDS
+from porescale.neighbours import build_neighbours
+from porescale.pairs import PairCache
+from porescale.particles import ParticleSet
+
+log = logging.getLogger("porescale")
+
+
+@dataclass
+class SceneSetup:
+    """What a scene's ``build`` returns."""
+
+    particles: ParticleSet
+    box_lo: tuple[float, float]
+    box_hi: tuple[float, float]
+    periodic: tuple[bool, bool] = (False, False)
+    gravity: tuple[float, float] = (0.0, 0.0)
+    requires: tuple[str, ...] = ()
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Stage:
+    name: str
+    provider: str
+    detail: str = ""
+
+    def as_dict(self) -> dict:
+        return {"stage": self.name, "provider": self.provider, "detail": self.detail}
+
+
+class Simulation:
+    """One run: the state, the selected models, the plan, the loop."""
+
+    def __init__(self, resolved: ResolvedConfig, registry=None, out_dir: str | Path | None = None,
+                 observers: list | None = None):
+        if registry is None:
+            from porescale.registry import get_registry
+
+            registry = get_registry()
+        self.registry = registry
+        self.resolved = resolved
+        self.config = cfg = resolved.config
+        self.pm = registry.pm
+        for obs in observers or []:
+            self.pm.register(obs)
+        self._observers = list(observers or [])
+        self.pm.hook.porescale_configure(config=resolved, registry=registry)
+
+        self.out_dir = Path(out_dir or cfg.output.dir or Path("out") / cfg.scene.name)
+        # models
+        self.scene = registry.get("scene", cfg.scene.name)(resolved.scene_params)
+        self.models: dict[str, object] = {}
+        self.model_lists: dict[str, list] = {}
+        for path, kind, name in cfg.selected_models():
+            inst = registry.get(kind, name)(resolved.model_params[name])
+            if path.endswith("]"):
+                self.model_lists.setdefault(kind, []).append(inst)
+            else:
+                self.models[kind] = inst
+        self.kernel = self.models["kernel"]
+        self.correction = self.models["correction"]
+        self.scheme = self.models["scheme"]
+        self.diagnostics = self.model_lists.get("diagnostic", [])
+
+        # scene
+        self.dx = cfg.resolution.dx or self.scene.default_dx()
+        self.h = cfg.resolution.h_over_dx * self.dx
+        self.setup: SceneSetup = self.scene.build(self)
+        self.particles = self.setup.particles
+        self.support_radius = self.kernel.support_radius(self.h)
+
+        self.time = 0.0
+        self.step = 0
+        self.dt = 0.0
+        self.dt_limits: dict[str, float] = {}
+        self.nlist = None
+        self.pairs: PairCache | None = None
+        self.fields: dict[str, np.ndarray] = {}
+        self.counters: dict[str, int] = {"correction_fallbacks": 0, "pair_updates": 0}
+        self.timers: dict[str, float] = {}
+        self.plan = self._build_plan()
+        self.scheme.setup(self)
+
+    # ---- plan ---------------------------------------------------------------------------
+    def _requirements(self) -> list[str]:
+        req: list[str] = list(self.setup.requires) + list(self.scene.requires)
+        for model in list(self.models.values()) + [m for ms in self.model_lists.values() for m in ms]:
+            req += list(model.requires)
+        out: list[str] = []
+        for r in req:
+            if r not in out:
+                out.append(r)
+        return out
+
+    def _build_plan(self) -> list[Stage]:
+        self._field_order = [f for f in field_defs.resolve(self._requirements()) if f.compute is not None]
+        plan = [
+            Stage("neighbours", "porescale.neighbours", f"cell list, radius {self.support_radius:.4g} m"),
+            Stage("pair_cache", self.kernel.name, f"r_ij, W_ij, grad W_ij; h = {self.h:.4g} m"),
+            Stage("kernel_correction", self.correction.name),
+        ]
+        if self.correction.name == "none":
+            plan.pop()
+        plan += [Stage(f"field:{f.name}", "porescale.fields", f.description) for f in self._field_order]
+        for name in self.scheme.stages():
+            plan.append(Stage(name, self.scheme.name))
+        for kind in KINDS:
+            if kind in ("kernel", "correction", "scheme", "scene", "diagnostic"):
+                continue
+            inst = self.models.get(kind)
+            for m in ([inst] if inst is not None else []) + self.model_lists.get(kind, []):
+                plan.append(Stage(kind, m.name))
+        plan.append(Stage("diagnostics", self.scene.name, ", ".join(self.scene.diagnostic_names)))
+        for d in self.diagnostics:
+            plan.append(Stage("diagnostics", d.name))
+        return plan
+
+    def plan_text(self) -> str:
+        lines = ["plan:"]
+        for i, s in enumerate(self.plan, 1):
+            lines.append(f"  {i:2d}. {s.name:<20s} [{s.provider}]" + (f"  {s.detail}" if s.detail else ""))
+        return "\n".join(lines)
+
+    # ---- pairs and fields ---------------------------------------------------------------
+    def update_pairs(self) -> None:
+        """Neighbours -> pair cache -> kernel correction -> required fields, at current positions."""
+        p = self.particles
+        t0 = _time.perf_counter()
+        self.nlist = build_neighbours(p.position, self.support_radius, self.setup.box_lo, self.setup.box_hi,
+                                      self.setup.periodic)
+        t1 = _time.perf_counter()
+        self.pairs = PairCache.build(p.position, self.nlist, self.kernel, self.h, self.setup.box_lo,
+                                     self.setup.box_hi, self.setup.periodic)
+        t2 = _time.perf_counter()
+        self.fields = {}
+        n_fb = self.correction.apply(p, self.pairs, self.fields)
+        self.counters["correction_fallbacks"] += int(n_fb)
+        self.fields["n_correction_fallback"] = n_fb
+        t3 = _time.perf_counter()
+        for f in self._field_order:
+            self.fields[f.name] = f.compute(self)
+        t4 = _time.perf_counter()
+        self.counters["pair_updates"] += 1
+        for key, dt in (("neighbours", t1 - t0), ("pair_cache", t2 - t1), ("kernel_correction", t3 - t2),
+                        ("fields", t4 - t3)):
+            self.timers[key] = self.timers.get(key, 0.0) + dt
+
+    # ---- time step ----------------------------------------------------------------------
+    def choose_dt(self) -> float:
+        cfg = self.config.time
+        limits = dict(self.scheme.max_dt(self))
+        self.dt_limits = limits
+        if cfg.dt is not None:
+            dt = cfg.dt
+        elif limits:
+            dt = cfg.cfl * min(limits.values())
+        else:
+            raise SimulationError("no time-step limit is known: set time.dt", self.step, self.time, "no dt")
+        if not (np.isfinite(dt) and dt > 0.0):
+            lim = ", ".join(f"{k} = {v:.3g} s" for k, v in limits.items())
+            raise SimulationError(f"step {self.step}, t = {self.time:.6g} s: time step {dt} is not a positive "
+                                  f"number (limits: {lim})", self.step, self.time, "invalid time step")
+        return min(dt, cfg.t_end - self.time) if cfg.t_end - self.time > 1e-12 * cfg.t_end else dt
+
+    # ---- checks -------------------------------------------------------------------------
+    def _wrap_and_check(self) -> None:
+        p = self.particles
+        lo = np.asarray(self.setup.box_lo)
+        hi = np.asarray(self.setup.box_hi)
+        pos = p.position
+        for d in range(2):
+            if self.setup.periodic[d]:
+                L = hi[d] - lo[d]
+                pos[:, d] = lo[d] + np.mod(pos[:, d] - lo[d], L)
+        self._check_finite()
+        margin = 2.0 * self.support_radius
+        for d in range(2):
+            if self.setup.periodic[d]:
+                continue
+            out = (pos[:, d] < lo[d] - margin) | (pos[:, d] > hi[d] + margin)
+            if np.any(out):
+                k = int(np.flatnonzero(out)[0])
+                raise SimulationError(
+                    f"step {self.step}, t = {self.time:.6g} s: particle {k} escaped the domain "
+                    f"({'xy'[d]} = {pos[k, d]:.6g} m outside [{lo[d]:.6g}, {hi[d]:.6g}])",
+                    self.step, self.time, "particle escape")
+
+    def _check_finite(self) -> None:
+        p = self.particles
+        for name in ("position", "velocity", "pressure"):
+            arr = p.field(name)
+            if not np.all(np.isfinite(arr)):
+                bad = int(np.flatnonzero(~np.isfinite(arr).reshape(arr.shape[0], -1).all(axis=1))[0])
+                raise SimulationError(
+                    f"step {self.step}, t = {self.time:.6g} s: non-finite {name} (first at particle {bad})",
+                    self.step, self.time, f"non-finite {name}")
+
+    # ---- diagnostics --------------------------------------------------------------------
+    def compute_diagnostics(self) -> dict[str, float]:
+        values = {"dt": float(self.dt), "particles": float(self.particles.count),
+                  "correction_fallbacks": float(self.fields.get("n_correction_fallback", 0))}
+        values.update(self.scene.diagnostics(self))
+        for d in self.diagnostics:
+            values.update(d.compute(self))
+        return values
+
+    # ---- the loop -----------------------------------------------------------------------
+    def metadata(self) -> dict:
+        from porescale.io import git_revision
+
+        models = {kind: m.name for kind, m in self.models.items()}
+        models.update({kind: [m.name for m in ms] for kind, ms in self.model_lists.items()})
+        return {
+            "porescale_version": __version__,
+            "scene": self.scene.name,
+            "models": models,
+            "plugin_versions": self.registry.versions(),
+            "plan": [s.as_dict() for s in self.plan],
+            "git_revision": git_revision(Path(__file__).resolve().parent),
+            "dx": self.dx,
+            "h": self.h,
+            "notes": list(self.setup.notes),
+        }
+
+    def run(self, progress=None) -> dict:
+        from porescale.io import RunWriter, write_summary
+
+        cfg = self.config
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        h5_path = self.out_dir / "run.h5"
+        wall0 = _time.perf_counter()
+        status, failure = "finished", None
+        last_diag: dict[str, float] = {}
+        with RunWriter(h5_path, self.resolved.to_dict(), self.metadata()) as writer:
+            self.update_pairs()
+            last_diag = self.compute_diagnostics()
+            writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
+            writer.append_diagnostics(self.time, self.step, last_diag)
+            try:
+                while self.time < cfg.time.t_end * (1 - 1e-12):
+                    if cfg.time.max_steps is not None and self.step >= cfg.time.max_steps:
+                        status = "max_steps"
+                        break
+                    self.pm.hook.porescale_before_step(sim=self)
+                    self.dt = self.choose_dt()
+                    self.scheme.advance(self, self.dt)
+                    self.time += self.dt
+                    self.step += 1
+                    self._wrap_and_check()
+                    last_diag = self.compute_diagnostics()
+                    for key, value in last_diag.items():
+                        if not np.isfinite(value):
+                            raise SimulationError(
+                                f"step {self.step}, t = {self.time:.6g} s: diagnostic {key} is non-finite",
+                                self.step, self.time, f"non-finite {key}")
+                    writer.append_diagnostics(self.time, self.step, last_diag)
+                    self.pm.hook.porescale_after_step(sim=self)
+                    self._check_finite()  # observers and controllers may have changed the state
+                    if self.step % cfg.output.every == 0:
+                        writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
+                    if progress is not None:
+                        progress.update(self)
+                if self.step % cfg.output.every != 0:
+                    writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
+            except SimulationError as exc:
+                status, failure = "failed", exc
+        wall = _time.perf_counter() - wall0
+        summary = {
+            "status": status,
+            "failure": None if failure is None else {"message": str(failure), "step": failure.step,
+                                                     "time": failure.time, "cause": failure.cause},
+            "scene": self.scene.name,
+            "wall_time_s": wall,
+            "steps": self.step,
+            "time": self.time,
+            "particles": int(self.particles.count),
+            "final_diagnostics": last_diag,
+            "reference_errors": self.scene.reference_errors(self) if failure is None else {},
+            "plan": [s.as_dict() for s in self.plan],
+            "counters": dict(self.counters),
+            "timers_s": dict(self.timers),
+            "output": str(h5_path),
+        }
+        write_summary(self.out_dir / "summary.json", summary)
+        self.pm.hook.porescale_finish(sim=self, summary=summary)
+        for obs in self._observers:
+            self.pm.unregister(obs)
+        if failure is not None:
+            raise failure
+        return summary
+
+    def snapshot_extras(self) -> dict[str, np.ndarray]:
+        return self.scene.snapshot_fields(self)
+
+
+def summary_json(summary: dict) -> str:
+    return json.dumps(summary, indent=2, sort_keys=True, default=float)

@@ -1,0 +1,228 @@
+"""The kinds of model a plugin can provide, as base classes and Protocols.
+
+Every implementation is a small class with
+
+* ``name``: the name a config selects it by (unique across all installed packages);
+* ``Params``: a pydantic model of its parameters (validated by name from the config);
+* ``requires``: the shared per-particle fields it reads (see ``porescale.fields``), so the engine's
+  plan computes only what the selected models need;
+* the kind-specific methods below, which call the implementation's own ``@numba.njit`` kernels.
+
+The engine knows no model by name: it only calls these methods.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+
+class NoParams(BaseModel):
+    """Parameters of a model that has none."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+class ModelBase:
+    """Common part of every plugin implementation."""
+
+    name: ClassVar[str] = ""
+    kind: ClassVar[str] = ""
+    Params: ClassVar[type[BaseModel]] = NoParams
+    requires: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, params: BaseModel | dict | None = None):
+        if params is None:
+            params = self.Params()
+        elif isinstance(params, dict):
+            params = self.Params(**params)
+        self.params = params
+
+    @classmethod
+    def describe(cls) -> str:
+        doc = (cls.__doc__ or "").strip().splitlines()
+        return doc[0] if doc else ""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(name={self.name!r}, params={self.params!r})"
+
+
+# ---------------------------------------------------------------------------------------------
+# kernels
+# ---------------------------------------------------------------------------------------------
+class KernelBase(ModelBase):
+    """A radial 2D smoothing kernel W(r, h) with compact support ``support_factor * h``.
+
+    Subclasses set ``_fill``: an ``@njit`` function ``_fill(r, h, w_out, dwdr_out)`` over flat
+    float64 arrays (W and dW/dr for each distance).  ``evaluate`` is what the pair cache calls.
+    """
+
+    kind = "kernel"
+    support_factor: ClassVar[float] = 2.0
+    _fill: ClassVar[Any] = None
+
+    def support_radius(self, h: float) -> float:
+        return self.support_factor * h
+
+    def evaluate(self, r: np.ndarray, h: float, w_out: np.ndarray, dwdr_out: np.ndarray) -> None:
+        type(self)._fill(r, float(h), w_out, dwdr_out)
+
+    def w(self, r, h: float) -> np.ndarray:
+        r = np.ascontiguousarray(np.atleast_1d(np.asarray(r, dtype=np.float64)).ravel())
+        w = np.empty_like(r)
+        d = np.empty_like(r)
+        self.evaluate(r, h, w, d)
+        return w
+
+    def dwdr(self, r, h: float) -> np.ndarray:
+        r = np.ascontiguousarray(np.atleast_1d(np.asarray(r, dtype=np.float64)).ravel())
+        w = np.empty_like(r)
+        d = np.empty_like(r)
+        self.evaluate(r, h, w, d)
+        return d
+
+
+@runtime_checkable
+class Kernel(Protocol):
+    name: str
+    support_factor: float
+
+    def support_radius(self, h: float) -> float: ...
+    def evaluate(self, r: np.ndarray, h: float, w_out: np.ndarray, dwdr_out: np.ndarray) -> None: ...
+
+
+# ---------------------------------------------------------------------------------------------
+# the other kinds: base classes carry the kind tag; the methods are the contract
+# ---------------------------------------------------------------------------------------------
+class CorrectionBase(ModelBase):
+    """Kernel / gradient correction (Bonet & Lok 1999; Kunz Eq. 13-16).
+
+    ``apply(particles, pairs, fields)`` fills ``pairs.w_corr`` and ``pairs.grad_corr`` (the
+    kernel and gradient every model reads) and returns the number of particles whose
+    correction fell back to the uncorrected form.
+    """
+
+    kind = "correction"
+
+    def apply(self, particles, pairs, fields) -> int:  # pragma: no cover - contract
+        raise NotImplementedError
+
+
+class SchemeBase(ModelBase):
+    """A time-integration / projection scheme: advances the state by one step."""
+
+    kind = "scheme"
+
+    def setup(self, sim) -> None:
+        pass
+
+    def stages(self) -> list[str]:
+        """Names of the stages this scheme runs each step (for the printed plan)."""
+        return []
+
+    def max_dt(self, sim) -> dict[str, float]:
+        """Time-step limits this scheme imposes, by name (CFL, viscous, ...)."""
+        return {}
+
+    def advance(self, sim, dt: float) -> None:  # pragma: no cover - contract
+        raise NotImplementedError
+
+
+class SurfaceTensionBase(ModelBase):
+    kind = "surface_tension"
+
+    def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
+        raise NotImplementedError
+
+
+class ContactLineBase(ModelBase):
+    kind = "contact_line"
+
+    def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
+        raise NotImplementedError
+
+
+class PressureSolverBase(ModelBase):
+    kind = "pressure_solver"
+
+    def solve(self, matrix, rhs: np.ndarray, x0: np.ndarray | None = None):  # pragma: no cover
+        raise NotImplementedError
+
+
+class BoundaryBase(ModelBase):
+    kind = "boundary"
+
+    def apply(self, sim) -> None:  # pragma: no cover - contract
+        raise NotImplementedError
+
+
+class DimensionReductionBase(ModelBase):
+    kind = "dimension_reduction"
+
+    def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
+        raise NotImplementedError
+
+
+class ShiftingBase(ModelBase):
+    kind = "shifting"
+
+    def shift(self, sim, dt: float) -> None:  # pragma: no cover - contract
+        raise NotImplementedError
+
+
+class SceneBase(ModelBase):
+    """A scene builds the initial particles and knows its analytic reference, if any.
+
+    * ``default_dx()``: the spacing used when the config gives none;
+    * ``build(sim)`` returns an ``engine.SceneSetup`` (particles, box, periodicity, gravity, ...)
+      using ``sim.dx`` and ``sim.h``;
+    * ``diagnostics(sim)``: the scene's own scalars after each step (names in ``diagnostic_names``);
+    * ``reference_errors(sim)``: error metrics against the scene's reference at the end of the
+      run (an empty dict when it has none);
+    * ``snapshot_fields(sim)``: extra per-particle arrays written with each snapshot.
+    """
+
+    kind = "scene"
+    diagnostic_names: ClassVar[tuple[str, ...]] = ()
+
+    def default_dx(self) -> float:  # pragma: no cover - contract
+        raise NotImplementedError
+
+    def build(self, sim):  # pragma: no cover - contract
+        raise NotImplementedError
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        return {}
+
+    def reference_errors(self, sim) -> dict[str, float]:
+        return {}
+
+    def snapshot_fields(self, sim) -> dict[str, np.ndarray]:
+        return {}
+
+
+class DiagnosticBase(ModelBase):
+    """A diagnostic computes named scalars from the state after a step."""
+
+    kind = "diagnostic"
+
+    def compute(self, sim) -> dict[str, float]:  # pragma: no cover - contract
+        raise NotImplementedError
+
+
+#: kind -> (hook name, base class); the order is the order of ``porescale plugins``
+KINDS: dict[str, tuple[str, type[ModelBase]]] = {
+    "kernel": ("porescale_kernels", KernelBase),
+    "correction": ("porescale_corrections", CorrectionBase),
+    "scheme": ("porescale_schemes", SchemeBase),
+    "pressure_solver": ("porescale_pressure_solvers", PressureSolverBase),
+    "surface_tension": ("porescale_surface_tension_models", SurfaceTensionBase),
+    "contact_line": ("porescale_contact_line_models", ContactLineBase),
+    "boundary": ("porescale_boundaries", BoundaryBase),
+    "dimension_reduction": ("porescale_dimension_reduction_terms", DimensionReductionBase),
+    "shifting": ("porescale_shifting_models", ShiftingBase),
+    "scene": ("porescale_scenes", SceneBase),
+    "diagnostic": ("porescale_diagnostics", DiagnosticBase),
+}

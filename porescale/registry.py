@@ -1,0 +1,166 @@
+"""The plugin registry: a pluggy PluginManager with the built-ins and every entry-point plugin.
+
+Built-in models are registered exactly like third-party ones: each module under
+``porescale.builtin`` is a pluggy plugin whose hook functions return implementation classes.
+Entry points of the group ``porescale`` are loaded next.  Every implementation is then indexed by
+``(kind, name)``; a name offered by two packages is a ``DuplicatePluginError`` naming both.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+from dataclasses import dataclass
+from importlib import metadata as importlib_metadata
+from typing import Iterable
+
+import pluggy
+
+from porescale import hookspecs
+from porescale.errors import DuplicatePluginError, PluginError, UnknownPluginError
+from porescale.hooks import PROJECT
+from porescale.interfaces import KINDS, ModelBase
+
+#: modules of the reference implementations, registered through the public hooks
+BUILTIN_MODULES = (
+    "porescale.builtin.kernels",
+    "porescale.builtin.corrections",
+    "porescale.builtin.schemes",
+    "porescale.builtin.scenes",
+    "porescale.builtin.diagnostics",
+)
+
+
+@dataclass(frozen=True)
+class PluginEntry:
+    """One registered implementation."""
+
+    kind: str
+    name: str
+    cls: type[ModelBase]
+    package: str
+    version: str
+
+    def parameters(self) -> dict[str, tuple[str, object]]:
+        """name -> (type, default) of the implementation's ``Params``."""
+        out = {}
+        for fname, field in self.cls.Params.model_fields.items():
+            ann = field.annotation
+            tname = getattr(ann, "__name__", None) or str(ann).replace("typing.", "")
+            default = field.default if not field.is_required() else "<required>"
+            out[fname] = (tname, default)
+        return out
+
+
+class Registry:
+    """All implementations of every kind, looked up by name."""
+
+    def __init__(self, pm: pluggy.PluginManager):
+        self.pm = pm
+        self._entries: dict[str, dict[str, PluginEntry]] = {kind: {} for kind in KINDS}
+        self._collect()
+
+    # ---- building -----------------------------------------------------------------------
+    def _package_of(self, plugin: object) -> tuple[str, str]:
+        for plug, dist in self.pm.list_plugin_distinfo():
+            if plug is plugin:
+                return dist.metadata["name"], dist.version
+        mod = getattr(plugin, "__name__", "") or type(plugin).__module__
+        top = mod.split(".")[0]
+        try:
+            return top, importlib_metadata.version(top)
+        except importlib_metadata.PackageNotFoundError:
+            if top == "porescale":
+                from porescale import __version__
+
+                return "porescale", __version__
+            return top, "unknown"
+
+    def _collect(self) -> None:
+        for kind, (hook_name, base) in KINDS.items():
+            caller = getattr(self.pm.hook, hook_name)
+            for impl in caller.get_hookimpls():
+                package, version = self._package_of(impl.plugin)
+                result = impl.function() or []
+                for cls in result:
+                    if not (isinstance(cls, type) and issubclass(cls, base)):
+                        raise PluginError(
+                            f"package {package!r}: hook {hook_name} returned {cls!r}, "
+                            f"which is not a subclass of {base.__name__}"
+                        )
+                    if not cls.name:
+                        raise PluginError(f"package {package!r}: {cls.__name__} has no name")
+                    existing = self._entries[kind].get(cls.name)
+                    if existing is not None and existing.cls is not cls:
+                        raise DuplicatePluginError(
+                            f"{kind} {cls.name!r} is provided by two packages: "
+                            f"{existing.package!r} ({existing.cls.__module__}.{existing.cls.__name__}) "
+                            f"and {package!r} ({cls.__module__}.{cls.__name__})"
+                        )
+                    self._entries[kind][cls.name] = PluginEntry(kind, cls.name, cls, package, version)
+
+    # ---- lookup -------------------------------------------------------------------------
+    def kinds(self) -> list[str]:
+        return list(self._entries)
+
+    def names(self, kind: str) -> list[str]:
+        return sorted(self._entries[kind])
+
+    def entries(self, kind: str | None = None) -> list[PluginEntry]:
+        kinds = [kind] if kind else list(self._entries)
+        return [self._entries[k][n] for k in kinds for n in sorted(self._entries[k])]
+
+    def entry(self, kind: str, name: str) -> PluginEntry:
+        if kind not in self._entries:
+            raise UnknownPluginError(f"unknown plugin kind {kind!r}; kinds: {', '.join(self._entries)}")
+        table = self._entries[kind]
+        if name not in table:
+            raise UnknownPluginError(unknown_name_message(kind, name, sorted(table)))
+        return table[name]
+
+    def get(self, kind: str, name: str) -> type[ModelBase]:
+        return self.entry(kind, name).cls
+
+    def create(self, kind: str, name: str, params: dict | None = None) -> ModelBase:
+        cls = self.get(kind, name)
+        return cls(cls.Params(**(params or {})))
+
+    def versions(self) -> dict[str, str]:
+        return {e.package: e.version for e in self.entries()}
+
+
+def unknown_name_message(kind: str, name: str, available: Iterable[str]) -> str:
+    available = list(available)
+    msg = f"unknown {kind} {name!r}; available: {', '.join(available) if available else '(none)'}"
+    close = difflib.get_close_matches(name, available, n=1, cutoff=0.5)
+    if close:
+        msg += f"; did you mean {close[0]!r}?"
+    return msg
+
+
+def make_plugin_manager(load_entry_points: bool = True, extra_plugins: Iterable[object] = ()) -> pluggy.PluginManager:
+    pm = pluggy.PluginManager(PROJECT)
+    pm.add_hookspecs(hookspecs)
+    for modname in BUILTIN_MODULES:
+        pm.register(importlib.import_module(modname), name=modname)
+    if load_entry_points:
+        pm.load_setuptools_entrypoints(PROJECT)
+    for plugin in extra_plugins:
+        pm.register(plugin)
+    return pm
+
+
+_DEFAULT: Registry | None = None
+
+
+def get_registry(refresh: bool = False) -> Registry:
+    """The process-wide registry (built-ins + entry points), built on first use."""
+    global _DEFAULT
+    if _DEFAULT is None or refresh:
+        _DEFAULT = Registry(make_plugin_manager())
+    return _DEFAULT
+
+
+def build_registry(extra_plugins: Iterable[object] = (), load_entry_points: bool = True) -> Registry:
+    """A fresh registry, optionally with extra plugin objects registered (used by tests)."""
+    return Registry(make_plugin_manager(load_entry_points, extra_plugins))

@@ -1,0 +1,88 @@
+"""Configuration: validation with field paths, --set overrides, plugin Params, CLI exit codes."""
+
+import json
+
+import pytest
+
+from porescale.config import apply_overrides, load_config, load_raw
+from porescale.errors import ConfigError
+
+
+def test_demo_config_validates(demo_config):
+    r = load_config(demo_config)
+    assert r.config.models.kernel == "wendland_c2"
+    assert r.scene_params.radius == pytest.approx(1e-4)
+
+
+def test_set_overrides_nested_fields(demo_config):
+    r = load_config(demo_config, ["models.kernel=cubic_spline", "resolution.dx=2e-6",
+                                  "scene.params.omega=5", "models.params.bonet_lok.min_singular=0.2"])
+    assert r.config.models.kernel == "cubic_spline"
+    assert r.config.resolution.dx == pytest.approx(2e-6)
+    assert r.scene_params.omega == 5.0
+    assert r.model_params["bonet_lok"].min_singular == 0.2
+
+
+@pytest.mark.parametrize("override, expected", [
+    ("resolution.dx=-1", "resolution.dx: Input should be greater than 0"),
+    ("scene.params.radius=0", "scene.params.radius: Input should be greater than 0"),
+    ("scene.params.radiuss=1", "scene.params.radiuss: unknown field"),
+    ("models.kernel=wendlnd_c2", "models.kernel: unknown kernel 'wendlnd_c2'"),
+    ("models.params.bonet_lok.min_singular=2", "models.params.bonet_lok.min_singular: Input should be less than 1"),
+    ("time.t_end=abc", "time.t_end: Input should be a valid number"),
+    ("models.params.cubic_spline.x=1", "models.params.cubic_spline: parameters given for a plugin that is not selected"),
+])
+def test_invalid_values_name_the_field(demo_config, override, expected):
+    with pytest.raises(ConfigError) as exc:
+        load_config(demo_config, [override])
+    assert any(line.startswith(expected) for line in exc.value.lines), exc.value.lines
+
+
+def test_unknown_kernel_suggests(demo_config):
+    with pytest.raises(ConfigError) as exc:
+        load_config(demo_config, ["models.kernel=wendlnd_c2"])
+    assert "did you mean 'wendland_c2'" in exc.value.lines[0]
+
+
+def test_all_errors_reported_at_once(demo_config):
+    with pytest.raises(ConfigError) as exc:
+        load_config(demo_config, ["resolution.dx=-1", "output.every=0"])
+    assert len(exc.value.lines) == 2
+
+
+def test_override_into_scalar_is_an_error():
+    with pytest.raises(ConfigError):
+        apply_overrides({"time": {"t_end": 1.0}}, ["time.t_end.x=2"])
+
+
+def test_bad_config_cli_exits_2_with_field_path(cli, demo_config):
+    res = cli(["run", str(demo_config), "--set", "resolution.dx=-1", "--set", "models.kernel=nope"])
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert any(l.startswith("error: resolution.dx:") for l in lines)
+    assert any(l.startswith("error: models.kernel: unknown kernel 'nope'") for l in lines)
+
+
+def test_missing_file_and_bad_yaml(cli, tmp_path):
+    res = cli(["run", str(tmp_path / "nope.yaml")])
+    assert res.returncode == 2 and "no such config file" in res.stderr and "Traceback" not in res.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("scene: [unclosed\n")
+    res = cli(["run", str(bad)])
+    assert res.returncode == 2 and "not valid YAML" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_config_schema(cli):
+    res = cli(["config-schema"])
+    assert res.returncode == 0
+    schema = json.loads(res.stdout)
+    assert {"scene", "resolution", "models", "time", "output"} <= set(schema["properties"])
+
+
+def test_yaml_scientific_notation_without_dot(tmp_path, demo_config):
+    """YAML 1.1 reads 1e-5 as a string; the config still takes it as a number."""
+    raw = load_raw(demo_config)
+    raw["resolution"]["dx"] = "5e-6"
+    r = load_config(raw=raw)
+    assert r.config.resolution.dx == 5e-6

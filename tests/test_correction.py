@@ -1,0 +1,116 @@
+"""Bonet–Lok corrected kernel and gradient (Kunz Eq. 13-16).
+
+A linear field is reproduced exactly by the corrected gradient by construction (L_i M_i = I), so
+the only error is floating-point round-off: with O(60) terms of size O(1/h) and coordinates of
+O(1) the sums carry ~1e-14 relative error; 1e-10 (the issue's tolerance) is far above round-off
+but far below any discretisation error (the uncorrected gradient misses by O(1) at a truncated
+support, checked below so the test can fail).
+"""
+
+import numpy as np
+import pytest
+
+from porescale.builtin.kernels import WendlandC2
+from porescale.correction import correct, gradient_difference, gradient_sum
+from porescale.geometry import jittered, square_lattice
+from porescale.neighbours import build_neighbours
+from porescale.pairs import PairCache
+
+
+def _setup(points, h, kernel=None):
+    kernel = kernel or WendlandC2()
+    lo = points.min(axis=0) - 1.0
+    hi = points.max(axis=0) + 1.0
+    nl = build_neighbours(points, kernel.support_radius(h), lo, hi, (False, False))
+    pairs = PairCache.build(points, nl, kernel, h, lo, hi, (False, False))
+    return pairs
+
+
+def _free_block(seed=1, jitter=0.2):
+    """A jittered block with four free edges: truncated support on the boundary rows."""
+    dx = 1.0
+    pts = jittered(square_lattice((0, 0), (16, 12), dx), dx, jitter, seed)
+    return pts, dx
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_linear_field_gradient_exact_with_truncated_support(seed):
+    pts, dx = _free_block(seed)
+    h = 2.1 * dx
+    pairs = _setup(pts, h)
+    vol = np.full(len(pts), dx * dx)
+    res = correct(pairs, vol, order=1, min_singular=1e-3)
+    assert res.n_fallback == 0
+    g = np.array([0.7, -1.3])
+    phi = 3.0 + pts @ g
+    out = np.empty((len(pts), 2))
+    gradient_difference(pairs.ptr, pairs.idx, res.grad, vol, phi, out)
+    assert np.max(np.abs(out - g)) < 1e-10
+    gradient_sum(pairs.ptr, pairs.idx, res.grad, vol, phi, out)
+    assert np.max(np.abs(out - g)) < 1e-10
+    # constant field: gradient zero in the sum form (sum_j V_j grad~W~_ij = 0)
+    gradient_sum(pairs.ptr, pairs.idx, res.grad, vol, np.ones(len(pts)), out)
+    assert np.max(np.abs(out)) < 1e-10
+    # ... while the plain gradient is badly wrong on the edge (so the test can fail)
+    gradient_sum(pairs.ptr, pairs.idx, pairs.grad_w, vol, phi, out)
+    assert np.max(np.abs(out - g)) > 0.1
+
+
+def test_shepard_reproduces_constants_and_kernel_partition():
+    pts, dx = _free_block(4)
+    h = 2.1 * dx
+    pairs = _setup(pts, h)
+    vol = np.full(len(pts), dx * dx)
+    res = correct(pairs, vol, order=0)
+    # sum_j V_j W~_ij = 1 and sum_j V_j grad W~_ij = 0 on every particle, edge included
+    n = len(pts)
+    rows = np.repeat(np.arange(n), np.diff(pairs.ptr))
+    s = np.bincount(rows, weights=vol[pairs.idx] * res.w, minlength=n)
+    gx = np.bincount(rows, weights=vol[pairs.idx] * res.grad[:, 0], minlength=n)
+    gy = np.bincount(rows, weights=vol[pairs.idx] * res.grad[:, 1], minlength=n)
+    np.testing.assert_allclose(s, 1.0, atol=1e-12)
+    assert np.max(np.abs(gx)) < 1e-10 and np.max(np.abs(gy)) < 1e-10
+
+
+def test_transposed_matrix_would_fail_on_jittered_set():
+    """On a jittered set M_i is not symmetric; a transposed L would not reproduce linear fields.
+    Guard against the index-order pitfall of MODELS-REFERENCE section 2."""
+    pts, dx = _free_block(5, jitter=0.3)
+    pairs = _setup(pts, 2.1 * dx)
+    vol = np.full(len(pts), dx * dx)
+    res = correct(pairs, vol, order=1)
+    L = res.matrix
+    asym = np.max(np.abs(L[:, 0, 1] - L[:, 1, 0]))
+    assert asym > 1e-3  # the test set is able to tell M from M^T
+
+
+def test_near_singular_matrix_falls_back_without_nan():
+    """A collinear filament (one particle thick) and an isolated pair: M_i is singular.
+    The correction must fall back (counted) and produce finite values only."""
+    dx = 1.0
+    line = np.column_stack([np.arange(12.0), np.zeros(12)])
+    pair = np.array([[40.0, 40.0], [40.5, 40.0]])
+    lone = np.array([[80.0, 80.0]])
+    pts = np.vstack([line, pair, lone])
+    pairs = _setup(pts, 2.1 * dx)
+    vol = np.full(len(pts), dx * dx)
+    res = correct(pairs, vol, order=1)
+    assert res.n_fallback == len(pts)
+    assert np.all(np.isfinite(res.grad)) and np.all(np.isfinite(res.w)) and np.all(np.isfinite(res.matrix))
+    np.testing.assert_array_equal(res.matrix[res.fallback], np.eye(2)[None].repeat(res.n_fallback, 0))
+
+
+def test_include_mask_restricts_neighbour_set():
+    """Built over a subset (e.g. fluid only), the correction is exact for sums over that subset."""
+    pts, dx = _free_block(6)
+    pairs = _setup(pts, 2.1 * dx)
+    vol = np.full(len(pts), dx * dx)
+    include = pts[:, 0] < 9.0  # a 'wall' on the right is excluded
+    res = correct(pairs, vol, order=1, include=include, min_singular=1e-3)
+    g = np.array([-0.4, 2.0])
+    phi = pts @ g
+    out = np.empty((len(pts), 2))
+    gradient_difference(pairs.ptr, pairs.idx, res.grad, vol, phi, out)
+    ok = include & ~res.fallback
+    assert ok.sum() > 0.4 * len(pts)
+    assert np.max(np.abs(out[ok] - g)) < 1e-10
