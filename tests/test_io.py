@@ -1,0 +1,417 @@
+"""Tests of porescale.io: run files (HDF5 + XDMF), kill robustness, summary.json, git_revision."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from porescale.io import (
+    RunWriter,
+    clear_status_flags,
+    git_revision,
+    open_run,
+    read_summary,
+    write_summary,
+)
+from porescale.particles import ParticleSet
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+CONFIG = {
+    "scene": {"name": "rotating_disk", "params": {"radius": 1.0e-4, "omega": 10.0}},
+    "resolution": {"dx": 5.0e-6, "h_over_dx": 2.1},
+    "models": {"kernel": "wendland_c2", "params": {"bonet_lok": {"min_singular": 0.1}}},
+    "time": {"t_end": 0.1, "dt": 1.0e-3},
+    "output": {"dir": "out/x", "every": 10, "fields": ["pressure", "velocity"], "none": None},
+    "unicode": "µm ✓",
+}
+METADATA = {
+    "porescale_version": "0.1.0",
+    "git_revision": None,
+    "plugins": {"kernel": {"name": "wendland_c2", "version": "1.0"}},
+    "plan": [{"stage": "density", "plugin": "summation"}, {"stage": "pressure", "order": 2}],
+    "numpy_scalar": np.float64(0.5),
+}
+
+
+def make_particles(n: int, seed: int) -> ParticleSet:
+    rng = np.random.default_rng(seed)
+    ps = ParticleSet.from_arrays(rng.random((n, 2)), rng.integers(0, 3, n), 1.0e-10,
+                                 velocity=rng.normal(size=(n, 2)), capacity=n + 5)
+    ps.pressure[:] = rng.normal(size=n)
+    # emulate an open boundary: a few removed particles make the idents non-contiguous
+    if n > 4:
+        ps.remove(np.arange(n) % 4 == 1)
+    return ps
+
+
+def make_extra(ps: ParticleSet, seed: int, late: bool) -> dict:
+    rng = np.random.default_rng(seed + 1000)
+    n = ps.count
+    extra = {
+        "density": rng.random(n) * 1000.0,
+        "normal": rng.normal(size=(n, 2)),
+        "neighbours": rng.integers(0, 50, n).astype(np.int32),
+        "curvature32": rng.random(n).astype(np.float32),
+    }
+    if late:
+        extra["inlet"] = rng.random(n) > 0.5
+        extra["big"] = np.full(n, np.iinfo(np.uint64).max, dtype=np.uint64) - np.arange(n, dtype=np.uint64)
+    return extra
+
+
+def assert_snapshot_equal(snap, t, step, ps, extra):
+    assert snap.time == t and snap.step == step
+    for name in ("position", "velocity", "pressure", "phase", "ident"):
+        want = getattr(ps, name)
+        got = getattr(snap, name)
+        assert got.dtype == want.dtype, name
+        np.testing.assert_array_equal(got, want, err_msg=name)
+        np.testing.assert_array_equal(snap.fields[name], want)
+    assert set(snap.fields) == {"position", "velocity", "pressure", "phase", "ident", *extra}
+    for name, want in extra.items():
+        got = snap.fields[name]
+        assert got.dtype == want.dtype and got.shape == want.shape, name
+        np.testing.assert_array_equal(got, want, err_msg=name)
+
+
+def write_three(path: Path):
+    """3 snapshots with different counts; 'late' diagnostic and extras from the 2nd on."""
+    record = []
+    with RunWriter(path, CONFIG, METADATA, chunk_rows=16) as w:
+        for k, n in enumerate((40, 23, 57)):
+            t, step = 0.1 * k + 1e-17, 100 * k
+            ps = make_particles(n, k)
+            extra = make_extra(ps, k, late=k >= 1)
+            assert w.write_snapshot(t, step, ps, extra) == k
+            record.append((t, step, ps, extra))
+            for sub in range(2):
+                vals = {"kinetic_energy": np.float32(k + 0.25 * sub), "n": ps.count}
+                if k >= 1:
+                    vals["late"] = -1.0 * k
+                w.append_diagnostics(t + 0.01 * sub, step + sub, vals)
+    return record
+
+
+def test_round_trip_snapshots_and_diagnostics(tmp_path):
+    path = tmp_path / "run.h5"
+    record = write_three(path)
+    with open_run(path) as run:
+        assert run.closed_cleanly
+        assert len(run.snapshots) == 3
+        for snap, (t, step, ps, extra) in zip(run.snapshots, record):
+            assert_snapshot_equal(snap, t, step, ps, extra)
+        assert_snapshot_equal(run.snapshots[-1], *record[-1])
+        assert [s.count for s in run.snapshots[0:3]] == [ps.count for _, _, ps, _ in record]
+        with pytest.raises(IndexError):
+            run.snapshots[3]
+        assert "inlet" not in run.snapshots[0].fields  # absent in that snapshot
+        assert run.extra_fields == ["density", "normal", "neighbours", "curvature32", "inlet", "big"]
+
+        d = run.diagnostics
+        assert list(d) == ["time", "step", "kinetic_energy", "n", "late"]
+        np.testing.assert_array_equal(d["step"], [0, 1, 100, 101, 200, 201])
+        np.testing.assert_array_equal(d["time"], [t + 0.01 * s for t, *_ in record for s in range(2)])
+        np.testing.assert_array_equal(d["kinetic_energy"], [0, 0.25, 1, 1.25, 2, 2.25])
+        np.testing.assert_array_equal(d["n"], [record[k][2].count for k in range(3) for _ in range(2)])
+        np.testing.assert_array_equal(d["late"], [np.nan, np.nan, -1, -1, -2, -2])
+
+
+def test_config_and_metadata_round_trip(tmp_path):
+    path = tmp_path / "run.h5"
+    with RunWriter(path, CONFIG, METADATA):
+        pass
+    with open_run(path) as run:
+        assert run.config == CONFIG
+        assert run.metadata == {**METADATA, "numpy_scalar": 0.5}
+        assert run.attrs["format"] == "porescale-run"
+        assert run.attrs["format_version"] == 1
+        assert len(run.snapshots) == 0 and list(run.snapshots) == []
+        assert run.diagnostics["time"].shape == (0,)
+    # a cleanly closed file is an ordinary HDF5 file for other tools
+    with h5py.File(path, "r") as f:
+        assert json.loads(f["config"][()]) == CONFIG
+
+
+def test_xdmf_references_existing_datasets(tmp_path):
+    path = tmp_path / "run.h5"
+    record = write_three(path)
+    xdmf = tmp_path / "run.xdmf"
+    assert xdmf.exists()
+    root = ET.parse(xdmf).getroot()
+    assert root.tag == "Xdmf"
+    coll = root.find("Domain/Grid")
+    assert coll.get("GridType") == "Collection" and coll.get("CollectionType") == "Temporal"
+    grids = coll.findall("Grid")
+    assert len(grids) == 3
+    n_hdf = 0
+    with h5py.File(path, "r") as f:
+        for grid, (t, step, ps, extra) in zip(grids, record):
+            n = ps.count
+            assert float(grid.find("Time").get("Value")) == t
+            topo = grid.find("Topology")
+            assert topo.get("TopologyType") == "Polyvertex" and int(topo.get("NumberOfElements")) == n
+            assert grid.find("Geometry").get("GeometryType") == "XY"
+            atts = {a.get("Name"): a for a in grid.findall("Attribute")}
+            assert set(atts) == {"velocity", "pressure", "phase", "ident", *extra}
+            assert atts["velocity"].get("AttributeType") == "Vector"
+            assert atts["normal"].get("AttributeType") == "Vector"
+            for name in ("pressure", "phase", "ident", "density", "neighbours"):
+                assert atts[name].get("AttributeType") == "Scalar"
+            items = [("position", grid.find("Geometry/DataItem"))]
+            items += [(name, a.find("DataItem")) for name, a in atts.items()]
+            for name, slab in items:
+                assert slab.get("ItemType") == "HyperSlab"
+                sel, ref = slab.findall("DataItem")
+                assert ref.get("Format") == "HDF"
+                fname, dsname = ref.text.strip().split(":", 1)
+                assert fname == path.name
+                assert dsname in f, dsname
+                ds = f[dsname]
+                n_hdf += 1
+                assert tuple(int(x) for x in ref.get("Dimensions").split()) == ds.shape
+                rank = ds.ndim
+                assert sel.get("Dimensions") == f"3 {rank}"
+                vals = np.array(sel.text.split(), dtype=np.int64).reshape(3, rank)
+                start, stride, count = vals
+                assert (stride == 1).all() and (start + count <= np.array(ds.shape)).all()
+                out = tuple(int(x) for x in slab.get("Dimensions").split())
+                assert math.prod(out) == math.prod(count) and out[0] == n
+                # the selected rows are this snapshot's values
+                sel_data = ds[tuple(slice(a, a + c) for a, c in zip(start, count))].reshape(out)
+                want = ps.position if name == "position" else (
+                    getattr(ps, name) if name in ("velocity", "pressure", "phase", "ident")
+                    else extra[name])
+                np.testing.assert_array_equal(sel_data.astype(want.dtype), want, err_msg=name)
+    assert n_hdf > 20
+
+
+WRITER_SCRIPT = textwrap.dedent(
+    """
+    import sys, time
+    import numpy as np
+    from porescale.io import RunWriter
+    from porescale.particles import ParticleSet
+
+    path, mode = sys.argv[1], sys.argv[2]
+
+    def particles(k):
+        rng = np.random.default_rng(k)
+        n = 500 + 37 * k
+        ps = ParticleSet.from_arrays(rng.random((n, 2)), rng.integers(0, 3, n), 1.0)
+        ps.pressure[:] = k
+        return ps
+
+    w = RunWriter(path, {"mode": mode}, {"k": 1}, chunk_rows=256)
+    k = 0
+    while True:
+        ps = particles(k)
+        w.append_diagnostics(0.5 * k, k, {"energy": float(k), **({"late": 1.0} if k >= 2 else {})})
+        w.write_snapshot(0.5 * k, k, ps, {"rho": ps.pressure * 2.0, "k": np.full(ps.count, k)})
+        print("snapshot", k, flush=True)
+        k += 1
+        if mode == "torn" and k == 3:
+            # die in the middle of the 4th snapshot: rows and an index entry are written,
+            # the commit record is not
+            f = w._file
+            for name in ("position", "velocity", "pressure", "phase", "ident"):
+                f["particles/" + name].resize(w._n_rows + 100, axis=0)
+            f["particles/pressure"][w._n_rows:] = -7.0
+            for name in ("time", "step", "offset", "count"):
+                f["snapshots/" + name].resize((4,))
+            f["snapshots/count"][3] = 100
+            f.flush()
+            print("torn", flush=True)
+            time.sleep(60)
+    """
+)
+
+
+def start_writer(tmp_path: Path, mode: str):
+    script = tmp_path / "writer.py"
+    script.write_text(WRITER_SCRIPT)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO_ROOT), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    path = tmp_path / f"{mode}.h5"
+    proc = subprocess.Popen([sys.executable, str(script), str(path), mode], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return proc, path
+
+
+def wait_for(proc, predicate, timeout=20.0):
+    lines = []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        lines.append(line.strip())
+        if predicate(lines):
+            return lines
+    proc.kill()
+    raise AssertionError(f"writer did not report in time: {lines!r} {proc.stderr.read()!r}")
+
+
+def assert_snapshot_count_consistent(run):
+    for k, snap in enumerate(run.snapshots):
+        assert snap.step == k and snap.count == 500 + 37 * k
+
+
+def check_killed_run(path: Path, reported: int):
+    with open_run(path) as run:
+        assert not run.closed_cleanly
+        assert run.config == {"mode": path.stem}
+        n = len(run.snapshots)
+        assert n >= reported
+        for k, snap in enumerate(run.snapshots):
+            rng = np.random.default_rng(k)
+            count = 500 + 37 * k
+            assert snap.time == 0.5 * k and snap.step == k and snap.count == count
+            np.testing.assert_array_equal(snap.position, rng.random((count, 2)))
+            np.testing.assert_array_equal(snap.pressure, np.full(count, float(k)))
+            np.testing.assert_array_equal(snap.fields["rho"], np.full(count, 2.0 * k))
+            np.testing.assert_array_equal(snap.fields["k"], np.full(count, k))
+            np.testing.assert_array_equal(snap.ident, np.arange(count))
+        d = run.diagnostics
+        rows = len(d["time"])
+        assert rows >= n  # each snapshot's diagnostics row is committed before it
+        np.testing.assert_array_equal(d["step"], np.arange(rows))
+        np.testing.assert_array_equal(d["energy"], np.arange(rows, dtype=float))
+        if rows > 2:  # "late" first appears in row 2
+            np.testing.assert_array_equal(d["late"][:2], [np.nan, np.nan])
+            np.testing.assert_array_equal(d["late"][2:], np.ones(rows - 2))
+    return n
+
+
+def test_sigkill_leaves_readable_file(tmp_path):
+    proc, path = start_writer(tmp_path, "loop")
+    try:
+        lines = wait_for(proc, lambda ls: len(ls) >= 1)
+        # SWMR: the file can be read while the writer is running
+        with open_run(path) as live:
+            seen = len(live.snapshots)
+            assert seen >= 1
+            lines += wait_for(proc, lambda ls: len(lines) + len(ls) >= 3)
+            live.refresh()
+            assert len(live.snapshots) >= 3
+            assert_snapshot_count_consistent(live)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.stdout.close()
+        proc.stderr.close()
+    reported = sum(1 for ln in lines if ln.startswith("snapshot"))
+    assert reported >= 3
+    check_killed_run(path, reported)
+    # the XDMF index is valid XML at any time
+    grids = ET.parse(path.with_suffix(".xdmf")).getroot().findall("Domain/Grid/Grid")
+    assert len(grids) >= reported
+    # ordinary (non-SWMR) HDF5 readers need the status flags cleared after the kill
+    with pytest.raises(OSError):
+        h5py.File(path, "r")
+    assert clear_status_flags(path) is True
+    with h5py.File(path, "r") as f:
+        assert f["commit"][0] >= reported
+    assert clear_status_flags(path) is False
+    check_killed_run(path, reported)
+
+
+def test_partially_written_snapshot_is_ignored(tmp_path):
+    proc, path = start_writer(tmp_path, "torn")
+    try:
+        wait_for(proc, lambda ls: ls[-1] == "torn")
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.stdout.close()
+        proc.stderr.close()
+    with h5py.File(path, "r", swmr=True) as f:
+        assert f["snapshots/count"].shape == (4,)  # the torn entry is there ...
+    assert check_killed_run(path, 3) == 3  # ... and ignored
+
+
+def test_writer_errors(tmp_path):
+    w = RunWriter(tmp_path / "e.h5", {}, {}, xdmf=False)
+    ps = make_particles(5, 0)
+    with pytest.raises(ValueError):
+        w.write_snapshot(0.0, 0, ps, {"bad": np.zeros(ps.count + 1)})
+    with pytest.raises(ValueError):
+        w.write_snapshot(0.0, 0, ps, {"pressure": ps.pressure})
+    with pytest.raises(TypeError):
+        w.write_snapshot(0.0, 0, ps, {"s": np.array(["a"] * ps.count)})
+    with pytest.raises(ValueError):
+        w.append_diagnostics(0.0, 0, {"time": 1.0})
+    with pytest.raises(ValueError):
+        w.append_diagnostics(0.0, 0, {"v": [1.0, 2.0]})
+    w.write_snapshot(0.0, 0, ps, {"a": np.zeros((ps.count, 2))})
+    with pytest.raises(ValueError):
+        w.write_snapshot(0.0, 0, ps, {"a": np.zeros(ps.count)})
+    w.close()
+    w.close()
+    with pytest.raises(RuntimeError):
+        w.write_snapshot(1.0, 1, ps)
+    assert not (tmp_path / "e.xdmf").exists()
+    with open_run(tmp_path / "e.h5") as run:
+        assert len(run.snapshots) == 1  # failed writes left nothing behind
+        assert run.diagnostics["time"].shape == (0,)
+
+
+def test_summary_round_trip(tmp_path):
+    summary = {
+        "zeta": np.float32(0.5),
+        "count": np.int64(7),
+        "ok": np.bool_(True),
+        "nan": float("nan"),
+        "np_nan": np.float64("nan"),
+        "inf": np.inf,
+        "ninf": -math.inf,
+        "array": np.array([[1.0, np.nan], [np.inf, 2.0]]),
+        "ints": np.arange(3),
+        "nested": {"b": (1, 2.5), "a": [None, "text"]},
+        "path": tmp_path / "x",
+    }
+    target = write_summary(tmp_path, summary)
+    assert target == tmp_path / "summary.json"
+    text = target.read_text()
+    # strict JSON: no NaN/Infinity tokens, sorted keys, pretty
+    raw = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict token {c}"))
+    assert list(raw) == sorted(raw) and "\n  " in text
+    assert raw["nan"] == "NaN" and raw["inf"] == "Infinity" and raw["ninf"] == "-Infinity"
+    back = read_summary(tmp_path)
+    assert back == read_summary(target)
+    assert back["zeta"] == 0.5 and back["count"] == 7 and back["ok"] is True
+    assert type(back["count"]) is int and type(back["ok"]) is bool
+    assert math.isnan(back["nan"]) and math.isnan(back["np_nan"])
+    assert back["inf"] == math.inf and back["ninf"] == -math.inf
+    np.testing.assert_array_equal(np.array(back["array"]), summary["array"])
+    assert back["ints"] == [0, 1, 2]
+    assert back["nested"] == {"b": [1, 2.5], "a": [None, "text"]}
+    assert back["path"] == str(tmp_path / "x")
+    # an explicit .json path
+    other = write_summary(tmp_path / "sub" / "s.json", {"x": 1})
+    assert other == tmp_path / "sub" / "s.json" and read_summary(other) == {"x": 1}
+
+
+def test_git_revision(tmp_path, monkeypatch):
+    assert git_revision(tmp_path) is None  # not a repository
+    assert git_revision(tmp_path / "does-not-exist") is None
+    rev = git_revision(REPO_ROOT)
+    assert rev is None or (len(rev) >= 40 and all(c in "0123456789abcdef" for c in rev[:40]))
+    monkeypatch.setenv("PATH", "")
+    assert git_revision(REPO_ROOT) is None  # git missing
