@@ -155,11 +155,15 @@ class Simulation:
         """Neighbours -> pair cache -> kernel correction -> required fields, at current positions."""
         p = self.particles
         t0 = _time.perf_counter()
+        same_n = self.nlist is not None and self.nlist.n == p.count
         self.nlist = build_neighbours(p.position, self.support_radius, self.setup.box_lo, self.setup.box_hi,
-                                      self.setup.periodic)
+                                      self.setup.periodic, reuse=self.nlist if same_n else None)
         t1 = _time.perf_counter()
-        self.pairs = PairCache.build(p.position, self.nlist, self.kernel, self.h, self.setup.box_lo,
-                                     self.setup.box_hi, self.setup.periodic)
+        if same_n and self.pairs is not None:
+            self.pairs.refill(p.position, self.nlist)  # reuses the buffers when the pairs fit
+        else:
+            self.pairs = PairCache.build(p.position, self.nlist, self.kernel, self.h, self.setup.box_lo,
+                                         self.setup.box_hi, self.setup.periodic)
         t2 = _time.perf_counter()
         self.fields = {}
         n_fb = self.correction.apply(p, self.pairs, self.fields)
