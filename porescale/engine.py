@@ -196,15 +196,18 @@ class Simulation:
         return min(dt, cfg.t_end - self.time) if cfg.t_end - self.time > 1e-12 * cfg.t_end else dt
 
     # ---- checks -------------------------------------------------------------------------
-    def _wrap_and_check(self) -> None:
-        p = self.particles
-        lo = np.asarray(self.setup.box_lo)
-        hi = np.asarray(self.setup.box_hi)
-        pos = p.position
+    def _wrap_periodic(self) -> None:
+        pos = self.particles.position
         for d in range(2):
             if self.setup.periodic[d]:
-                L = hi[d] - lo[d]
-                pos[:, d] = lo[d] + np.mod(pos[:, d] - lo[d], L)
+                lo, hi = self.setup.box_lo[d], self.setup.box_hi[d]
+                pos[:, d] = lo + np.mod(pos[:, d] - lo, hi - lo)
+
+    def _wrap_and_check(self) -> None:
+        lo = np.asarray(self.setup.box_lo)
+        hi = np.asarray(self.setup.box_hi)
+        self._wrap_periodic()
+        pos = self.particles.position
         self._check_finite()
         margin = 2.0 * self.support_radius
         for d in range(2):
@@ -232,6 +235,7 @@ class Simulation:
     def compute_diagnostics(self) -> dict[str, float]:
         values = {"dt": float(self.dt), "particles": float(self.particles.count),
                   "correction_fallbacks": float(self.fields.get("n_correction_fallback", 0))}
+        values.update(self.scheme.diagnostics(self))
         values.update(self.scene.diagnostics(self))
         for d in self.diagnostics:
             values.update(d.compute(self))

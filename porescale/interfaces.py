@@ -129,6 +129,10 @@ class SchemeBase(ModelBase):
     def advance(self, sim, dt: float) -> None:  # pragma: no cover - contract
         raise NotImplementedError
 
+    def diagnostics(self, sim) -> dict[str, float]:
+        """Scalars of the last step the scheme wants recorded (PPE iterations, residual, ...)."""
+        return {}
+
 
 class SurfaceTensionBase(ModelBase):
     kind = "surface_tension"

@@ -28,6 +28,7 @@ BUILTIN_MODULES = (
     "porescale.builtin.schemes",
     "porescale.builtin.scenes",
     "porescale.builtin.diagnostics",
+    "porescale.builtin.solvers",
 )
 
 

@@ -94,6 +94,79 @@ class RotatingDisk(SceneBase):
         return {"vorticity": g[:, 1, 0] - g[:, 0, 1], "divergence": g[:, 0, 0] + g[:, 1, 1]}
 
 
+class TaylorGreenParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    length: float = Field(1.0, gt=0.0, description="side of the periodic box L [m]")
+    U: float = Field(1.0, gt=0.0, description="initial velocity amplitude [m/s]")
+    Re: float = Field(100.0, gt=0.0, description="Reynolds number U L / nu")
+    rho: float = Field(1.0, gt=0.0, description="density [kg/m^3]")
+    particles_per_side: int = Field(50, ge=8, description="particles across L when resolution.dx is not given")
+    perturb: float = Field(0.0, ge=0.0, le=0.3, description="random initial displacement, fraction of dx")
+
+
+class TaylorGreen(SceneBase):
+    """Decaying Taylor-Green vortex in a periodic box; max |v| decays as exp(-8 pi^2 t / Re)."""
+
+    name = "taylor_green"
+    Params = TaylorGreenParams
+    diagnostic_names = ("max_speed", "decay_error", "velocity_l1_error", "kinetic_energy")
+
+    def default_dx(self) -> float:
+        return self.params.length / self.params.particles_per_side
+
+    def _nu(self) -> float:
+        P = self.params
+        return P.U * P.length / P.Re
+
+    def build(self, sim) -> SceneSetup:
+        from porescale.geometry import jittered, square_lattice
+
+        P = self.params
+        L = P.length
+        pos = square_lattice((0.0, 0.0), (L, L), sim.dx)
+        if P.perturb > 0:
+            pos = np.mod(jittered(pos, sim.dx, P.perturb, seed=7), L)
+        mu = self._nu() * P.rho
+        ps = ParticleSet.from_arrays(pos, Phase.NONWETTING, sim.dx ** 2, {Phase.NONWETTING: P.rho},
+                                     {Phase.NONWETTING: mu})
+        ps.velocity[:] = self.exact_velocity(ps.position, 0.0)
+        ps.pressure[:] = self.exact_pressure(ps.position, 0.0)
+        return SceneSetup(ps, (0.0, 0.0), (L, L), periodic=(True, True))
+
+    def decay(self, t: float) -> float:
+        k = 2.0 * math.pi / self.params.length
+        return math.exp(-2.0 * self._nu() * k * k * t)
+
+    def exact_velocity(self, x: np.ndarray, t: float) -> np.ndarray:
+        k = 2.0 * math.pi / self.params.length
+        a = self.params.U * self.decay(t)
+        return np.column_stack([-a * np.cos(k * x[:, 0]) * np.sin(k * x[:, 1]),
+                                a * np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])])
+
+    def exact_pressure(self, x: np.ndarray, t: float) -> np.ndarray:
+        k = 2.0 * math.pi / self.params.length
+        P = self.params
+        return -0.25 * P.rho * P.U ** 2 * self.decay(t) ** 2 * (np.cos(2 * k * x[:, 0]) + np.cos(2 * k * x[:, 1]))
+
+    def _errors(self, sim) -> dict[str, float]:
+        p = sim.particles
+        vmax = float(np.max(np.linalg.norm(p.velocity, axis=1)))
+        ref = self.params.U * self.decay(sim.time)
+        ve = self.exact_velocity(p.position, sim.time)
+        l1 = float(np.sum(np.linalg.norm(p.velocity - ve, axis=1)) / np.sum(np.linalg.norm(ve, axis=1)))
+        return {"decay_error": abs(vmax - ref) / ref, "velocity_l1_error": l1, "max_speed": vmax}
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        out = self._errors(sim)
+        p = sim.particles
+        out["kinetic_energy"] = float(0.5 * np.sum(p.density * p.volume * np.sum(p.velocity ** 2, axis=1)))
+        return out
+
+    def reference_errors(self, sim) -> dict[str, float]:
+        e = self._errors(sim)
+        return {"decay_error": e["decay_error"], "velocity_l1_error": e["velocity_l1_error"]}
+
+
 @hookimpl
 def porescale_scenes():
-    return [RotatingDisk]
+    return [RotatingDisk, TaylorGreen]

@@ -1,0 +1,629 @@
+"""Pressure Poisson equation (PPE) of the ISPH projection: Kunz et al. (2015) Eq. 17-19, 6, 22.
+
+Operators (``g_ij`` is the gradient array chosen by ``use_corrected``: ``pairs.grad_w`` =
+``grad_i W_ij`` or ``pairs.grad_corr`` = the Bonet–Lok gradient of Eq. 13-16, which need not be
+antisymmetric):
+
+* Laplacian, Eq. 18 (MODELS-REFERENCE 4.4), with the regulariser ``eta^2 = 0.01 h^2``::
+
+      (div (1/rho) grad p)_i = sum_j a_ij (p_i - p_j),
+      a_ij = V_j * 4 / (rho_i + rho_j) * (r_ij . g_ij) / (r_ij^2 + eta^2)       (< 0 for g = grad W)
+
+* divergence source, Eq. 19: ``(div v)_i = sum_j V_j (v_j - v_i) . g_ij`` (:func:`divergence`);
+* pressure-gradient acceleration, Eq. 6 (symmetric form, Morris 2000):
+  ``-(grad p / rho)_i = -(1 / rho_i) sum_j V_j (p_i + p_j) g_ij`` (= ``-V_0/rho_i sum_j (p_i+p_j) g_ij``
+  for Kunz's uniform ``V_j = V_0``) (:func:`pressure_gradient_force`).
+
+The linear system (:func:`assemble_ppe`)
+----------------------------------------
+Row ``i`` of Eq. 17 with Eq. 18 reads ``(sum_j a_ij) p_i - sum_j a_ij p_j = b_i``.  The matrix
+returned is that operator **multiplied by -1** (positive diagonal; for plain gradients an
+M-matrix with non-positive off-diagonals, preferred by AMG)::
+
+      A_ii = -sum_j a_ij            (sum over every neighbour j != i, unknown or not, + ghosts)
+      A_ij = +a_ij                  (j != i an unknown; = -|a_ij| when a_ij < 0)
+
+No absolute value is taken: with a corrected gradient an ``a_ij`` may be positive and then so is
+``A_ij``, as the formula gives.  The system solved is ``A x = rhs`` with::
+
+      rhs = PPESystem.rhs(b) = rhs_offset - b[rows]
+
+where ``b`` is the particle source of Eq. 17 (e.g. ``divergence(...) / dt``) and ``rhs_offset``
+collects everything known:
+
+* **fixed particles** (``unknown[j] == False``, e.g. wall or boundary-layer particles with given
+  pressure ``p_fixed[j]``): their column moves to the right-hand side,
+  ``rhs_offset_i -= a_ij p_fixed_j``;  their coupling stays in the diagonal;
+* **mirrored Dirichlet ghosts**, Eq. 22 (MODELS-REFERENCE 4.6): a ghost ``j'`` of the real
+  particle ``j`` with pressure ``p_j' = 2 p_w - p_j`` adds ``a_ij' (p_i - 2 p_w + p_j)`` to row
+  ``i``: in the operator form ``diag += a_ij'``, ``coef(i, j) += a_ij'``, ``b_i += 2 p_w a_ij'``;
+  in the sign-flipped form stored here ``A_ii -= a_ij'``, ``A_ij -= a_ij'`` (``A_ii`` again when
+  ``j == i``; the right-hand side when ``j`` is fixed) and ``rhs_offset_i -= 2 p_w a_ij'``.  The
+  ghost coefficients ``a_ij'`` are computed by the caller, e.g. with :func:`ghost_coefficients`
+  (the same Eq. 18 coefficient); they are passed as :class:`GhostPairs`.
+
+The CSR pattern is the neighbour list itself, built in numba (count pass, fill pass, per-row sort
+of the columns): the self pair, fixed columns and exact zeros (``a_ij == 0``: pairs at the edge of
+the support, neighbours excluded from a corrected sum) are left out; every row stores its
+diagonal.  Columns are sorted, there are no duplicates (canonical CSR).  A row whose diagonal is
+exactly 0 (an isolated particle with no neighbour) gets ``A_ii = 1`` (so ``p_i = rhs_i``, which is
+0 for a zero source); ``PPESystem.n_isolated`` counts them.
+
+Null space (MODELS-REFERENCE 4.8) and the gauge
+-----------------------------------------------
+Without any Dirichlet contribution (no fixed neighbour and no ghost in any row: closed or
+periodic boxes) ``A 1 = 0`` exactly (the rows sum to zero for any gradient).  ``has_dirichlet``
+says which case the system is; with ``gauge="auto"`` (default) a closed system is gauge-fixed by
+**projecting the right-hand side and pinning one unknown, then removing the mean**:
+
+1. ``PPESystem.rhs`` subtracts the volume-weighted mean of the source,
+   ``b <- b - (sum_i V_i b_i) / (sum_i V_i)``.  For plain (uncorrected) gradients the left null
+   vector of ``A`` is exactly ``V`` (``A_ij = V_j c_ij`` with ``c_ij`` symmetric, because
+   ``4/(rho_i+rho_j)`` and ``r_ij . grad_i W_ij = r W'(r)`` are), whatever the volumes and densities,
+   so the projected system is consistent.  The DI source (Eq. 17 right) is not compatible by
+   itself, so the projection matters physically: it spreads the incompatibility as a uniform
+   source shift instead of dumping it at one particle.
+2. Row ``pinned`` (the first unknown) is replaced by ``A_kk p_k = 0`` (its diagonal value is kept
+   for scaling) and column ``k`` is dropped from the other rows (``p_k = 0`` moves nothing to the
+   right-hand side), so the symmetric case stays symmetric.  For a consistent right-hand side the
+   pinned system's unique solution satisfies *every* original row, row ``k`` included.
+3. ``PPESystem.pressure`` subtracts the volume-weighted mean, so the result does not depend on
+   which particle was pinned (the pinned particle's "wandering reference point" is harmless).
+
+Why not the projection alone: the matrix would stay singular — fine for AMG (pyamg's coarse
+``pinv``) and usually for Krylov methods, but a direct LU or an ILU breaks down on it.  Why not the
+pin alone: an incompatible source would then be absorbed entirely by row ``k``, a point source in
+the pressure.  Together every solver plugin sees a non-singular matrix and the answer is the
+zero-mean solution of the projected problem.  With a Bonet–Lok corrected gradient the left null
+vector is not exactly ``V``; the small remaining incompatibility then shows up only in row ``k``.
+``gauge="none"`` assembles the singular matrix unchanged (the caller handles it; the projection
+and the mean removal are then not applied either).
+
+Only the global case is detected: a separate cluster of unknowns with no Dirichlet contact while
+another part of the system has one stays singular; :meth:`PPESystem.floating_components` finds
+such clusters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numba as nb
+import numpy as np
+import scipy.sparse as sp
+
+from porescale.errors import SimulationError
+
+__all__ = [
+    "ETA2_FACTOR",
+    "GhostPairs",
+    "PPESystem",
+    "SolveResult",
+    "SingularMatrixError",
+    "assemble_ppe",
+    "ghost_coefficients",
+    "apply_laplacian",
+    "divergence",
+    "pressure_gradient_force",
+]
+
+#: eta^2 = ETA2_FACTOR * h^2, the regulariser of Eq. 18 (MODELS-REFERENCE 4.4)
+ETA2_FACTOR = 0.01
+
+
+class SingularMatrixError(SimulationError):
+    """The PPE matrix is (numerically) singular: a direct factorisation or ILU broke down.
+
+    Typical causes: a closed/periodic system assembled with ``gauge="none"``, or a cluster of
+    unknowns without Dirichlet contact (see ``PPESystem.floating_components``).
+    """
+
+
+@dataclass
+class SolveResult:
+    """What a pressure-solver plugin returns.
+
+    ``residual`` is the final relative residual ``||b - A x|| / ||b||`` (recomputed from ``x``,
+    0 for ``b = 0``); ``converged`` is ``residual <= tol``; ``iterations`` counts Krylov
+    iterations, AMG cycles or LU solves; ``setup_time`` is the preconditioner / hierarchy /
+    factorisation time of this call (0 when reused), ``solve_time`` the rest.
+    """
+
+    x: np.ndarray
+    iterations: int
+    residual: float
+    converged: bool
+    setup_time: float = 0.0
+    solve_time: float = 0.0
+    reused_hierarchy: bool = False
+
+
+@dataclass
+class GhostPairs:
+    """Mirrored Dirichlet ghosts seen by the PPE rows (Eq. 22; MODELS-REFERENCE 4.6).
+
+    One entry per (row particle ``i``, ghost ``j'``) pair: ``row[k] = i``, ``mirror[k] = j`` (the
+    real particle whose mirror image ``j'`` is), ``coef[k] = a_ij'`` (the Eq. 18 coefficient of the
+    ghost pair, see :func:`ghost_coefficients`) and ``p_wall[k] = p_w`` (the pressure prescribed on
+    the plane that made the ghost).  Entries whose row is not an unknown are ignored.
+    """
+
+    row: np.ndarray
+    mirror: np.ndarray
+    coef: np.ndarray
+    p_wall: np.ndarray
+
+    def __post_init__(self):
+        self.row = np.ascontiguousarray(self.row, dtype=np.int64).ravel()
+        self.mirror = np.ascontiguousarray(self.mirror, dtype=np.int64).ravel()
+        self.coef = np.ascontiguousarray(self.coef, dtype=np.float64).ravel()
+        self.p_wall = np.ascontiguousarray(np.broadcast_to(self.p_wall, self.row.shape), dtype=np.float64).ravel()
+        m = self.row.shape[0]
+        if not (self.mirror.shape[0] == m and self.coef.shape[0] == m):
+            raise ValueError("GhostPairs arrays must have the same length")
+
+    def __len__(self) -> int:
+        return int(self.row.shape[0])
+
+
+@dataclass
+class PPESystem:
+    """The assembled PPE: ``matrix @ x = rhs(b)`` for the unknown particles ``rows``.
+
+    Attributes
+    ----------
+    matrix : scipy.sparse.csr_matrix, (nrows, nrows)
+        The sign-flipped Eq. 18 operator ``A`` (see the module docstring), canonical CSR.
+    rhs_offset : (nrows,) float64
+        Known contributions (fixed particles, ghosts); the system RHS is ``rhs_offset - b[rows]``.
+    rows : (nrows,) int64
+        Particle index of every matrix row / unknown (ascending).
+    has_dirichlet : bool
+        True when some row has a fixed neighbour or a ghost (a non-singular, anchored system).
+    dirichlet_rows : (nrows,) bool
+        Rows with such a contribution; for a gauge-fixed system also the rows coupled to the
+        pinned unknown (whose value 0 acts as a fixed value for them).
+    pinned : int
+        The pinned row of the gauge fix (-1: none); see "Null space" in the module docstring.
+    weights : (nrows,) float64
+        ``V_i`` of the rows: the left null vector used by the projection and the mean.
+    n_isolated : int
+        Rows whose diagonal was 0 (set to 1).
+    """
+
+    matrix: sp.csr_matrix
+    rhs_offset: np.ndarray
+    rows: np.ndarray
+    has_dirichlet: bool = True
+    dirichlet_rows: np.ndarray | None = None
+    pinned: int = -1
+    weights: np.ndarray | None = None
+    n_isolated: int = 0
+    n_particles: int = 0
+    p_fixed: np.ndarray | None = field(default=None, repr=False)
+    row_of: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def nrows(self) -> int:
+        return int(self.rows.shape[0])
+
+    @property
+    def gauge_fixed(self) -> bool:
+        """True when the closed-system gauge fix (projection + pin + zero mean) is active."""
+        return self.pinned >= 0
+
+    def _weighted_mean(self, v: np.ndarray) -> float:
+        w = self.weights
+        sw = float(w.sum())
+        return float(w @ v) / sw if sw != 0.0 else float(v.mean())
+
+    def rhs(self, source: np.ndarray) -> np.ndarray:
+        """System right-hand side for the particle source ``b`` of Eq. 17.
+
+        ``source`` is per particle, shape ``(n_particles,)`` (only ``source[rows]`` is read) or
+        already per row, shape ``(nrows,)``.  Gauge-fixed systems get the projected source and a
+        zero at the pinned row.
+        """
+        b = np.asarray(source, dtype=np.float64)
+        if b.shape == (self.n_particles,) and self.n_particles != self.nrows:
+            b = b[self.rows]
+        elif b.shape != (self.nrows,):
+            raise ValueError(f"source must have shape ({self.n_particles},) or ({self.nrows},), got {b.shape}")
+        if self.gauge_fixed:
+            b = b - self._weighted_mean(b)
+        out = self.rhs_offset - b
+        if self.gauge_fixed:
+            out[self.pinned] = 0.0
+        return out
+
+    def pressure(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Per-particle pressure from the solution ``x`` (nrows,): fixed particles get ``p_fixed``.
+
+        For a gauge-fixed system the volume-weighted mean of ``x`` is removed first.
+        """
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (self.nrows,):
+            raise ValueError(f"x must have shape ({self.nrows},), got {x.shape}")
+        if self.gauge_fixed:
+            x = x - self._weighted_mean(x)
+        if out is None:
+            out = np.zeros(self.n_particles) if self.p_fixed is None else self.p_fixed.astype(np.float64, copy=True)
+        out[self.rows] = x
+        return out
+
+    def floating_components(self) -> list[np.ndarray]:
+        """Row-index arrays of the connected clusters of unknowns with no Dirichlet row.
+
+        Empty for a well-posed anchored system; one cluster (all rows) for a closed system (the
+        gauge fix covers exactly that case); more clusters mean a singular matrix.
+        """
+        from scipy.sparse.csgraph import connected_components
+
+        ncomp, labels = connected_components(self.matrix, directed=True, connection="weak")
+        anchored = np.zeros(ncomp, dtype=bool)
+        if self.dirichlet_rows is not None:
+            anchored[labels[self.dirichlet_rows]] = True
+        if self.pinned >= 0:
+            anchored[labels[self.pinned]] = True
+        return [np.flatnonzero(labels == c) for c in range(ncomp) if not anchored[c]]
+
+
+# ---------------------------------------------------------------------------------------------
+# numba kernels
+# ---------------------------------------------------------------------------------------------
+@nb.njit(cache=True, inline="always")
+def _coef(rx, ry, gx, gy, r, vj, rhoi, rhoj, eta2):
+    """a_ij of Eq. 18."""
+    return vj * (4.0 / (rhoi + rhoj)) * (rx * gx + ry * gy) / (r * r + eta2)
+
+
+@nb.njit(cache=True)
+def _in_row(ptr, idx, rij, r, grad, volume, density, eta2, i, j):
+    """True when j is a neighbour of i with a nonzero coefficient."""
+    for p in range(ptr[i], ptr[i + 1]):
+        if idx[p] == j:
+            return _coef(rij[p, 0], rij[p, 1], grad[p, 0], grad[p, 1], r[p], volume[j],
+                         density[i], density[j], eta2) != 0.0
+    return False
+
+
+@nb.njit(cache=True, parallel=True)
+def _count_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2,
+                gptr, gmirror, gcoef, pin, counts, dirichlet):
+    """Entries per matrix row (diagonal included) and whether the row has a Dirichlet contribution."""
+    nrows = rows.shape[0]
+    for k in nb.prange(nrows):
+        i = rows[k]
+        c = 1
+        d = False
+        for p in range(ptr[i], ptr[i + 1]):
+            j = idx[p]
+            if j == i:
+                continue
+            a = _coef(rij[p, 0], rij[p, 1], grad[p, 0], grad[p, 1], r[p], volume[j], density[i], density[j], eta2)
+            if a == 0.0:
+                continue
+            cj = row_of[j]
+            if cj < 0 or cj == pin:
+                d = True  # a fixed neighbour, or the pinned unknown (p_k = 0 acts as a fixed value)
+            else:
+                c += 1
+        for g in range(gptr[k], gptr[k + 1]):
+            if gcoef[g] == 0.0:
+                continue
+            d = True
+            j = gmirror[g]
+            cj = row_of[j]
+            if cj < 0 or cj == k or cj == pin:
+                continue
+            found = _in_row(ptr, idx, rij, r, grad, volume, density, eta2, i, j)
+            if not found:
+                for g2 in range(gptr[k], g):
+                    if gcoef[g2] != 0.0 and gmirror[g2] == j:
+                        found = True
+                        break
+            if not found:
+                c += 1
+        counts[k] = 1 if k == pin else c
+        dirichlet[k] = d
+
+
+@nb.njit(cache=True, parallel=True)
+def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fixed,
+               gptr, gmirror, gcoef, gpw, pin, out_ptr, out_idx, out_val, rhs_offset, isolated):
+    """Write every row (diagonal first), then sort its columns (insertion sort; rows are short)."""
+    nrows = rows.shape[0]
+    for k in nb.prange(nrows):
+        i = rows[k]
+        s = out_ptr[k]
+        e = s + 1
+        diag = 0.0
+        rhs = 0.0
+        keep = k != pin
+        for p in range(ptr[i], ptr[i + 1]):
+            j = idx[p]
+            if j == i:
+                continue
+            a = _coef(rij[p, 0], rij[p, 1], grad[p, 0], grad[p, 1], r[p], volume[j], density[i], density[j], eta2)
+            if a == 0.0:
+                continue
+            diag -= a
+            cj = row_of[j]
+            if cj < 0:
+                rhs -= a * p_fixed[j]
+            elif keep and cj != pin:
+                out_idx[e] = cj
+                out_val[e] = a
+                e += 1
+        for g in range(gptr[k], gptr[k + 1]):
+            a = gcoef[g]
+            if a == 0.0:
+                continue
+            # a_ij' (p_i - 2 p_w + p_j), sign-flipped
+            diag -= a
+            rhs -= 2.0 * a * gpw[g]
+            j = gmirror[g]
+            cj = row_of[j]
+            if cj == k:
+                diag -= a
+            elif cj < 0:
+                rhs += a * p_fixed[j]
+            elif keep and cj != pin:
+                found = False
+                for q in range(s + 1, e):
+                    if out_idx[q] == cj:
+                        out_val[q] -= a
+                        found = True
+                        break
+                if not found:
+                    out_idx[e] = cj
+                    out_val[e] = -a
+                    e += 1
+        if diag == 0.0:
+            diag = 1.0
+            isolated[k] = True
+        else:
+            isolated[k] = False
+        out_idx[s] = k
+        out_val[s] = diag
+        rhs_offset[k] = rhs if keep else 0.0
+        # insertion sort of the row by column
+        for q in range(s + 1, e):
+            cq = out_idx[q]
+            vq = out_val[q]
+            t = q - 1
+            while t >= s and out_idx[t] > cq:
+                out_idx[t + 1] = out_idx[t]
+                out_val[t + 1] = out_val[t]
+                t -= 1
+            out_idx[t + 1] = cq
+            out_val[t + 1] = vq
+
+
+@nb.njit(cache=True, parallel=True)
+def _laplacian(ptr, idx, rij, r, grad, volume, density, eta2, p, out):
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        acc = 0.0
+        for q in range(ptr[i], ptr[i + 1]):
+            j = idx[q]
+            a = _coef(rij[q, 0], rij[q, 1], grad[q, 0], grad[q, 1], r[q], volume[j], density[i], density[j], eta2)
+            acc += a * (p[i] - p[j])
+        out[i] = acc
+
+
+@nb.njit(cache=True, parallel=True)
+def _divergence(ptr, idx, grad, volume, vel, out):
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        acc = 0.0
+        for q in range(ptr[i], ptr[i + 1]):
+            j = idx[q]
+            acc += volume[j] * ((vel[j, 0] - vel[i, 0]) * grad[q, 0] + (vel[j, 1] - vel[i, 1]) * grad[q, 1])
+        out[i] = acc
+
+
+@nb.njit(cache=True, parallel=True)
+def _pressure_force(ptr, idx, grad, volume, density, p, out):
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        ax = 0.0
+        ay = 0.0
+        for q in range(ptr[i], ptr[i + 1]):
+            j = idx[q]
+            s = volume[j] * (p[i] + p[j])
+            ax += s * grad[q, 0]
+            ay += s * grad[q, 1]
+        inv = 1.0 / density[i]
+        out[i, 0] = -ax * inv
+        out[i, 1] = -ay * inv
+
+
+# ---------------------------------------------------------------------------------------------
+# public API
+# ---------------------------------------------------------------------------------------------
+def _per_particle(values, n: int, name: str) -> np.ndarray:
+    a = np.asarray(values, dtype=np.float64)
+    if a.ndim == 0:
+        return np.full(n, float(a))
+    if a.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or have shape ({n},), got {a.shape}")
+    return np.ascontiguousarray(a)
+
+
+def _gradient(pairs, use_corrected: bool) -> np.ndarray:
+    g = pairs.grad_corr if use_corrected else pairs.grad_w
+    if g is None:
+        raise ValueError("the pair cache has no gradient filled")
+    return g
+
+
+def ghost_coefficients(rij, grad, volume_ghost, density_row, density_ghost, h: float) -> np.ndarray:
+    """Eq. 18 coefficients ``a_ij'`` of ghost pairs, from their geometry (vectorised numpy).
+
+    ``rij`` (m, 2) = ``r_i - r_j'``, ``grad`` (m, 2) = the gradient of the pair (e.g.
+    ``dW/dr(|rij|) rij/|rij|``), ``volume_ghost`` = ``V_j' = V_j``, densities ``rho_i`` and
+    ``rho_j' = rho_j`` (scalars or (m,)).
+    """
+    rij = np.asarray(rij, dtype=np.float64).reshape(-1, 2)
+    grad = np.asarray(grad, dtype=np.float64).reshape(-1, 2)
+    r2 = np.einsum("ij,ij->i", rij, rij)
+    dot = np.einsum("ij,ij->i", rij, grad)
+    eta2 = ETA2_FACTOR * float(h) ** 2
+    return np.asarray(volume_ghost) * 4.0 / (np.asarray(density_row) + np.asarray(density_ghost)) * dot / (r2 + eta2)
+
+
+def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p_fixed=None,
+                 ghosts: GhostPairs | None = None, use_corrected: bool = False,
+                 gauge: str = "auto") -> PPESystem:
+    """Assemble the sign-flipped PPE matrix of Kunz Eq. 17-18 (with Eq. 22 ghosts) as scipy CSR.
+
+    Parameters
+    ----------
+    pairs : PairCache
+        ``ptr``, ``idx``, ``rij``, ``r`` and the gradient (``grad_w``, or ``grad_corr`` when
+        ``use_corrected``).
+    volume, density : (n,) float64 or scalars
+        ``V_j`` and ``rho_i`` per particle.
+    h : float, optional
+        Smoothing length for ``eta^2 = 0.01 h^2`` (default ``pairs.h``).
+    unknown : (n,) bool, optional
+        Particles that are unknowns (matrix rows, in ascending particle order); default all.
+        The others are fixed at ``p_fixed``: their columns move to the right-hand side.
+    p_fixed : (n,) float64, optional
+        Pressures of the fixed particles (entries of unknowns are ignored); default 0.
+    ghosts : GhostPairs, optional
+        Mirrored Dirichlet ghosts (Eq. 22), eliminated as in the module docstring.
+    use_corrected : bool
+        Use ``pairs.grad_corr`` (Bonet–Lok, Eq. 13-16; the matrix is then non-symmetric).
+    gauge : "auto" | "none"
+        Null-space handling (module docstring): "auto" gauge-fixes a system without Dirichlet
+        contribution (projection + pin + zero mean), "none" never does.
+
+    Returns
+    -------
+    PPESystem
+        ``matrix``, ``rhs_offset``, ``rows`` (+ ``has_dirichlet``, ``pinned``, ...); solve
+        ``matrix @ x = system.rhs(b)`` and get the particle pressures with ``system.pressure(x)``.
+    """
+    if gauge not in ("auto", "none"):
+        raise ValueError(f"gauge must be 'auto' or 'none', got {gauge!r}")
+    n = pairs.n
+    h = pairs.h if h is None else float(h)
+    eta2 = ETA2_FACTOR * h * h
+    vol = _per_particle(volume, n, "volume")
+    rho = _per_particle(density, n, "density")
+    grad = np.ascontiguousarray(_gradient(pairs, use_corrected))
+    if unknown is None:
+        rows = np.arange(n, dtype=np.int64)
+        row_of = rows.copy()
+    else:
+        unknown = np.asarray(unknown, dtype=bool)
+        if unknown.shape != (n,):
+            raise ValueError(f"unknown must have shape ({n},), got {unknown.shape}")
+        rows = np.flatnonzero(unknown).astype(np.int64)
+        row_of = np.full(n, -1, dtype=np.int64)
+        row_of[rows] = np.arange(rows.shape[0], dtype=np.int64)
+    pf = np.zeros(n) if p_fixed is None else _per_particle(p_fixed, n, "p_fixed")
+    nrows = rows.shape[0]
+
+    # ghosts, grouped by matrix row
+    if ghosts is not None and len(ghosts):
+        if ghosts.row.min() < 0 or ghosts.row.max() >= n or ghosts.mirror.min() < 0 or ghosts.mirror.max() >= n:
+            raise ValueError("GhostPairs.row / mirror must be particle indices in [0, n)")
+        grow = row_of[ghosts.row]
+        keep = grow >= 0
+        order = np.argsort(grow[keep], kind="stable")
+        gk = grow[keep][order]
+        gmirror = np.ascontiguousarray(ghosts.mirror[keep][order])
+        gcoef = np.ascontiguousarray(ghosts.coef[keep][order])
+        gpw = np.ascontiguousarray(ghosts.p_wall[keep][order])
+        gptr = np.zeros(nrows + 1, dtype=np.int64)
+        np.cumsum(np.bincount(gk, minlength=nrows), out=gptr[1:])
+    else:
+        gmirror = np.zeros(0, np.int64)
+        gcoef = np.zeros(0)
+        gpw = np.zeros(0)
+        gptr = np.zeros(nrows + 1, dtype=np.int64)
+
+    args = (rows, row_of, pairs.ptr, pairs.idx, pairs.rij, pairs.r, grad, vol, rho, eta2)
+    counts = np.empty(nrows, dtype=np.int64)
+    dirichlet = np.empty(nrows, dtype=np.bool_)
+    _count_rows(*args, gptr, gmirror, gcoef, -1, counts, dirichlet)
+    has_dirichlet = bool(dirichlet.any())
+    pin = -1
+    if nrows and gauge == "auto" and not has_dirichlet:
+        pin = 0
+        _count_rows(*args, gptr, gmirror, gcoef, pin, counts, dirichlet)
+
+    nnz = int(counts.sum())
+    itype = np.int32 if nnz < np.iinfo(np.int32).max else np.int64
+    out_ptr = np.zeros(nrows + 1, dtype=np.int64)
+    np.cumsum(counts, out=out_ptr[1:])
+    out_idx = np.empty(nnz, dtype=itype)
+    out_val = np.empty(nnz, dtype=np.float64)
+    rhs_offset = np.empty(nrows)
+    isolated = np.empty(nrows, dtype=np.bool_)
+    _fill_rows(*args, pf, gptr, gmirror, gcoef, gpw, pin, out_ptr, out_idx, out_val, rhs_offset, isolated)
+
+    indptr = out_ptr.astype(itype, copy=False)
+    matrix = sp.csr_matrix((out_val, out_idx, indptr), shape=(nrows, nrows))
+    matrix.has_sorted_indices = True
+    matrix.has_canonical_format = True
+    return PPESystem(
+        matrix=matrix, rhs_offset=rhs_offset, rows=rows, has_dirichlet=has_dirichlet,
+        dirichlet_rows=dirichlet, pinned=pin, weights=vol[rows].copy(),
+        n_isolated=int(np.count_nonzero(isolated)), n_particles=n,
+        p_fixed=None if p_fixed is None else pf, row_of=row_of,
+    )
+
+
+def apply_laplacian(pairs, volume, density, pressure, h: float | None = None, use_corrected: bool = False,
+                    out: np.ndarray | None = None) -> np.ndarray:
+    """Matrix-free Eq. 18 on every particle: ``out_i = sum_j a_ij (p_i - p_j)`` (n,).
+
+    This is the operator itself (not sign-flipped), over all neighbours; a reference for the
+    assembled matrix (for all-unknown rows ``A p = -out``).
+    """
+    n = pairs.n
+    h = pairs.h if h is None else float(h)
+    p = _per_particle(pressure, n, "pressure")
+    out = np.empty(n) if out is None else out
+    _laplacian(pairs.ptr, pairs.idx, pairs.rij, pairs.r, np.ascontiguousarray(_gradient(pairs, use_corrected)),
+               _per_particle(volume, n, "volume"), _per_particle(density, n, "density"),
+               ETA2_FACTOR * h * h, p, out)
+    return out
+
+
+def divergence(pairs, volume, velocity, use_corrected: bool = False, out: np.ndarray | None = None) -> np.ndarray:
+    """Velocity divergence of Eq. 19: ``(div v)_i = sum_j V_j (v_j - v_i) . g_ij`` (n,).
+
+    With the first-order corrected gradient (``use_corrected``, Eq. 15-16) it is exact for
+    linear velocity fields, truncated supports included.  The PPE source of the divergence-free
+    projection is ``b = div v* / dt`` (Eq. 17 left).
+    """
+    n = pairs.n
+    vel = np.ascontiguousarray(velocity, dtype=np.float64)
+    if vel.shape != (n, 2):
+        raise ValueError(f"velocity must have shape ({n}, 2), got {vel.shape}")
+    out = np.empty(n) if out is None else out
+    _divergence(pairs.ptr, pairs.idx, np.ascontiguousarray(_gradient(pairs, use_corrected)),
+                _per_particle(volume, n, "volume"), vel, out)
+    return out
+
+
+def pressure_gradient_force(pairs, volume, density, pressure, use_corrected: bool = False,
+                            out: np.ndarray | None = None) -> np.ndarray:
+    """Pressure acceleration of Eq. 6 (symmetric form): ``-(1/rho_i) sum_j V_j (p_i + p_j) g_ij`` (n, 2).
+
+    Force per unit mass; with Kunz's ``V_j = V_0`` this is ``-V_0/rho_i sum_j (p_i + p_j) g_ij``.
+    The velocity update of Eq. 21 is ``v += dt * out``.  With a plain gradient a constant pressure
+    offset acts on truncated supports (MODELS-REFERENCE 4.5); with the corrected gradient
+    (``sum_j V_j g_ij = 0``) it does not.
+    """
+    n = pairs.n
+    out = np.empty((n, 2)) if out is None else out
+    _pressure_force(pairs.ptr, pairs.idx, np.ascontiguousarray(_gradient(pairs, use_corrected)),
+                    _per_particle(volume, n, "volume"), _per_particle(density, n, "density"),
+                    _per_particle(pressure, n, "pressure"), out)
+    return out
