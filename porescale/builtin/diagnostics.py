@@ -8,16 +8,20 @@ from porescale.hooks import hookimpl
 from porescale.interfaces import DiagnosticBase
 
 
+def kinetic_energy(particles) -> float:
+    """sum_i m_i |v_i|^2 / 2 over the fluid particles, per unit depth [J/m]."""
+    f = particles.fluid_mask
+    m = particles.density[f] * particles.volume[f]
+    return float(0.5 * np.sum(m * np.sum(particles.velocity[f] ** 2, axis=1)))
+
+
 class KineticEnergy(DiagnosticBase):
     """Total kinetic energy per unit depth, sum_i m_i |v_i|^2 / 2 (fluid particles) [J/m]."""
 
     name = "kinetic_energy"
 
     def compute(self, sim) -> dict[str, float]:
-        p = sim.particles
-        f = p.fluid_mask
-        m = p.density[f] * p.volume[f]
-        return {"kinetic_energy": float(0.5 * np.sum(m * np.sum(p.velocity[f] ** 2, axis=1)))}
+        return {"kinetic_energy": kinetic_energy(sim.particles)}
 
 
 class MaxSpeed(DiagnosticBase):

@@ -18,6 +18,7 @@ import math
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from porescale.builtin.diagnostics import kinetic_energy
 from porescale.engine import SceneSetup
 from porescale.geometry import disk_lattice
 from porescale.hooks import hookimpl
@@ -81,10 +82,7 @@ class RotatingDisk(SceneBase):
         }
 
     def diagnostics(self, sim) -> dict[str, float]:
-        out = self._errors(sim)
-        p = sim.particles
-        out["kinetic_energy"] = float(0.5 * np.sum(p.density * p.volume * np.sum(p.velocity ** 2, axis=1)))
-        return out
+        return {**self._errors(sim), "kinetic_energy": kinetic_energy(sim.particles)}
 
     def reference_errors(self, sim) -> dict[str, float]:
         return self._errors(sim)
@@ -157,10 +155,7 @@ class TaylorGreen(SceneBase):
         return {"decay_error": abs(vmax - ref) / ref, "velocity_l1_error": l1, "max_speed": vmax}
 
     def diagnostics(self, sim) -> dict[str, float]:
-        out = self._errors(sim)
-        p = sim.particles
-        out["kinetic_energy"] = float(0.5 * np.sum(p.density * p.volume * np.sum(p.velocity ** 2, axis=1)))
-        return out
+        return {**self._errors(sim), "kinetic_energy": kinetic_energy(sim.particles)}
 
     def reference_errors(self, sim) -> dict[str, float]:
         e = self._errors(sim)
