@@ -25,4 +25,4 @@ def test_taylor_green_short_time_decay(tmp_path):
     err = summary["reference_errors"]
     assert err["decay_error"] < 1e-2
     assert err["velocity_l1_error"] < 5e-2
-    assert summary["final_diagnostics"]["ppe_residual"] < 1e-6
+    assert summary["final_diagnostics"]["ppe_residual"] <= 1e-6

@@ -10,6 +10,11 @@ models:
   correction: bonet_lok
   scheme: df
   pressure_solver: pyamg_bicgstab
+  params:
+    # relative PPE residual: the projection error is dominated by the O(1e-2) discretisation
+    # error, and with a near-divergence-free source 1e-8 sits at the round-off floor (seen: a
+    # solve stalling at 1.6e-8 in a fresh environment)
+    pyamg_bicgstab: {tol: 1.0e-6}
 time:
   t_end: 2.0
   dt: 0.005
