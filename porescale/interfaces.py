@@ -156,20 +156,71 @@ class PressureSolverBase(ModelBase):
 
 
 class BoundaryBase(ModelBase):
+    """A boundary handler (walls, open pressure boundaries).  Every hook is optional.
+
+    The ISPH schemes call, each step:
+
+    * ``before_pairs(sim)``: change the particle set before the neighbour search (remove outflow
+      particles, insert inflow particles, refresh mirrored ghosts);
+    * ``add_viscous(sim, acc)``: add the boundary's part of the viscous acceleration (e.g. the
+      Morris no-slip wall with artificial wall velocities); the scheme's own viscous sum skips
+      solid and ghost neighbours;
+    * ``ppe_terms(sim, terms)``: contribute to the PPE (``porescale.ppe_terms.PPETerms``: unknown
+      mask, fixed pressures, ghost pairs, replacement rows);
+    * ``after_solve(sim)``: after the pressure is known (e.g. set ghost pressures p_j' = 2 p_w - p_j);
+    * ``after_move(sim)``: after the position update.
+    """
+
     kind = "boundary"
 
-    def apply(self, sim) -> None:  # pragma: no cover - contract
-        raise NotImplementedError
+    def setup(self, sim) -> None:
+        pass
+
+    def before_pairs(self, sim) -> None:
+        pass
+
+    def add_viscous(self, sim, acc: np.ndarray) -> None:
+        pass
+
+    def ppe_terms(self, sim, terms) -> None:
+        pass
+
+    def after_solve(self, sim) -> None:
+        pass
+
+    def after_move(self, sim) -> None:
+        pass
 
 
 class DimensionReductionBase(ModelBase):
+    """A 2D dimension-reduction term (Kunz Sect. 4.2.1).
+
+    ``add_acceleration(sim, acc)`` adds an explicit acceleration; ``implicit_damping(sim)``
+    returns per-particle ``c_i`` [1/s] (or None) for a linear drag treated implicitly in the
+    predictor: ``v* = (v + dt acc) / (1 + dt c)``.  ``curvature_offset(sim)`` returns a constant
+    added to the interface curvature (Eq. 29-30), or 0.
+    """
+
     kind = "dimension_reduction"
 
-    def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
-        raise NotImplementedError
+    def add_acceleration(self, sim, acc: np.ndarray) -> None:
+        pass
+
+    def implicit_damping(self, sim):
+        return None
+
+    def curvature_offset(self, sim) -> float:
+        return 0.0
 
 
 class ShiftingBase(ModelBase):
+    """Particle shifting, applied by the ISPH schemes at the end of a step (Kunz Sect. 3.3).
+
+    ``shift(sim, dt)`` moves ``sim.particles.position`` (fluid particles only) and corrects the
+    fields it must (velocity by a Taylor expansion, Xu et al. 2009 Eq. 34).  The pair cache of
+    the positions before the shift is current when it is called.
+    """
+
     kind = "shifting"
 
     def shift(self, sim, dt: float) -> None:  # pragma: no cover - contract

@@ -38,6 +38,7 @@ FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
     "density": ((), np.float64),
     "viscosity": ((), np.float64),
     "ident": ((), np.int64),
+    "ghost_of": ((), np.int64),
 }
 
 
@@ -108,6 +109,7 @@ class ParticleSet:
                 for p, value in table.items():
                     lut[int(p)] = value
                 d[key][s] = lut[ph]
+        d["ghost_of"][s] = -1
         d["ident"][s] = np.arange(self._next_ident, self._next_ident + k)
         self._next_ident += k
         self._count += k
@@ -165,6 +167,17 @@ class ParticleSet:
     density = property(lambda self: self.field("density"))
     viscosity = property(lambda self: self.field("viscosity"))
     ident = property(lambda self: self.field("ident"))
+    ghost_of = property(lambda self: self.field("ghost_of"))
+
+    @property
+    def is_ghost(self) -> np.ndarray:
+        """Mirrored ghost particles of open boundaries (``ghost_of`` = index of the real particle)."""
+        return self.ghost_of >= 0
+
+    @property
+    def real_fluid_mask(self) -> np.ndarray:
+        """Fluid particles that are not ghosts: the ones that are integrated in time."""
+        return (self.phase != Phase.SOLID) & (self.ghost_of < 0)
 
     @property
     def fluid_mask(self) -> np.ndarray:
