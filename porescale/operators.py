@@ -35,3 +35,91 @@ def morris_viscous_acceleration(ptr, idx, rij, grad, volume, density, viscosity,
             ay += f * (velocity[i, 1] - velocity[j, 1])
         out[i, 0] += ax
         out[i, 1] += ay
+
+
+@nb.njit(cache=True, parallel=True)
+def morris_viscous_masked(ptr, idx, rij, grad, volume, density, viscosity, velocity, eta2, row_mask,
+                          neighbour_mask, out):
+    """Kunz Eq. 5 (as ``morris_viscous_acceleration``) for rows ``row_mask`` over neighbours
+    ``neighbour_mask`` only (the ISPH schemes: real fluid rows, fluid and ghost neighbours; the
+    wall part is added by the wall boundary plugin)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        if not row_mask[i]:
+            continue
+        ax = 0.0
+        ay = 0.0
+        rho_i = density[i]
+        mu_i = viscosity[i]
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if j == i or not neighbour_mask[j]:
+                continue
+            r2 = rij[k, 0] * rij[k, 0] + rij[k, 1] * rij[k, 1]
+            f = volume[j] * (mu_i + viscosity[j]) / rho_i * (rij[k, 0] * grad[k, 0] + rij[k, 1] * grad[k, 1]) / (r2 + eta2)
+            ax += f * (velocity[i, 0] - velocity[j, 0])
+            ay += f * (velocity[i, 1] - velocity[j, 1])
+        out[i, 0] += ax
+        out[i, 1] += ay
+
+
+@nb.njit(cache=True, parallel=True)
+def morris_wall_viscous(ptr, idx, rij, grad, volume, density, viscosity, velocity, eta2, row_mask, is_solid,
+                        wall_d, wall_n, beta_max, d_min, out):
+    """No-slip wall part of the viscous term (Morris et al. 1997; Kunz Fig. 4a).
+
+    For a fluid particle A (row) and a wall particle B: the artificial wall velocity extrapolates
+    the profile linearly through zero at the wall, v_B = -(d_B / d_A) v_A, so
+    v_AB = beta v_A with beta = min(beta_max, 1 + d_B / d_A) (MODELS-REFERENCE 3.2).  d_A is the
+    distance of A to the wall (``wall_d``, per particle), d_B that of B to the wall's tangent line
+    at the point closest to A: d_B = r_AB . n_A - d_A with n_A the unit wall normal into the fluid
+    (``wall_n``).  The wall particle takes A's viscosity.  Rows with d_A < d_min use beta_max.
+    """
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        if not row_mask[i]:
+            continue
+        ax = 0.0
+        ay = 0.0
+        rho_i = density[i]
+        mu_i = viscosity[i]
+        d_a = wall_d[i]
+        nx = wall_n[i, 0]
+        ny = wall_n[i, 1]
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if not is_solid[j]:
+                continue
+            if d_a > d_min:
+                d_b = rij[k, 0] * nx + rij[k, 1] * ny - d_a
+                if d_b < 0.0:
+                    d_b = 0.0
+                beta = 1.0 + d_b / d_a
+                if beta > beta_max:
+                    beta = beta_max
+            else:
+                beta = beta_max
+            r2 = rij[k, 0] * rij[k, 0] + rij[k, 1] * rij[k, 1]
+            f = volume[j] * 2.0 * mu_i / rho_i * (rij[k, 0] * grad[k, 0] + rij[k, 1] * grad[k, 1]) / (r2 + eta2)
+            ax += f * beta * velocity[i, 0]
+            ay += f * beta * velocity[i, 1]
+        out[i, 0] += ax
+        out[i, 1] += ay
+
+
+@nb.njit(cache=True, parallel=True)
+def wall_fluid_divergence(ptr, idx, grad, volume, velocity, row_mask, is_solid, out):
+    """Add to ``out`` (the Eq. 19 divergence computed with v_wall = 0) the terms that give wall
+    particles the velocity of the fluid row i itself: out_i += sum_{j solid} V_j v_i . g_ij, so that
+    walls drop out of the projection source and act only through the Neumann condition of the
+    wall-pressure rows."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        if not row_mask[i]:
+            continue
+        acc = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if is_solid[j]:
+                acc += volume[j] * (velocity[i, 0] * grad[k, 0] + velocity[i, 1] * grad[k, 1])
+        out[i] += acc

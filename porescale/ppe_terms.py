@@ -18,6 +18,7 @@ The scheme creates one ``PPETerms`` per solve, lets every selected boundary plug
   gives, for particle ``i``, the entries ``sum_k coef_k p_{col_k} = rhs_i`` in particle indices.
 * ``source_mask`` (n,) bool: where the projection source of Eq. 17 applies (fluid rows); other
   unknown rows get source 0.
+* ``dirichlet``: True when some boundary prescribes a pressure (else the gauge is fixed).
 """
 
 from __future__ import annotations
@@ -46,6 +47,9 @@ class PPETerms:
     source_mask: np.ndarray
     ghost_pairs: list = field(default_factory=list)
     row_replacements: list = field(default_factory=list)
+    #: set by a boundary that prescribes a pressure level (open boundaries); without one the
+    #: system is closed and the scheme fixes the gauge (pins one fluid row, removes the mean)
+    dirichlet: bool = False
 
     @classmethod
     def default(cls, particles, is_ghost: np.ndarray | None = None) -> "PPETerms":
@@ -67,3 +71,48 @@ class PPETerms:
             coef=np.concatenate([g.coef for g in self.ghost_pairs]),
             p_wall=np.concatenate([np.broadcast_to(g.p_wall, g.row.shape) for g in self.ghost_pairs]),
         )
+
+
+def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: np.ndarray) -> np.ndarray:
+    """Replace the rows of ``system`` (a ``porescale.ppe.PPESystem``) named by ``replacements``.
+
+    Returns the per-row source mask correction: the replaced rows get their own right-hand side
+    in ``system.rhs_offset`` and must receive a zero projection source (the caller zeroes the
+    source there).  Columns of fixed particles move to the right-hand side with ``p_fixed``.
+    """
+    import scipy.sparse as sp
+
+    if not replacements:
+        return np.zeros(0, dtype=np.int64)
+    row_of = system.row_of
+    rows_p = np.concatenate([r.rows for r in replacements])
+    if rows_p.size == 0:
+        return rows_p
+    A = system.matrix.tocsr()
+    nrows = A.shape[0]
+    r_rows, r_cols, r_vals = [], [], []
+    offset = np.zeros(rows_p.size)
+    base = 0
+    for rep in replacements:
+        counts = np.diff(rep.ptr)
+        local = np.repeat(np.arange(rep.rows.size), counts)
+        cr = row_of[rep.cols]
+        fixed = cr < 0
+        np.add.at(offset, base + local[fixed], -rep.coef[fixed] * p_fixed[rep.cols[fixed]])
+        r_rows.append(row_of[rep.rows][local[~fixed]])
+        r_cols.append(cr[~fixed])
+        r_vals.append(rep.coef[~fixed])
+        offset[base:base + rep.rows.size] += rep.rhs
+        base += rep.rows.size
+    rr = row_of[rows_p]
+    if np.any(rr < 0):
+        raise ValueError("a replaced row belongs to a particle that is not a PPE unknown")
+    keep = np.ones(nrows)
+    keep[rr] = 0.0
+    R = sp.csr_matrix((np.concatenate(r_vals), (np.concatenate(r_rows), np.concatenate(r_cols))), shape=A.shape)
+    system.matrix = (sp.diags(keep) @ A + R).tocsr()
+    system.matrix.sum_duplicates()
+    system.matrix.sort_indices()
+    system.rhs_offset = system.rhs_offset.copy()
+    system.rhs_offset[rr] = offset
+    return rr

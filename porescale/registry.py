@@ -29,6 +29,10 @@ BUILTIN_MODULES = (
     "porescale.builtin.scenes",
     "porescale.builtin.diagnostics",
     "porescale.builtin.solvers",
+    "porescale.builtin.dimension_reduction",
+    "porescale.builtin.scene_duct",
+    "porescale.builtin.walls",
+    "porescale.builtin.shifting",
 )
 
 

@@ -162,6 +162,82 @@ class TaylorGreen(SceneBase):
         return {"decay_error": e["decay_error"], "velocity_l1_error": e["velocity_l1_error"]}
 
 
+def box_with_walls(width: float, height: float, dx: float, layers: int):
+    """Fluid lattice filling [0, W] x [0, H] and ``layers`` of wall particles around it."""
+    from porescale.geometry import square_lattice
+
+    fluid = square_lattice((0.0, 0.0), (width, height), dx)
+    t = layers * dx
+    outer = square_lattice((-t, -t), (width + t, height + t), dx)
+    inside = (outer[:, 0] > 0) & (outer[:, 0] < width) & (outer[:, 1] > 0) & (outer[:, 1] < height)
+    return fluid, outer[~inside]
+
+
+def box_wall_distance(position: np.ndarray, width: float, height: float):
+    """Distance to the nearest side of the box [0, W] x [0, H] (positive inside) and the inward normal."""
+    x, y = position[:, 0], position[:, 1]
+    dist = np.column_stack([x, width - x, y, height - y])
+    k = np.argmin(dist, axis=1)
+    normals = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    return dist[np.arange(len(k)), k], normals[k]
+
+
+class HydrostaticParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    width: float = Field(1.0e-3, gt=0.0, description="box width [m]")
+    height: float = Field(1.0e-3, gt=0.0, description="water column height H [m]")
+    rho: float = Field(1000.0, gt=0.0, description="density [kg/m^3]")
+    mu: float = Field(1.0e-3, gt=0.0, description="dynamic viscosity [Pa s]")
+    g: float = Field(9.81, gt=0.0, description="gravity [m/s^2], acting in -y")
+    particles_across: int = Field(40, ge=8, description="particles over the height when resolution.dx is not given")
+    wall_layers: int = Field(5, ge=1, description="layers of wall particles (>= support / dx)")
+
+
+class Hydrostatic(SceneBase):
+    """A closed box of fluid at rest under gravity: p = rho g (H - y) + const, v = 0."""
+
+    name = "hydrostatic"
+    Params = HydrostaticParams
+    diagnostic_names = ("pressure_error", "max_speed_ratio")
+
+    def default_dx(self) -> float:
+        return self.params.height / self.params.particles_across
+
+    def build(self, sim) -> SceneSetup:
+        P = self.params
+        fluid, wall = box_with_walls(P.width, P.height, sim.dx, P.wall_layers)
+        ps = ParticleSet.from_arrays(fluid, Phase.NONWETTING, sim.dx ** 2, {Phase.NONWETTING: P.rho,
+                                     Phase.SOLID: P.rho}, {Phase.NONWETTING: P.mu, Phase.SOLID: P.mu})
+        ps.add(wall, Phase.SOLID, sim.dx ** 2, {Phase.SOLID: P.rho}, {Phase.SOLID: P.mu})
+        t = (P.wall_layers + 1) * sim.dx
+        return SceneSetup(ps, (-t, -t), (P.width + t, P.height + t), gravity=(0.0, -P.g),
+                          notes=["closed box: the pressure level is fixed by a zero mean over the fluid; the "
+                                 "error is measured after removing the best constant offset"])
+
+    def wall_distance(self, position: np.ndarray):
+        return box_wall_distance(position, self.params.width, self.params.height)
+
+    def _errors(self, sim) -> dict[str, float]:
+        P = self.params
+        p = sim.particles
+        f = p.real_fluid_mask
+        pos = p.position[f]
+        exact = P.rho * P.g * (P.height - pos[:, 1])
+        d, _ = self.wall_distance(pos)
+        away = d > 2.0 * sim.dx  # beyond the first two particle layers
+        diff = p.pressure[f] - exact
+        diff -= np.mean(diff[away])
+        speed = np.linalg.norm(p.velocity[f], axis=1)
+        return {"pressure_error": float(np.max(np.abs(diff[away])) / (P.rho * P.g * P.height)),
+                "max_speed_ratio": float(np.max(speed) / np.sqrt(P.g * P.height))}
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        return self._errors(sim)
+
+    def reference_errors(self, sim) -> dict[str, float]:
+        return self._errors(sim)
+
+
 @hookimpl
 def porescale_scenes():
-    return [RotatingDisk, TaylorGreen]
+    return [RotatingDisk, TaylorGreen, Hydrostatic]

@@ -66,45 +66,112 @@ class DivergenceFree(SchemeBase):
 
     def setup(self, sim) -> None:
         from porescale.errors import ConfigError
+        from porescale.particles import Phase
 
         self.solver = sim.models.get("pressure_solver")
         if self.solver is None:
             names = ", ".join(sim.registry.names("pressure_solver"))
             raise ConfigError([f"models.pressure_solver: scheme {self.name!r} needs a PPE solver; available: {names}"])
+        self.boundaries = sim.model_lists.get("boundary", [])
+        self.dim_red = sim.model_lists.get("dimension_reduction", [])
+        self.shifting = sim.models.get("shifting")
+        if np.any(sim.particles.phase == Phase.SOLID) and not any(getattr(b, "handles_walls", False)
+                                                                  for b in self.boundaries):
+            walls = [e.name for e in sim.registry.entries("boundary") if getattr(e.cls, "handles_walls", False)]
+            raise ConfigError([f"models.boundaries: scene {sim.scene.name!r} has wall particles; select a wall "
+                               f"boundary (available: {', '.join(walls) or 'none'})"])
+        for b in self.boundaries:
+            b.setup(sim)
         self.last_solve = None
         self.ppe_failures = 0
+        for b in self.boundaries:
+            b.before_pairs(sim)
         sim.update_pairs()
 
     def stages(self) -> list[str]:
-        return ["viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", "ppe_divergence_free (Eq. 17-19)",
-                "corrector (Eq. 21)", "position_update"]
+        out = ["viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", "ppe_divergence_free (Eq. 17-19)",
+               "corrector (Eq. 21)", "position_update"]
+        return out
 
     def max_dt(self, sim) -> dict[str, float]:
         p = sim.particles
-        vmax = float(np.max(np.linalg.norm(p.velocity, axis=1))) if p.count else 0.0
-        nu = float(np.max(p.viscosity / p.density))
+        fluid = p.real_fluid_mask
+        vmax = float(np.max(np.linalg.norm(p.velocity[fluid], axis=1))) if fluid.any() else 0.0
+        nu = float(np.max(p.viscosity[fluid] / p.density[fluid]))
         out = {"viscous": 0.125 * sim.h ** 2 / nu}
         if vmax > 0:
             out["cfl"] = sim.h / vmax
+        g = float(np.hypot(*sim.setup.gravity))
+        if g > 0:
+            out["body_force"] = float(np.sqrt(sim.h / g))  # x cfl (0.25): MODELS-REFERENCE 4.9
         return out
 
-    def advance(self, sim, dt: float) -> None:
-        from porescale.errors import SimulationError
-        from porescale.operators import morris_viscous_acceleration
-        from porescale.ppe import assemble_ppe, divergence, pressure_gradient_force
+    # -- the step ------------------------------------------------------------------------
+    def predictor(self, sim, dt: float) -> np.ndarray:
+        """v* of Eq. 20 for real fluid particles; 0 for walls; ghosts copy their real particle."""
+        from porescale.operators import morris_viscous_masked
+        from porescale.particles import Phase
 
         p = sim.particles
         pairs = sim.pairs
+        fluid = p.real_fluid_mask
         grad = pairs.grad_corr if self.params.corrected else pairs.grad_w
         acc = np.zeros((p.count, 2))
-        acc += np.asarray(sim.setup.gravity)
-        morris_viscous_acceleration(pairs.ptr, pairs.idx, pairs.rij, grad, p.volume, p.density, p.viscosity,
-                                    p.velocity, 0.01 * sim.h ** 2, acc)
-        v_old = p.velocity.copy()
-        v_star = v_old + dt * acc
-        system = assemble_ppe(pairs, p.volume, p.density, sim.h, use_corrected=self.params.corrected)
-        source = divergence(pairs, p.volume, v_star, use_corrected=self.params.corrected) / dt
-        res = self.solver.solve(system.matrix, system.rhs(source), x0=p.pressure[system.rows])
+        acc[fluid] += np.asarray(sim.setup.gravity)
+        morris_viscous_masked(pairs.ptr, pairs.idx, pairs.rij, grad, p.volume, p.density, p.viscosity,
+                              p.velocity, 0.01 * sim.h ** 2, fluid, p.phase != Phase.SOLID, acc)
+        for b in self.boundaries:
+            b.add_viscous(sim, acc)
+        for d in self.dim_red:
+            d.add_acceleration(sim, acc)
+        v_star = p.velocity + dt * acc
+        damping = None
+        for d in self.dim_red:
+            c = d.implicit_damping(sim)
+            if c is not None:
+                damping = c if damping is None else damping + c
+        if damping is not None:
+            v_star /= (1.0 + dt * np.asarray(damping))[:, None]
+        v_star[p.phase == Phase.SOLID] = 0.0
+        ghost = p.is_ghost
+        if ghost.any():
+            v_star[ghost] = v_star[p.ghost_of[ghost]]
+        return v_star
+
+    def project(self, sim, v_star: np.ndarray, dt: float) -> None:
+        """Solve Eq. 17 (divergence-free source Eq. 19) and correct the velocity (Eq. 21)."""
+        from porescale.errors import SimulationError
+        from porescale.ppe import assemble_ppe, divergence, pressure_gradient_force
+        from porescale.ppe_terms import PPETerms, apply_row_replacements
+
+        p = sim.particles
+        pairs = sim.pairs
+        sim.fields["v_star"] = v_star
+        terms = PPETerms.default(p, p.is_ghost)
+        for b in self.boundaries:
+            b.ppe_terms(sim, terms)
+        system = assemble_ppe(pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
+                              p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(),
+                              use_corrected=self.params.corrected, gauge="none")
+        apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
+        div = divergence(pairs, p.volume, v_star, use_corrected=self.params.corrected)
+        for b in self.boundaries:
+            adjust = getattr(b, "adjust_divergence", None)
+            if adjust is not None:
+                adjust(sim, v_star, div, self.params.corrected)
+        source = div / dt
+        source[~terms.source_mask] = 0.0
+        if not terms.dirichlet:
+            # closed system: make the source compatible (left null vector ~ V on the fluid rows,
+            # MODELS-REFERENCE 4.8); the small remainder lands in the pinned row
+            f = terms.source_mask
+            source[f] -= np.average(source[f], weights=p.volume[f])
+        rhs = system.rhs(source)
+        pinned = -1
+        if not terms.dirichlet:
+            pinned = _pin_first(system, terms.source_mask)
+            rhs[pinned] = 0.0
+        res = self.solver.solve(system.matrix, rhs, x0=p.pressure[system.rows])
         self.last_solve = res
         if not res.converged:
             self.ppe_failures += 1
@@ -114,14 +181,40 @@ class DivergenceFree(SchemeBase):
                     f"(residual {res.residual:.3g} after {res.iterations} iterations)",
                     sim.step + 1, sim.time + dt, "PPE not converged")
         system.pressure(res.x, out=p.pressure)
-        p.velocity[:] = v_star + dt * pressure_gradient_force(pairs, p.volume, p.density, p.pressure,
-                                                              use_corrected=self.params.corrected)
+        if pinned >= 0:  # closed system: pressure defined up to a constant; zero fluid mean
+            f = terms.source_mask
+            p.pressure[terms.unknown] -= np.average(p.pressure[f], weights=p.volume[f])
+        for b in self.boundaries:
+            b.after_solve(sim)
+        acc = pressure_gradient_force(pairs, p.volume, p.density, p.pressure, use_corrected=self.params.corrected)
+        fluid = p.real_fluid_mask
+        p.velocity[fluid] = v_star[fluid] + dt * acc[fluid]
+
+    def advance(self, sim, dt: float) -> None:
+        p = sim.particles
+        fluid = p.real_fluid_mask
+        v_old = p.velocity[fluid].copy()
+        v_star = self.predictor(sim, dt)
+        self.project(sim, v_star, dt)
+        self.move(sim, v_old, dt)
+
+    def move(self, sim, v_old: np.ndarray, dt: float) -> None:
+        p = sim.particles
+        fluid = p.real_fluid_mask
         if self.params.position_update == "trapezoidal":
-            p.position[:] += 0.5 * dt * (v_old + p.velocity)
+            p.position[fluid] += 0.5 * dt * (v_old + p.velocity[fluid])
         else:
-            p.position[:] += dt * p.velocity
+            p.position[fluid] += dt * p.velocity[fluid]
         sim._wrap_periodic()
+        for b in self.boundaries:
+            b.after_move(sim)
+        for b in self.boundaries:
+            b.before_pairs(sim)
         sim.update_pairs()
+        if self.shifting is not None:
+            self.shifting.shift(sim, dt)
+            sim._wrap_periodic()
+            sim.update_pairs()
 
     def diagnostics(self, sim) -> dict[str, float]:
         r = self.last_solve
@@ -129,6 +222,21 @@ class DivergenceFree(SchemeBase):
             return {}
         return {"ppe_iterations": float(r.iterations), "ppe_residual": float(r.residual),
                 "ppe_setup_time": float(r.setup_time), "ppe_solve_time": float(r.solve_time)}
+
+
+def _pin_first(system, fluid_mask: np.ndarray) -> int:
+    """Replace the row of the first fluid unknown by p = 0 (gauge of a closed system)."""
+    import scipy.sparse as sp
+
+    rows = system.rows
+    cand = np.flatnonzero(fluid_mask[rows])
+    k = int(cand[0]) if cand.size else 0
+    A = system.matrix.tocsr()
+    keep = np.ones(A.shape[0])
+    keep[k] = 0.0
+    E = sp.csr_matrix(([1.0], ([k], [k])), shape=A.shape)
+    system.matrix = (sp.diags(keep) @ A + E).tocsr()
+    return k
 
 
 @hookimpl
