@@ -73,7 +73,8 @@ MODEL_FIELDS: dict[str, str] = {
 class TimeConfig(_Strict):
     t_end: float = Field(gt=0.0, description="simulated end time [s]")
     dt: float | None = Field(None, gt=0.0, description="fixed time step [s]; None: from the stability limits")
-    cfl: float = Field(0.25, gt=0.0, le=1.0, description="safety factor on every time-step limit")
+    cfl: float = Field(0.25, gt=0.0, le=1.0, description="CFL number of the advective limit dt <= cfl h / |v|max "
+                                                       "(the other limits carry their own coefficients)")
     max_steps: int | None = Field(None, ge=1, description="stop after this many steps")
 
 

@@ -94,9 +94,9 @@ class Simulation:
         # scene
         self.dx = cfg.resolution.dx or self.scene.default_dx()
         self.h = cfg.resolution.h_over_dx * self.dx
+        self.support_radius = self.kernel.support_radius(self.h)
         self.setup: SceneSetup = self.scene.build(self)
         self.particles = self.setup.particles
-        self.support_radius = self.kernel.support_radius(self.h)
 
         self.time = 0.0
         self.step = 0
@@ -186,7 +186,11 @@ class Simulation:
         if cfg.dt is not None:
             dt = cfg.dt
         elif limits:
-            dt = cfg.cfl * min(limits.values())
+            # the advective limit h / |v|max is scaled by the CFL number; every other limit comes
+            # with its own coefficient from the scheme (viscous 0.125 h^2/nu, body 0.25 sqrt(h/g), ...)
+            scaled = {k: (cfg.cfl * v if k == "cfl" else v) for k, v in limits.items()}
+            self.dt_limits = scaled
+            dt = min(scaled.values())
         else:
             raise SimulationError("no time-step limit is known: set time.dt", self.step, self.time, "no dt")
         if not (np.isfinite(dt) and dt > 0.0):
@@ -327,7 +331,9 @@ class Simulation:
         return summary
 
     def snapshot_extras(self) -> dict[str, np.ndarray]:
-        return self.scene.snapshot_fields(self)
+        extras = dict(self.scene.snapshot_fields(self))
+        extras["ghost_of"] = self.particles.ghost_of.copy()
+        return extras
 
 
 def summary_json(summary: dict) -> str:

@@ -32,6 +32,8 @@ BUILTIN_MODULES = (
     "porescale.builtin.dimension_reduction",
     "porescale.builtin.scene_duct",
     "porescale.builtin.walls",
+    "porescale.builtin.open_boundaries",
+    "porescale.builtin.scene_poiseuille",
     "porescale.builtin.shifting",
 )
 

@@ -191,6 +191,7 @@ class HydrostaticParams(BaseModel):
     g: float = Field(9.81, gt=0.0, description="gravity [m/s^2], acting in -y")
     particles_across: int = Field(40, ge=8, description="particles over the height when resolution.dx is not given")
     wall_layers: int = Field(5, ge=1, description="layers of wall particles (>= support / dx)")
+    perturb: float = Field(0.0, ge=0.0, le=0.3, description="random displacement of the fluid particles, fraction of dx")
 
 
 class Hydrostatic(SceneBase):
@@ -206,6 +207,10 @@ class Hydrostatic(SceneBase):
     def build(self, sim) -> SceneSetup:
         P = self.params
         fluid, wall = box_with_walls(P.width, P.height, sim.dx, P.wall_layers)
+        if P.perturb > 0:
+            from porescale.geometry import jittered
+
+            fluid = jittered(fluid, sim.dx, P.perturb, seed=11)
         ps = ParticleSet.from_arrays(fluid, Phase.NONWETTING, sim.dx ** 2, {Phase.NONWETTING: P.rho,
                                      Phase.SOLID: P.rho}, {Phase.NONWETTING: P.mu, Phase.SOLID: P.mu})
         ps.add(wall, Phase.SOLID, sim.dx ** 2, {Phase.SOLID: P.rho}, {Phase.SOLID: P.mu})

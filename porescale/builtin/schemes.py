@@ -56,6 +56,9 @@ class DFParams(BaseModel):
     position_update: Literal["end_velocity", "trapezoidal"] = Field(
         "trapezoidal", description="r += dt v^{n+1}, or r += dt (v^n + v^{n+1}) / 2 (Cummins & Rudman)")
     max_ppe_failures: int = Field(0, ge=0, description="non-converged PPE solves tolerated before the run stops")
+    viscous_eta2: float = Field(1e-4, gt=0.0, le=0.1,
+                                description="regulariser eta^2 / h^2 of the Morris viscous term (Morris: 0.01, which "
+                                            "weakens the operator by ~1.5 % at h/dx = 2.1; PySPH: 1e-4)")
 
 
 class DivergenceFree(SchemeBase):
@@ -103,7 +106,7 @@ class DivergenceFree(SchemeBase):
             out["cfl"] = sim.h / vmax
         g = float(np.hypot(*sim.setup.gravity))
         if g > 0:
-            out["body_force"] = float(np.sqrt(sim.h / g))  # x cfl (0.25): MODELS-REFERENCE 4.9
+            out["body_force"] = 0.25 * float(np.sqrt(sim.h / g))  # MODELS-REFERENCE 4.9
         return out
 
     # -- the step ------------------------------------------------------------------------
@@ -119,7 +122,7 @@ class DivergenceFree(SchemeBase):
         acc = np.zeros((p.count, 2))
         acc[fluid] += np.asarray(sim.setup.gravity)
         morris_viscous_masked(pairs.ptr, pairs.idx, pairs.rij, grad, p.volume, p.density, p.viscosity,
-                              p.velocity, 0.01 * sim.h ** 2, fluid, p.phase != Phase.SOLID, acc)
+                              p.velocity, self.params.viscous_eta2 * sim.h ** 2, fluid, p.phase != Phase.SOLID, acc)
         for b in self.boundaries:
             b.add_viscous(sim, acc)
         for d in self.dim_red:
@@ -217,11 +220,16 @@ class DivergenceFree(SchemeBase):
             sim.update_pairs()
 
     def diagnostics(self, sim) -> dict[str, float]:
+        out = {}
+        for b in getattr(self, "boundaries", []):
+            diag = getattr(b, "diagnostics", None)
+            if diag is not None:
+                out.update(diag(sim))
         r = self.last_solve
-        if r is None:
-            return {}
-        return {"ppe_iterations": float(r.iterations), "ppe_residual": float(r.residual),
-                "ppe_setup_time": float(r.setup_time), "ppe_solve_time": float(r.solve_time)}
+        if r is not None:
+            out.update({"ppe_iterations": float(r.iterations), "ppe_residual": float(r.residual),
+                        "ppe_setup_time": float(r.setup_time), "ppe_solve_time": float(r.solve_time)})
+        return out
 
 
 def _pin_first(system, fluid_mask: np.ndarray) -> int:

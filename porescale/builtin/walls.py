@@ -99,14 +99,19 @@ class MorrisWall(BoundaryBase):
         self._normals = None
 
     def _wall_normals(self, sim) -> np.ndarray:
-        """Unit normal of the wall each solid particle belongs to (walls do not move)."""
+        """Unit normal of the wall each solid particle belongs to, per particle row.
+
+        Walls do not move; the normals are computed once per wall particle and looked up by
+        particle identifier, so that open boundaries may reorder the rows."""
         p = sim.particles
-        if self._normals is None or self._normals.shape[0] != p.count:
-            solid = p.phase == Phase.SOLID
-            nrm = np.zeros((p.count, 2))
-            nrm[solid] = sim.scene.wall_distance(p.position[solid])[1]
-            self._normals = nrm
-        return self._normals
+        solid = p.phase == Phase.SOLID
+        if self._normals is None:
+            table = np.zeros((int(p.ident.max()) + 1, 2))
+            table[p.ident[solid]] = sim.scene.wall_distance(p.position[solid])[1]
+            self._normals = table
+        nrm = np.zeros((p.count, 2))
+        nrm[solid] = self._normals[p.ident[solid]]
+        return nrm
 
     def adjust_divergence(self, sim, v_star: np.ndarray, div: np.ndarray, use_corrected: bool) -> None:
         if self.params.divergence_wall_velocity == "zero":
@@ -128,7 +133,7 @@ class MorrisWall(BoundaryBase):
         nrm[rows] = nn
         grad = pairs.grad_corr if sim.scheme.params.corrected else pairs.grad_w
         morris_wall_viscous(pairs.ptr, pairs.idx, pairs.rij, grad, p.volume, p.density, p.viscosity, p.velocity,
-                            0.01 * sim.h ** 2, rows, p.phase == Phase.SOLID, d, nrm, self.params.beta_max,
+                            sim.scheme.params.viscous_eta2 * sim.h ** 2, rows, p.phase == Phase.SOLID, d, nrm, self.params.beta_max,
                             1e-3 * sim.dx, acc)
 
     def ppe_terms(self, sim, terms) -> None:

@@ -1,0 +1,30 @@
+# Kunz et al. (2015) Sect. 4.2.1, Table 1: row 1, b = 80 um, a = 100 um (1/s_1 = 0.36 ms)
+# Periodic channel of width b = 80.0e-6 m between Morris no-slip walls, driven by dp = -10 Pa over
+# l = b/3 (applied as the equivalent body force), depth a = 100.0e-6 m.
+# Reference: the reduced model (2D Stokes across b + Hele-Shaw drag, Eq. 25),
+#   kappa_reduced = a^2/12 [1 - tanh(x)/x], x = sqrt(3) b/a   (b^2/12 for plates);
+# print all rows with: python -m porescale.analysis.duct
+# t_end = 3.0e-3 s: about 8 relaxation times 1/s_1 of the slowest mode from rest,
+#   s_1 = nu pi^2 / b^2 + 12 nu / a^2, so the start-up transient is below 1e-3 of the mean velocity.
+scene:
+  name: duct_permeability
+  params: {width: 80.0e-6, depth: 100.0e-6, dp: -10.0, particles_across: 40, wall_layers: 5}
+resolution:
+  h_over_dx: 2.1
+models:
+  kernel: wendland_c2
+  correction: bonet_lok
+  scheme: df
+  pressure_solver: pyamg_bicgstab
+  boundaries: [morris_wall]
+  dimension_reduction: [hele_shaw]
+  params:
+    hele_shaw: {depth: 100.0e-6, implicit: true}
+    # relative PPE residual: at the start (unsheared lattice) the source is round-off (~1e-9 1/s^2),
+    # where a relative 1e-8 is unreachable; later the source is the SPH truncation of div v*
+    pyamg_bicgstab: {tol: 1.0e-6}
+time:
+  t_end: 3.0e-3
+output:
+  dir: out/kunz2015/table1_b080
+  every: 1000

@@ -1,0 +1,121 @@
+"""Built-in dimension-reduction terms of Kunz et al. (2015), Sect. 4.2.1.
+
+The micromodel is simulated in 2D; the reduced (vertical) dimension of depth ``a`` enters twice:
+
+``hele_shaw`` -- Kunz Eq. 25, the depth-averaged wall friction of a plane Poiseuille profile across
+the gap (Hele-Shaw): each plate exerts the shear 6 mu v / a, so the force per volume is
+12 mu v / a^2 and
+
+    Dv_i/Dt|_red = Dv_i/Dt - c_i v_i,     c_i = 12 mu_i / (rho_i a^2)   [1/s],
+
+on every real fluid particle (not on solid or ghost particles).  With a = 100 um: c = 1200 1/s
+for water (mu = 1e-3 Pa s, rho = 1000 kg/m^3).
+
+* ``implicit: true`` (default): ``add_acceleration`` adds nothing and ``implicit_damping`` returns
+  c_i; the scheme's predictor then uses v* = (v^n + dt acc) / (1 + dt c_i) (backward Euler in the
+  drag), unconditionally stable.  For a steady state driven by a body force the fixed point
+  c v = acc is exact; when a pressure gradient drives the flow the projection step is not damped
+  and the steady state carries a relative error O(c dt) (MODELS-REFERENCE.md section 11.1).
+* ``implicit: false``: the explicit acceleration -c_i v_i is added to ``acc``.  Forward Euler of
+  dv/dt = -c v is stable only for |1 - c dt| < 1, i.e. **dt < 2/c** (0.64 ms for FC-43, 1.67 ms for
+  water at a = 100 um); it is monotone (no sign flip) only for dt < 1/c.  :meth:`HeleShaw.max_dt`
+  reports that limit (as ``hele_shaw_explicit``) so a scheme can fold it into its time-step choice;
+  in Kunz's runs it is far above the viscous and capillary limits.
+
+``vertical_curvature`` -- Kunz Eq. 29-30: a meniscus spanning the gap with static contact angle
+theta0 on the top and bottom plates has the constant vertical curvature 2 cos(theta0) / a, which
+is added to the in-plane curvature: p_c = sigma kappa_h + 2 sigma cos(theta0)/a (778 Pa for
+sigma = 0.055 N/m, theta0 = 45 deg, a = 100 um).  ``curvature_offset`` returns 2 cos(theta0)/a
+[1/m]; the surface-tension model adds it to kappa.  Sign convention (MODELS-REFERENCE.md
+section 11.2): with the interface normal pointing from the wetting into the non-wetting phase and
+kappa = -div(n), kappa_total = kappa_h + offset makes the non-wetting pressure higher.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from porescale.hooks import hookimpl
+from porescale.interfaces import DimensionReductionBase
+
+
+def drag_coefficient(mu, rho, depth: float):
+    """c = 12 mu / (rho a^2) [1/s] of Kunz Eq. 25 (scalar or per-particle arrays)."""
+    return 12.0 * np.asarray(mu, dtype=float) / (np.asarray(rho, dtype=float) * depth * depth)
+
+
+def explicit_drag_max_dt(mu, rho, depth: float) -> float:
+    """Stability limit dt < 2/c_max of the explicit (forward-Euler) Hele-Shaw drag."""
+    c = float(np.max(drag_coefficient(mu, rho, depth)))
+    return 2.0 / c if c > 0 else math.inf
+
+
+class HeleShawParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    depth: float = Field(100e-6, gt=0.0, description="gap (micromodel depth) a [m]")
+    implicit: bool = Field(True, description="treat the drag implicitly in the predictor (else explicit)")
+
+
+class HeleShaw(DimensionReductionBase):
+    """Hele-Shaw drag -12 mu v / (rho a^2) on real fluid particles (Kunz Eq. 25)."""
+
+    name = "hele_shaw"
+    Params = HeleShawParams
+
+    def coefficients(self, sim) -> np.ndarray:
+        """Per-particle c_i = 12 mu_i / (rho_i a^2) [1/s]; 0 on solid and ghost particles."""
+        p = sim.particles
+        c = np.zeros(p.count)
+        m = p.real_fluid_mask
+        c[m] = drag_coefficient(p.viscosity[m], p.density[m], self.params.depth)
+        return c
+
+    def add_acceleration(self, sim, acc: np.ndarray) -> None:
+        if self.params.implicit:
+            return
+        acc -= self.coefficients(sim)[:, None] * sim.particles.velocity
+
+    def implicit_damping(self, sim):
+        if not self.params.implicit:
+            return None
+        return self.coefficients(sim)
+
+    def max_dt(self, sim) -> dict[str, float]:
+        """{"hele_shaw_explicit": 2 / max c_i} for the explicit variant; {} when implicit."""
+        if self.params.implicit:
+            return {}
+        c = self.coefficients(sim)
+        cmax = float(np.max(c)) if c.size else 0.0
+        return {"hele_shaw_explicit": 2.0 / cmax} if cmax > 0 else {}
+
+
+class VerticalCurvatureParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    depth: float = Field(100e-6, gt=0.0, description="gap (micromodel depth) a [m]")
+    theta0_deg: float = Field(45.0, ge=0.0, le=180.0, description="static contact angle on the top/bottom plates [deg]")
+
+
+class VerticalCurvature(DimensionReductionBase):
+    """Constant vertical curvature 2 cos(theta0) / a added to the interface curvature (Kunz Eq. 29-30)."""
+
+    name = "vertical_curvature"
+    Params = VerticalCurvatureParams
+
+    def curvature(self) -> float:
+        """2 cos(theta0) / a [1/m]; 1.414e4 1/m for theta0 = 45 deg, a = 100 um."""
+        return 2.0 * math.cos(math.radians(self.params.theta0_deg)) / self.params.depth
+
+    def curvature_offset(self, sim) -> float:
+        return self.curvature()
+
+    def pressure_jump(self, sigma: float) -> float:
+        """sigma * 2 cos(theta0)/a [Pa]: the vertical contribution to p_c (778 Pa in Kunz Eq. 30)."""
+        return sigma * self.curvature()
+
+
+@hookimpl
+def porescale_dimension_reduction_terms():
+    return [HeleShaw, VerticalCurvature]

@@ -1,0 +1,186 @@
+"""Open boundaries with a prescribed pressure: ``mirrored_dirichlet`` (Kunz Sect. 3.4.2, Eq. 22-23).
+
+The scene describes its open boundaries with ``scene.open_boundaries(sim)``: a list of
+``OpenBoundary`` (a point on the plane, the unit normal pointing *out* of the fluid domain, the
+lateral extent of the opening, the pressure p_w, whether particles flow in there).
+
+Each step, before the neighbour search (``before_pairs``):
+
+1. the ghosts of the previous step are removed;
+2. real fluid particles that crossed a boundary plane are removed (outflow);
+3. at inflow boundaries a new particle is inserted one spacing behind the first particle of each
+   lattice slot along the opening whenever the gap to the plane has grown beyond one spacing
+   (velocity, phase and material copied from that particle);
+4. every real fluid particle within the kernel support of a plane gets a mirrored ghost
+   j' (Kunz Fig. 4b): position reflected in the plane, velocity copied unchanged (homogeneous
+   Neumann for the velocity, div v = 0 at the boundary, Eq. 23), same phase, volume and density.
+
+In the PPE the ghosts are not unknowns; their pressure p_j' = 2 p_w - p_j (Eq. 22) is eliminated
+into the rows of their neighbours (``porescale.ppe.GhostPairs``), which anchors the pressure level
+(a Dirichlet system).  After the solve the ghosts get that pressure, so the pressure force (Eq. 6)
+sees it.  Volume fluxes through each plane are recorded as diagnostics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from porescale.hooks import hookimpl
+from porescale.interfaces import BoundaryBase
+from porescale.particles import Phase
+
+
+@dataclass
+class OpenBoundary:
+    name: str
+    point: tuple[float, float]
+    normal: tuple[float, float]  # unit, pointing out of the fluid domain
+    extent: tuple[float, float]  # lateral range of the opening along the tangent (-n_y, n_x)
+    pressure: float
+    inflow: bool = False
+
+
+class MirroredDirichletParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    ghost_depth: float = Field(1.0, gt=0.0, le=2.0,
+                               description="ghost layer depth in units of the kernel support radius")
+
+
+class MirroredDirichlet(BoundaryBase):
+    """Dirichlet pressure inlet/outlet by mirrored ghost particles, with inflow and outflow (Eq. 22-23)."""
+
+    name = "mirrored_dirichlet"
+    Params = MirroredDirichletParams
+
+    def setup(self, sim) -> None:
+        from porescale.errors import ConfigError
+
+        if not hasattr(sim.scene, "open_boundaries"):
+            raise ConfigError([f"models.boundaries: mirrored_dirichlet needs a scene with open boundaries; "
+                               f"scene {sim.scene.name!r} has none"])
+        self.planes: list[OpenBoundary] = list(sim.scene.open_boundaries(sim))
+        self.ghost_pw = np.zeros(0)
+        self.stats = {f"{b.name}_{k}": 0.0 for b in self.planes for k in ("inserted", "removed")}
+
+    # -- geometry --------------------------------------------------------------------------
+    @staticmethod
+    def _frame(b: OpenBoundary):
+        n = np.asarray(b.normal, dtype=float)
+        n = n / np.linalg.norm(n)
+        t = np.array([-n[1], n[0]])
+        return np.asarray(b.point, dtype=float), n, t
+
+    def before_pairs(self, sim) -> None:
+        p = sim.particles
+        if np.any(p.is_ghost):
+            p.remove(p.is_ghost)
+        dx = sim.dx
+        # outflow (and any particle that left through an open plane)
+        for b in self.planes:
+            x0, n, _ = self._frame(b)
+            out = p.real_fluid_mask & ((p.position - x0) @ n > 0.0)
+            k = int(out.sum())
+            if k:
+                p.remove(out)
+                self.stats[f"{b.name}_removed"] += k
+        # inflow
+        for b in self.planes:
+            if not b.inflow:
+                continue
+            x0, n, t = self._frame(b)
+            fluid = np.flatnonzero(p.real_fluid_mask)
+            rel = p.position[fluid] - x0
+            depth = -(rel @ n)  # >= 0 inside
+            lat = rel @ t
+            lo, hi = b.extent
+            nslots = max(int(round((hi - lo) / dx)), 1)
+            slot = np.floor((lat - lo) / dx).astype(np.int64)
+            ok = (slot >= 0) & (slot < nslots) & (depth < 3.0 * dx)
+            best = np.full(nslots, np.inf)
+            np.minimum.at(best, slot[ok], depth[ok])
+            owner = np.full(nslots, -1, dtype=np.int64)
+            sel = np.flatnonzero(ok)
+            hit = depth[sel] == best[slot[sel]]
+            owner[slot[sel[hit]]] = fluid[sel[hit]]
+            new = np.flatnonzero((best >= dx) & (owner >= 0))
+            if new.size:
+                src = owner[new]
+                pos = p.position[src] + dx * n  # one spacing closer to the plane
+                s = p.add(pos, p.phase[src].copy(), p.volume[src].copy(),
+                          velocity=p.velocity[src].copy())
+                p.field("density")[s] = p.density[src]
+                p.field("viscosity")[s] = p.viscosity[src]
+                p.field("pressure")[s] = p.pressure[src]
+                self.stats[f"{b.name}_inserted"] += int(new.size)
+        # ghosts
+        radius = self.params.ghost_depth * sim.support_radius
+        gpos, gsrc, gpw = [], [], []
+        for b in self.planes:
+            x0, n, _ = self._frame(b)
+            fluid = np.flatnonzero(p.real_fluid_mask)
+            d = -((p.position[fluid] - x0) @ n)
+            near = fluid[(d >= 0.0) & (d < radius)]
+            if near.size:
+                rel = p.position[near] - x0
+                gpos.append(p.position[near] - 2.0 * np.outer(rel @ n, n))
+                gsrc.append(near)
+                gpw.append(np.full(near.size, float(b.pressure)))
+        if gpos:
+            src = np.concatenate(gsrc)
+            s = p.add(np.vstack(gpos), p.phase[src].copy(), p.volume[src].copy(), velocity=p.velocity[src].copy())
+            p.field("density")[s] = p.density[src]
+            p.field("viscosity")[s] = p.viscosity[src]
+            p.field("ghost_of")[s] = src
+            pw = np.concatenate(gpw)
+            p.field("pressure")[s] = 2.0 * pw - p.pressure[src]
+            self.ghost_pw = np.zeros(p.count)
+            self.ghost_pw[s] = pw
+        else:
+            self.ghost_pw = np.zeros(p.count)
+
+    def ppe_terms(self, sim, terms) -> None:
+        from porescale.ppe import GhostPairs, ghost_coefficients
+
+        p = sim.particles
+        pairs = sim.pairs
+        terms.dirichlet = True
+        ghost = p.is_ghost
+        rows = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
+        sel = np.flatnonzero(ghost[pairs.idx] & p.real_fluid_mask[rows])
+        if sel.size == 0:
+            return
+        g = pairs.idx[sel]
+        i = rows[sel]
+        grad = pairs.grad_corr if sim.scheme.params.corrected else pairs.grad_w
+        coef = ghost_coefficients(pairs.rij[sel], grad[sel], p.volume[g], p.density[i], p.density[g], sim.h)
+        terms.ghost_pairs.append(GhostPairs(row=i, mirror=p.ghost_of[g], coef=coef, p_wall=self.ghost_pw[g]))
+
+    def after_solve(self, sim) -> None:
+        p = sim.particles
+        ghost = np.flatnonzero(p.is_ghost)
+        if ghost.size:
+            p.pressure[ghost] = 2.0 * self.ghost_pw[ghost] - p.pressure[p.ghost_of[ghost]]
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        """Cumulative inserted / removed particle volumes and the current volume flux through each
+        plane, sum_i V_i (v_i . n) / dx over the real particles within one spacing of it [m^2/s]."""
+        p = sim.particles
+        out = {}
+        v0 = float(sim.dx ** 2)
+        for b in self.planes:
+            x0, n, _ = self._frame(b)
+            f = p.real_fluid_mask
+            d = -((p.position[f] - x0) @ n)
+            band = d < sim.dx
+            out[f"flux_{b.name}"] = float(np.sum(p.volume[f][band] * (p.velocity[f][band] @ n)) / sim.dx)
+            out[f"{b.name}_inserted_volume"] = self.stats[f"{b.name}_inserted"] * v0
+            out[f"{b.name}_removed_volume"] = self.stats[f"{b.name}_removed"] * v0
+        return out
+
+
+@hookimpl
+def porescale_boundaries():
+    return [MirroredDirichlet]
