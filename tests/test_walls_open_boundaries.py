@@ -1,0 +1,84 @@
+"""Walls (Morris no-slip, implicit extrapolated wall pressure) and open pressure boundaries.
+
+Tolerances are justified per test; the measured values are quoted.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from porescale.config import load_config
+from porescale.engine import Simulation
+
+ROOT = Path(__file__).resolve().parents[1]
+HYDRO = ROOT / "configs" / "kunz2015" / "hydrostatic.yaml"
+POIS = ROOT / "configs" / "kunz2015" / "poiseuille.yaml"
+
+
+def _run(cfg, overrides, tmp_path):
+    sim = Simulation(load_config(cfg, overrides), out_dir=tmp_path)
+    return sim, sim.run()
+
+
+def test_hydrostatic_column_at_rest(tmp_path):
+    """Closed box under gravity, 16 x 16 particles, 200 steps.
+
+    With the wall-pressure rows p_b = mean_f p_f + rho (g + (v*/dt - g).n n) . r_bf (Neumann
+    dp/dn = rho v*.n/dt) and walls absent from the Eq. 19 source, the discrete hydrostatic field is
+    an exact solution on the lattice: we measured pressure errors ~1e-13 rho g H and speeds ~1e-13
+    sqrt(gH).  The issue's bounds (0.5 % and 1e-3 sqrt(gH)) are used; the variant with
+    ``divergence_wall_velocity: zero`` (Kunz's Eq. 19 with v_wall = 0 next to these Neumann rows)
+    accelerates the fluid at 0.5 g after one step, so the test can fail.
+    """
+    ov = ["scene.params.particles_across=16", "time.max_steps=200"]
+    sim, s = _run(HYDRO, ov, tmp_path / "a")
+    err = s["reference_errors"]
+    assert err["pressure_error"] < 5e-3
+    assert err["max_speed_ratio"] < 1e-3
+    _, bad = _run(HYDRO, ov[:1] + ["time.max_steps=5", "models.params.morris_wall.divergence_wall_velocity=zero"],
+                  tmp_path / "b")
+    assert bad["reference_errors"]["max_speed_ratio"] > 1e-2
+
+
+def test_poiseuille_plan_has_no_two_phase_stages():
+    sim = Simulation(load_config(POIS, ["scene.params.particles_across=10"]), out_dir=None)
+    names = " ".join(f"{s.name} {s.provider}" for s in sim.plan).lower()
+    for absent in ("colour", "color", "curvature", "contact", "shift", "surface"):
+        assert absent not in names
+
+
+def test_poiseuille_coarse_against_series(tmp_path):
+    """16 particles across D, t* = 1.66 (73 steps): a coarse check of walls + Dirichlet ghosts.
+
+    Measured at this resolution: mean velocity error 1.04 % of the centreline velocity (the first
+    row next to the wall is 5 % fast), pressure within 1.5 % of dp of the linear profile, and the
+    volume fluxes through inlet and outlet equal within 1 %.  Bounds: 2 %, 3 %, 5 %.  The paper's
+    0.5 % / 0.002 % at 7500 particles are not reached yet (see docs/validation.md).
+    """
+    sim, s = _run(POIS, ["scene.params.particles_across=16", "time.t_end=0.004",
+                         "models.params.morris_wall.beta_max=100"], tmp_path)
+    err = s["reference_errors"]
+    assert err["velocity_error_mean"] < 0.02
+    assert err["pressure_error_max"] < 0.03
+    d = s["final_diagnostics"]
+    assert abs(d["flux_outlet"] + d["flux_inlet"]) < 0.05 * abs(d["flux_outlet"])
+
+
+def test_ghosts_mirror_positions_velocities_and_pressures(tmp_path):
+    sim = Simulation(load_config(POIS, ["scene.params.particles_across=10"]), out_dir=None)
+    p = sim.particles
+    p.pressure[p.real_fluid_mask] = 3.0
+    ob = next(b for b in sim.scheme.boundaries if b.name == "mirrored_dirichlet")
+    ob.before_pairs(sim)
+    ob.after_solve(sim)
+    g = np.flatnonzero(p.is_ghost)
+    src = p.ghost_of[g]
+    L = 3 * 160e-6
+    inlet = p.position[src, 0] < 0.5 * L
+    np.testing.assert_allclose(p.position[g[inlet], 0], -p.position[src[inlet], 0])
+    np.testing.assert_allclose(p.position[g[~inlet], 0], 2 * L - p.position[src[~inlet], 0])
+    np.testing.assert_array_equal(p.velocity[g], p.velocity[src])
+    np.testing.assert_allclose(p.pressure[g[inlet]], 2 * 9.964 - 3.0)
+    np.testing.assert_allclose(p.pressure[g[~inlet]], -3.0)
+    assert np.all(np.abs(p.position[src, 0] - np.where(inlet, 0.0, L)) < sim.support_radius)
