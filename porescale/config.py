@@ -76,6 +76,8 @@ class TimeConfig(_Strict):
     cfl: float = Field(0.25, gt=0.0, le=1.0, description="CFL number of the advective limit dt <= cfl h / |v|max "
                                                        "(the other limits carry their own coefficients)")
     max_steps: int | None = Field(None, ge=1, description="stop after this many steps")
+    min_dt_ratio: float = Field(1e-3, gt=0.0, lt=1.0,
+                                description="stop (CFL breach) when dt falls below this fraction of the first dt")
 
 
 class OutputConfig(_Strict):

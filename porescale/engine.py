@@ -193,6 +193,14 @@ class Simulation:
             dt = min(scaled.values())
         else:
             raise SimulationError("no time-step limit is known: set time.dt", self.step, self.time, "no dt")
+        if self.step == 0 or not hasattr(self, "_dt_first"):
+            self._dt_first = dt
+        if np.isfinite(dt) and dt < cfg.min_dt_ratio * self._dt_first:
+            which = min(self.dt_limits, key=self.dt_limits.get) if self.dt_limits else "fixed"
+            raise SimulationError(
+                f"step {self.step}, t = {self.time:.6g} s: time step collapsed to {dt:.3g} s "
+                f"({cfg.min_dt_ratio:g} of the first, {self._dt_first:.3g} s; limiting: {which}) - "
+                f"a CFL breach: the velocities have blown up", self.step, self.time, "CFL breach")
         if not (np.isfinite(dt) and dt > 0.0):
             lim = ", ".join(f"{k} = {v:.3g} s" for k, v in limits.items())
             raise SimulationError(f"step {self.step}, t = {self.time:.6g} s: time step {dt} is not a positive "

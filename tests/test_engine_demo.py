@@ -84,3 +84,21 @@ def test_cli_run_demo(cli, demo_config, tmp_path):
     assert res.returncode == 0, res.stderr
     assert "plan:" in res.stdout and "errors against the reference" in res.stdout
     assert "\r" not in res.stderr  # no progress bar when stderr is not a terminal
+
+
+class _Kick:
+    """Fault injection: multiply the speeds by 1e5 after step 5 (the CFL limit then collapses dt)."""
+
+    @hookimpl
+    def porescale_after_step(self, sim):
+        if sim.step == 5:
+            sim.particles.velocity[:] *= 1e5
+
+
+def test_cfl_breach_stops_the_run(demo_config, tmp_path):
+    r = load_config(demo_config, ["output.every=2"])
+    sim = Simulation(r, out_dir=tmp_path / "out", observers=[_Kick()])
+    with pytest.raises(SimulationError) as exc:
+        sim.run()
+    assert "CFL breach" in str(exc.value) and "step " in str(exc.value)
+    assert [s.step for s in open_run(tmp_path / "out" / "run.h5").snapshots] == [0, 2, 4]

@@ -57,7 +57,7 @@ def test_poiseuille_coarse_against_series(tmp_path):
     0.5 % / 0.002 % at 7500 particles are not reached yet (see docs/validation.md).
     """
     sim, s = _run(POIS, ["scene.params.particles_across=16", "time.t_end=0.004",
-                         "models.params.morris_wall.beta_max=100"], tmp_path)
+                         ], tmp_path)
     err = s["reference_errors"]
     assert err["velocity_error_mean"] < 0.02
     assert err["pressure_error_max"] < 0.03

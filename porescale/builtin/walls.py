@@ -38,7 +38,8 @@ from porescale.ppe_terms import RowReplacement
 
 class MorrisWallParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    beta_max: float = Field(1.5, ge=1.0, description="clamp of 1 + d_B/d_A in the artificial velocity")
+    beta_max: float = Field(10.0, ge=1.0, description="clamp of 1 + d_B/d_A in the artificial velocity (guards d_A -> 0; "
+                                                     "1.5 clips the first wall layer, beta = 2, and lets the flow slip)")
     divergence_wall_velocity: Literal["zero", "fluid"] = Field(
         "fluid", description="wall velocity in the Eq. 19 source: 'zero' (Kunz as printed; the jump then also "
                              "drives the PPE) or the fluid particle's own (walls act only through the Neumann "
