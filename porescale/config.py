@@ -83,6 +83,8 @@ class TimeConfig(_Strict):
 class OutputConfig(_Strict):
     dir: str | None = Field(None, description="output folder; default out/<scene name>")
     every: int = Field(10, ge=1, description="write a snapshot every this many steps (and at the end)")
+    times: list[float] = Field(default_factory=list, description="also write a snapshot at the first step at or "
+                                                                 "after each of these simulated times [s]")
     progress: Literal["auto", "on", "off"] = "auto"
 
 

@@ -285,6 +285,7 @@ class Simulation:
             last_diag = self.compute_diagnostics()
             writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
             writer.append_diagnostics(self.time, self.step, last_diag)
+            pending_times = sorted(cfg.output.times)
             try:
                 while self.time < cfg.time.t_end * (1 - 1e-12):
                     if cfg.time.max_steps is not None and self.step >= cfg.time.max_steps:
@@ -305,7 +306,10 @@ class Simulation:
                     writer.append_diagnostics(self.time, self.step, last_diag)
                     self.pm.hook.porescale_after_step(sim=self)
                     self._check_finite()  # observers and controllers may have changed the state
-                    if self.step % cfg.output.every == 0:
+                    due = [t for t in pending_times if self.time >= t * (1 - 1e-12)]
+                    if due:
+                        pending_times = [t for t in pending_times if t not in due]
+                    if self.step % cfg.output.every == 0 or due:
                         writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
                     if progress is not None:
                         progress.update(self)

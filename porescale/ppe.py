@@ -271,6 +271,11 @@ class PPESystem:
 # ---------------------------------------------------------------------------------------------
 # numba kernels
 # ---------------------------------------------------------------------------------------------
+#: unsigned casts of array indices: numba adds a negative-index wrap-around test to every access
+#: with a signed index, which blocks vectorisation of the pair loops (2x on a CSR sum here)
+_u = nb.uint64
+
+
 @nb.njit(cache=True, inline="always")
 def _coef(rx, ry, gx, gy, r, vj, rhoi, rhoj, eta2):
     """a_ij of Eq. 18."""
@@ -296,14 +301,16 @@ def _count_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2,
         i = rows[k]
         c = 1
         d = False
-        for p in range(ptr[i], ptr[i + 1]):
+        rho_i = density[i]
+        for p in range(_u(ptr[i]), _u(ptr[i + 1])):
             j = idx[p]
             if j == i:
                 continue
-            a = _coef(rij[p, 0], rij[p, 1], grad[p, 0], grad[p, 1], r[p], volume[j], density[i], density[j], eta2)
+            ju = _u(j)
+            a = _coef(rij[p, 0], rij[p, 1], grad[p, 0], grad[p, 1], r[p], volume[ju], rho_i, density[ju], eta2)
             if a == 0.0:
                 continue
-            cj = row_of[j]
+            cj = row_of[ju]
             if cj < 0 or cj == pin:
                 d = True  # a fixed neighbour, or the pinned unknown (p_k = 0 acts as a fixed value)
             else:
@@ -328,10 +335,46 @@ def _count_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2,
         dirichlet[k] = d
 
 
+@nb.njit(cache=True)
+def _row_sort_order(ptr, idx, ncols, order, cptr, trow, tpair):
+    """``order[ptr[i]:ptr[i+1]]`` = the pair indices of row i sorted by column ``idx`` (stable).
+
+    Two counting-sort transposes (serial, O(npairs)): scattering the pairs into column buckets in
+    row order and back into their rows in column order leaves every row sorted.  About 3x
+    cheaper than sorting the rows one by one (measured: 1.1 ms against 3.1 ms for the insertion
+    sort of 2500 rows of 55 neighbours in cell order).  ``cptr`` (ncols + 1), ``trow`` and
+    ``tpair`` (>= npairs) are scratch.
+    """
+    n = ptr.shape[0] - 1
+    npairs = idx.shape[0]
+    cptr[:] = 0
+    for p in range(npairs):
+        cptr[idx[p] + 1] += 1
+    for j in range(ncols):
+        cptr[j + 1] += cptr[j]
+    pos = cptr[:-1].copy()
+    for i in range(n):
+        for p in range(ptr[i], ptr[i + 1]):
+            j = idx[p]
+            q = pos[j]
+            trow[q] = i
+            tpair[q] = p
+            pos[j] = q + 1
+    rpos = ptr[:-1].copy()
+    for j in range(ncols):
+        for q in range(cptr[j], cptr[j + 1]):
+            i = trow[q]
+            t = rpos[i]
+            order[t] = tpair[q]
+            rpos[i] = t + 1
+
+
 @nb.njit(cache=True, parallel=True)
 def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fixed,
-               gptr, gmirror, gcoef, gpw, pin, out_ptr, out_idx, out_val, rhs_offset, isolated):
-    """Write every row (diagonal first), then sort its columns (insertion sort; rows are short)."""
+               gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset, isolated):
+    """Write every row (diagonal first), visiting its pairs in ``order`` (column-sorted, see
+    :func:`_row_sort_order`), then insertion-sort the row: linear for the already sorted rows,
+    it only moves the diagonal and the entries ghosts appended."""
     nrows = rows.shape[0]
     for k in nb.prange(nrows):
         i = rows[k]
@@ -340,17 +383,20 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
         diag = 0.0
         rhs = 0.0
         keep = k != pin
-        for p in range(ptr[i], ptr[i + 1]):
+        rho_i = density[i]
+        for q0 in range(_u(ptr[i]), _u(ptr[i + 1])):
+            p = _u(order[q0])
             j = idx[p]
             if j == i:
                 continue
-            a = _coef(rij[p, 0], rij[p, 1], grad[p, 0], grad[p, 1], r[p], volume[j], density[i], density[j], eta2)
+            ju = _u(j)
+            a = _coef(rij[p, 0], rij[p, 1], grad[p, 0], grad[p, 1], r[p], volume[ju], rho_i, density[ju], eta2)
             if a == 0.0:
                 continue
             diag -= a
-            cj = row_of[j]
+            cj = row_of[ju]
             if cj < 0:
-                rhs -= a * p_fixed[j]
+                rhs -= a * p_fixed[ju]
             elif keep and cj != pin:
                 out_idx[e] = cj
                 out_val[e] = a
@@ -417,9 +463,11 @@ def _divergence(ptr, idx, grad, volume, vel, out):
     n = ptr.shape[0] - 1
     for i in nb.prange(n):
         acc = 0.0
-        for q in range(ptr[i], ptr[i + 1]):
-            j = idx[q]
-            acc += volume[j] * ((vel[j, 0] - vel[i, 0]) * grad[q, 0] + (vel[j, 1] - vel[i, 1]) * grad[q, 1])
+        ui = vel[i, 0]
+        wi = vel[i, 1]
+        for q in range(_u(ptr[i]), _u(ptr[i + 1])):
+            j = _u(idx[q])
+            acc += volume[j] * ((vel[j, 0] - ui) * grad[q, 0] + (vel[j, 1] - wi) * grad[q, 1])
         out[i] = acc
 
 
@@ -429,9 +477,10 @@ def _pressure_force(ptr, idx, grad, volume, density, p, out):
     for i in nb.prange(n):
         ax = 0.0
         ay = 0.0
-        for q in range(ptr[i], ptr[i + 1]):
-            j = idx[q]
-            s = volume[j] * (p[i] + p[j])
+        pi = p[i]
+        for q in range(_u(ptr[i]), _u(ptr[i + 1])):
+            j = _u(idx[q])
+            s = volume[j] * (pi + p[j])
             ax += s * grad[q, 0]
             ay += s * grad[q, 1]
         inv = 1.0 / density[i]
@@ -442,6 +491,22 @@ def _pressure_force(ptr, idx, grad, volume, density, p, out):
 # ---------------------------------------------------------------------------------------------
 # public API
 # ---------------------------------------------------------------------------------------------
+_SCRATCH: dict[str, np.ndarray] = {}
+
+
+def _scratch(npairs: int, n: int):
+    """Scratch arrays of the assembly, kept between calls: fresh memory is page-faulted in at a
+    few GB/s on small VMs, which costs as much as the sort pass itself (docs/performance.md)."""
+    out = []
+    for name, size in (("order", npairs), ("cptr", n + 1), ("trow", npairs), ("tpair", npairs)):
+        buf = _SCRATCH.get(name)
+        if buf is None or buf.shape[0] < size or buf.shape[0] > 2 * size + 1024:
+            buf = np.empty(size + size // 32 + 64, dtype=np.int64)
+            _SCRATCH[name] = buf
+        out.append(buf[:size] if name in ("order", "cptr") else buf)
+    return out
+
+
 def _per_particle(values, n: int, name: str) -> np.ndarray:
     a = np.asarray(values, dtype=np.float64)
     if a.ndim == 0:
@@ -564,7 +629,9 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
     out_val = np.empty(nnz, dtype=np.float64)
     rhs_offset = np.empty(nrows)
     isolated = np.empty(nrows, dtype=np.bool_)
-    _fill_rows(*args, pf, gptr, gmirror, gcoef, gpw, pin, out_ptr, out_idx, out_val, rhs_offset, isolated)
+    order, cptr, trow, tpair = _scratch(pairs.idx.shape[0], n)
+    _row_sort_order(pairs.ptr, pairs.idx, n, order, cptr, trow, tpair)
+    _fill_rows(*args, pf, gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset, isolated)
 
     indptr = out_ptr.astype(itype, copy=False)
     matrix = sp.csr_matrix((out_val, out_idx, indptr), shape=(nrows, nrows))

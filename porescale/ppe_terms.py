@@ -109,7 +109,16 @@ def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: 
         raise ValueError("a replaced row belongs to a particle that is not a PPE unknown")
     keep = np.ones(nrows)
     keep[rr] = 0.0
-    R = sp.csr_matrix((np.concatenate(r_vals), (np.concatenate(r_rows), np.concatenate(r_cols))), shape=A.shape)
+    # scale the replaced rows to the size of the Laplacian rows: an O(1) row among O(1e8) rows
+    # (h ~ 1e-5 m) wrecks AMG-preconditioned BiCGStab (measured: stagnation at 3e-3 after 500
+    # iterations vs 10 iterations scaled); row scaling does not change the solution
+    lap_diag = A.diagonal()[keep > 0]
+    scale = float(np.median(np.abs(lap_diag))) if lap_diag.size else 1.0
+    if not (np.isfinite(scale) and scale > 0):
+        scale = 1.0
+    offset *= scale
+    R = sp.csr_matrix((scale * np.concatenate(r_vals), (np.concatenate(r_rows), np.concatenate(r_cols))),
+                      shape=A.shape)
     system.matrix = (sp.diags(keep) @ A + R).tocsr()
     system.matrix.sum_duplicates()
     system.matrix.sort_indices()

@@ -15,7 +15,8 @@ models:
   params:
     pyamg_bicgstab: {tol: 1.0e-8}
 time:
-  t_end: 0.01002   # t* = 4.17 with u_max = 0.0666 m/s
+  t_end: 0.0100436   # t* = 4.17 with u_max = 0.06643 m/s
 output:
   dir: out/poiseuille
   every: 200
+  times: [0.0016137, 0.0035165, 0.0100436]   # t* = 0.67, 1.46, 4.17 (u_max = 0.06643 m/s, D = 160 um)

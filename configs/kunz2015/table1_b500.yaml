@@ -6,6 +6,8 @@
 # print all rows with: python -m porescale.analysis.duct
 # t_end = 6.5e-3 s: about 8 relaxation times 1/s_1 of the slowest mode from rest,
 #   s_1 = nu pi^2 / b^2 + 12 nu / a^2, so the start-up transient is below 1e-3 of the mean velocity.
+# Shifting (Xu et al. 2009, as Kunz): without it the plate case (Re ~ 64, shear displacement of
+#   thousands of spacings by t_end) disorders and blows up.
 scene:
   name: duct_permeability
   params: {width: 500.0e-6, depth: 100.0e-6, dp: -10.0, particles_across: 40, wall_layers: 5}
@@ -17,11 +19,17 @@ models:
   scheme: df
   pressure_solver: pyamg_bicgstab
   boundaries: [morris_wall]
+  shifting: xu2009
   dimension_reduction: [hele_shaw]
   params:
+    # 1 + d_B/d_A <= 1 + 4.5/0.5 = 10 for a flat wall with 5 layers: no clamp.  The default clamp 1.5
+    # under-enforces no-slip (an O(dx) slip): kappa +2.2 % (b = 160 um), +3.0 % (80 um) at 40 across
+    morris_wall: {beta_max: 10.0}
+    # the first solves (unsheared lattice) have a round-off source that no relative tolerance reaches
+    df: {max_ppe_failures: 10}
+    xu2009: {C: 0.04}
     hele_shaw: {depth: 100.0e-6, implicit: true}
-    # relative PPE residual: at the start (unsheared lattice) the source is round-off (~1e-9 1/s^2),
-    # where a relative 1e-8 is unreachable; later the source is the SPH truncation of div v*
+    # relative PPE residual; later in the run the source is the SPH truncation error of div v*
     pyamg_bicgstab: {tol: 1.0e-6}
 time:
   t_end: 6.5e-3

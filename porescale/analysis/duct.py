@@ -223,12 +223,12 @@ def table1(n_terms: int = 1000) -> list[Table1Row]:
 def table1_markdown(n_terms: int = 1000) -> str:
     """Table 1 as a markdown table (what docs/models.md shows)."""
     lines = ["| b (um) | a (um) | kappa_duct Eq. 26 (m^2) | kappa_duct paper | kappa_reduced (m^2) "
-             "| kappa_sim paper | sim/reduced - 1 | sim/duct - 1 (printed values) | error printed |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| reduced/duct - 1 | kappa_sim paper | sim/reduced - 1 | sim/duct - 1 (printed values) | error printed |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in table1(n_terms):
         a = "inf" if math.isinf(r.height) else f"{r.height * 1e6:.0f}"
         lines.append(f"| {r.width * 1e6:.0f} | {a} | {r.kappa_duct:.4e} | {r.kappa_duct_paper:.3e} "
-                     f"| {r.kappa_reduced:.4e} | {r.kappa_sim_paper:.3e} | {100 * r.sim_vs_reduced:+.2f} % "
+                     f"| {r.kappa_reduced:.4e} | {100 * r.reduced_vs_duct:+.2f} % | {r.kappa_sim_paper:.3e} | {100 * r.sim_vs_reduced:+.2f} % "
                      f"| {100 * r.sim_vs_duct:+.2f} % | {r.error_paper_percent:.2f} % |")
     return "\n".join(lines)
 

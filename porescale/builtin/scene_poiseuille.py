@@ -38,7 +38,7 @@ class Poiseuille(SceneBase):
 
     name = "poiseuille"
     Params = PoiseuilleParams
-    diagnostic_names = ("velocity_error_mean", "pressure_error_max", "t_star")
+    diagnostic_names = ("velocity_error_mean", "pressure_error_max", "pressure_profile_error", "t_star")
 
     def _L(self) -> float:
         return self.params.length if self.params.length is not None else 3.0 * self.params.D
@@ -97,8 +97,15 @@ class Poiseuille(SceneBase):
         umax_t = float(np.max(self.exact_u(np.array([0.5 * P.D]), sim.time)))
         verr = float(np.mean(np.abs(p.velocity[f, 0] - u_ex)) / umax_t) if umax_t > 0 else 0.0
         p_lin = P.dp * (1.0 - pos[:, 0] / self._L())
-        perr = float(np.max(np.abs(p.pressure[f] - p_lin)) / abs(P.dp)) if P.dp else 0.0
-        return {"velocity_error_mean": verr, "pressure_error_max": perr,
+        dev = p.pressure[f] - p_lin
+        perr = float(np.max(np.abs(dev)) / abs(P.dp)) if P.dp else 0.0
+        # pressure along the channel (Kunz Fig. 5b): cross-section means in slabs two spacings wide
+        nb = max(int(self._L() / (2.0 * sim.dx)), 1)
+        k = np.clip((pos[:, 0] / self._L() * nb).astype(np.int64), 0, nb - 1)
+        cnt = np.bincount(k, minlength=nb)
+        prof = np.bincount(k, weights=dev, minlength=nb)[cnt > 0] / cnt[cnt > 0]
+        pprof = float(np.max(np.abs(prof)) / abs(P.dp)) if P.dp else 0.0
+        return {"velocity_error_mean": verr, "pressure_error_max": perr, "pressure_profile_error": pprof,
                 "t_star": sim.time * self.u_max() / P.D, "v_y_max": float(np.max(np.abs(p.velocity[f, 1])))}
 
     def diagnostics(self, sim) -> dict[str, float]:
@@ -106,7 +113,7 @@ class Poiseuille(SceneBase):
 
     def reference_errors(self, sim) -> dict[str, float]:
         e = self._errors(sim)
-        return {k: e[k] for k in ("velocity_error_mean", "pressure_error_max", "t_star")}
+        return {k: e[k] for k in ("velocity_error_mean", "pressure_error_max", "pressure_profile_error", "t_star")}
 
     def snapshot_fields(self, sim) -> dict[str, np.ndarray]:
         return {"u_exact": self.exact_u(sim.particles.position[:, 1], sim.time)}

@@ -242,7 +242,9 @@ def _pin_first(system, fluid_mask: np.ndarray) -> int:
     A = system.matrix.tocsr()
     keep = np.ones(A.shape[0])
     keep[k] = 0.0
-    E = sp.csr_matrix(([1.0], ([k], [k])), shape=A.shape)
+    d = np.abs(A.diagonal())
+    scale = float(np.median(d[d > 0])) if np.any(d > 0) else 1.0  # same size as the other rows
+    E = sp.csr_matrix(([scale], ([k], [k])), shape=A.shape)
     system.matrix = (sp.diags(keep) @ A + E).tocsr()
     return k
 

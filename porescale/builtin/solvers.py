@@ -38,6 +38,7 @@ import time
 import zlib
 from typing import Literal
 
+import numba as nb
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
@@ -74,6 +75,10 @@ class AmgParams(ReuseParams):
         "hermitian", description="pyamg smoothed-aggregation symmetry setting (rs ignores it)")
     max_coarse: int = Field(10, ge=1, description="size of the coarsest level (solved by pinv)")
     max_levels: int = Field(10, ge=2, description="maximum number of levels")
+    backend: Literal["pyamg", "numba"] = Field(
+        "pyamg", description="who runs the cycles on pyamg's hierarchy: pyamg (Python per level and per "
+                             "Krylov step) or porescale's compiled V-cycle and Krylov loop (the same "
+                             "symmetric Gauss-Seidel V-cycle; parallel matrix-vector products)")
 
 
 class IluParams(ReuseParams):
@@ -114,8 +119,16 @@ def _prepare(matrix, rhs, x0):
 
 
 def _rel_residual(A, b, x, normb) -> float:
-    r = float(np.linalg.norm(b - A @ x)) / normb
+    if _csr_f64(A):
+        r = math.sqrt(_nb_residual(A.indptr, A.indices, A.data, x, b, np.empty_like(b))) / normb
+    else:
+        r = float(np.linalg.norm(b - A @ x)) / normb
     return r if math.isfinite(r) else math.inf
+
+
+def _csr_f64(A) -> bool:
+    return (sp.isspmatrix_csr(A) or isinstance(A, sp.csr_array)) and A.dtype == np.float64 \
+        and A.indices.dtype in (np.int32, np.int64)
 
 
 def _checksum(*arrays) -> int:
@@ -249,6 +262,353 @@ def _bicgstab(A, b, x, normb, tol, maxiter, M):
     return x, count[0]
 
 
+# ---------------------------------------------------------------------------------------------
+# numba back end of the AMG solvers: pyamg's V-cycle (symmetric Gauss-Seidel, pinv on the
+# coarsest level) and BiCGStab in compiled loops (no Python per cycle), on pyamg's hierarchy
+# ---------------------------------------------------------------------------------------------
+# Index note: numba adds a negative-index wrap-around test to every array access with a signed
+# index; casting the CSR indices to unsigned (``_u``) removes it (2.2x on the CSR matvec here).
+# ``_FM`` lets the row sums be reassociated (vectorised); the order is fixed, so results are
+# deterministic for a given thread count.
+_FM = {"reassoc", "contract"}
+_u = nb.uint64
+
+
+@nb.njit(cache=True, parallel=True, fastmath=_FM)
+def _nb_residual(ptr, idx, val, x, b, r):
+    """r = b - A x; returns ||r||^2."""
+    n = ptr.shape[0] - 1
+    acc = 0.0
+    for i in nb.prange(n):
+        s = 0.0
+        for k in range(_u(ptr[i]), _u(ptr[i + 1])):
+            s += val[k] * x[_u(idx[k])]
+        ri = b[i] - s
+        r[i] = ri
+        acc += ri * ri
+    return acc
+
+
+@nb.njit(cache=True, parallel=True, fastmath=_FM)
+def _nb_matvec(ptr, idx, val, x, y):
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        s = 0.0
+        for k in range(_u(ptr[i]), _u(ptr[i + 1])):
+            s += val[k] * x[_u(idx[k])]
+        y[i] = s
+
+
+@nb.njit(cache=True, fastmath=_FM)
+def _nb_matvec_serial(ptr, idx, val, x, y, add):
+    """y = A x (``add``: y += A x), serial (small coarse operators)."""
+    n = ptr.shape[0] - 1
+    for i in range(n):
+        s = 0.0
+        for k in range(_u(ptr[i]), _u(ptr[i + 1])):
+            s += val[k] * x[_u(idx[k])]
+        if add:
+            y[i] += s
+        else:
+            y[i] = s
+
+
+@nb.njit(cache=True, parallel=True)
+def _nb_inv_diagonal(ptr, idx, val, out, sorted_rows):
+    """out[i] = 1 / A_ii (0 where the diagonal is missing or zero: the row is left alone).
+    ``sorted_rows``: the columns of every row are sorted and unique (binary search)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        d = 0.0
+        if sorted_rows:
+            lo = ptr[i]
+            hi = ptr[i + 1]
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if idx[mid] < i:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if lo < ptr[i + 1] and idx[lo] == i:
+                d = val[lo]
+        else:
+            for k in range(ptr[i], ptr[i + 1]):
+                if idx[k] == i:
+                    d += val[k]
+        out[i] = 1.0 / d if d != 0.0 else 0.0
+
+
+@nb.njit(cache=True, inline="always", fastmath=_FM)
+def _gs_row(ptr, idx, val, dinv, x, b, i):
+    """Gauss-Seidel update of row i in residual form x_i += (b_i - sum_j a_ij x_j) / a_ii (the same
+    update as (b_i - sum_{j != i} a_ij x_j) / a_ii, but a branch-free, vectorisable row sum)."""
+    s = 0.0
+    for k in range(_u(ptr[i]), _u(ptr[i + 1])):
+        s += val[k] * x[_u(idx[k])]
+    x[i] += (b[i] - s) * dinv[i]
+
+
+@nb.njit(cache=True)
+def _nb_gs(ptr, idx, val, dinv, x, b, sweeps):
+    """Symmetric Gauss-Seidel (forward then backward sweep), as pyamg's ``sweep="symmetric"``."""
+    n = ptr.shape[0] - 1
+    for _ in range(sweeps):
+        for i in range(n):
+            _gs_row(ptr, idx, val, dinv, x, b, i)
+        for i in range(n - 1, -1, -1):
+            _gs_row(ptr, idx, val, dinv, x, b, i)
+
+
+@nb.njit(cache=True)
+def _nb_vcycle(fptr, fidx, fval, fdinv, nlev, n_l, voff, aptr, aidx, aval, aptr_off, annz_off, adinv,
+               pptr, pidx, pval, pptr_off, pnnz_off, rptr, ridx, rval, rptr_off, rnnz_off,
+               coarse_inv, sweeps, xs, bs, ws, rhs, z):
+    """z = M rhs: one V-cycle from a zero guess (pyamg's ``__solve`` with symmetric Gauss-Seidel
+    pre- and post-smoothing and a pseudo-inverse on the coarsest level).  Level 0 is
+    (fptr, fidx, fval) with inverse diagonal ``fdinv``; levels 1..nlev-1 are slices of the flat
+    arrays (inverse diagonals in ``adinv`` at offsets ``voff``).  ``xs``, ``bs``, ``ws`` are
+    per-level work vectors (flat, offsets ``voff``)."""
+    n0 = n_l[0]
+    for i in range(n0):
+        bs[i] = rhs[i]
+    # down
+    for lev in range(nlev - 1):
+        o = voff[lev]
+        n = n_l[lev]
+        x = xs[o:o + n]
+        b = bs[o:o + n]
+        w = ws[o:o + n]
+        x[:] = 0.0
+        if lev == 0:
+            _nb_gs(fptr, fidx, fval, fdinv, x, b, sweeps)
+            _nb_residual(fptr, fidx, fval, x, b, w)
+        else:
+            ap = aptr[aptr_off[lev]:aptr_off[lev] + n + 1]
+            ai = aidx[annz_off[lev]:annz_off[lev + 1]]
+            av = aval[annz_off[lev]:annz_off[lev + 1]]
+            _nb_gs(ap, ai, av, adinv[o:o + n], x, b, sweeps)
+            _nb_matvec_serial(ap, ai, av, x, w, False)
+            for i in range(n):
+                w[i] = b[i] - w[i]
+        # restrict
+        oc = voff[lev + 1]
+        nc = n_l[lev + 1]
+        rp = rptr[rptr_off[lev]:rptr_off[lev] + nc + 1]
+        ri = ridx[rnnz_off[lev]:rnnz_off[lev + 1]]
+        rv = rval[rnnz_off[lev]:rnnz_off[lev + 1]]
+        _nb_matvec_serial(rp, ri, rv, w, bs[oc:oc + nc], False)
+    # coarsest: dense solve
+    lev = nlev - 1
+    o = voff[lev]
+    n = n_l[lev]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += coarse_inv[i, j] * bs[o + j]
+        xs[o + i] = s
+    # up
+    for lev in range(nlev - 2, -1, -1):
+        o = voff[lev]
+        n = n_l[lev]
+        oc = voff[lev + 1]
+        pp = pptr[pptr_off[lev]:pptr_off[lev] + n + 1]
+        pi = pidx[pnnz_off[lev]:pnnz_off[lev + 1]]
+        pv = pval[pnnz_off[lev]:pnnz_off[lev + 1]]
+        x = xs[o:o + n]
+        b = bs[o:o + n]
+        xc = xs[oc:oc + n_l[lev + 1]]
+        if lev == 0:
+            _nb_prolong_add(pp, pi, pv, xc, x)
+            _nb_gs(fptr, fidx, fval, fdinv, x, b, sweeps)
+        else:
+            _nb_matvec_serial(pp, pi, pv, xc, x, True)
+            ap = aptr[aptr_off[lev]:aptr_off[lev] + n + 1]
+            ai = aidx[annz_off[lev]:annz_off[lev + 1]]
+            av = aval[annz_off[lev]:annz_off[lev + 1]]
+            _nb_gs(ap, ai, av, adinv[o:o + n], x, b, sweeps)
+    for i in range(n0):
+        z[i] = xs[i]
+
+
+@nb.njit(cache=True, parallel=True, fastmath=_FM)
+def _nb_prolong_add(pptr, pidx, pval, xc, x):
+    n = pptr.shape[0] - 1
+    for i in nb.prange(n):
+        s = 0.0
+        for k in range(_u(pptr[i]), _u(pptr[i + 1])):
+            s += pval[k] * xc[_u(pidx[k])]
+        x[i] += s
+
+
+@nb.njit(cache=True, parallel=True)
+def _nb_dot(a, b):
+    s = 0.0
+    for i in nb.prange(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@nb.njit(cache=True)
+def _nb_bicgstab(ptr, idx, val, dinv, b, x, normb, tol, maxiter, h, work):
+    """Right-preconditioned BiCGStab (the scipy algorithm) with the V-cycle ``h`` as M.
+
+    ``h`` is the tuple of hierarchy arrays of :func:`_nb_vcycle` (after ``fptr, fidx, fval, fdinv``);
+    ``work`` (8, n).  Stops when the recursive residual is <= tol ||b||; returns the number of
+    iterations (a half iteration that already converges counts as one) and a status
+    (0 converged, 1 maxiter, -1 breakdown).
+    """
+    n = b.shape[0]
+    r = work[0]
+    rhat = work[1]
+    p = work[2]
+    v = work[3]
+    phat = work[4]
+    s = work[5]
+    shat = work[6]
+    t = work[7]
+    rr = _nb_residual(ptr, idx, val, x, b, r)
+    if math.sqrt(rr) <= tol * normb:
+        return 0, 0
+    for i in range(n):
+        rhat[i] = r[i]
+        p[i] = 0.0
+        v[i] = 0.0
+    rho_prev = 1.0
+    alpha = 1.0
+    omega = 1.0
+    thresh = tol * normb
+    for it in range(maxiter):
+        rho = _nb_dot(rhat, r)
+        if rho == 0.0 or omega == 0.0:
+            return it, -1
+        beta = (rho / rho_prev) * (alpha / omega)
+        _nb_axpby_p(p, r, v, beta, omega)
+        _nb_vcycle(ptr, idx, val, dinv, *h, p, phat)
+        _nb_matvec(ptr, idx, val, phat, v)
+        den = _nb_dot(rhat, v)
+        if den == 0.0:
+            return it, -1
+        alpha = rho / den
+        ss = _nb_sub_scaled(r, v, alpha, s)
+        if math.sqrt(ss) <= thresh:
+            _nb_add_scaled(x, phat, alpha)
+            return it + 1, 0
+        _nb_vcycle(ptr, idx, val, dinv, *h, s, shat)
+        _nb_matvec(ptr, idx, val, shat, t)
+        tt = _nb_dot(t, t)
+        omega = _nb_dot(t, s) / tt if tt != 0.0 else 0.0
+        rr = _nb_update(x, phat, shat, alpha, omega, r, s, t)
+        if math.sqrt(rr) <= thresh:
+            return it + 1, 0
+        rho_prev = rho
+    return maxiter, 1
+
+
+@nb.njit(cache=True, parallel=True)
+def _nb_axpby_p(p, r, v, beta, omega):
+    for i in nb.prange(p.shape[0]):
+        p[i] = r[i] + beta * (p[i] - omega * v[i])
+
+
+@nb.njit(cache=True, parallel=True)
+def _nb_sub_scaled(r, v, alpha, s):
+    acc = 0.0
+    for i in nb.prange(r.shape[0]):
+        si = r[i] - alpha * v[i]
+        s[i] = si
+        acc += si * si
+    return acc
+
+
+@nb.njit(cache=True, parallel=True)
+def _nb_add_scaled(x, y, a):
+    for i in nb.prange(x.shape[0]):
+        x[i] += a * y[i]
+
+
+@nb.njit(cache=True, parallel=True)
+def _nb_update(x, phat, shat, alpha, omega, r, s, t):
+    acc = 0.0
+    for i in nb.prange(x.shape[0]):
+        x[i] += alpha * phat[i] + omega * shat[i]
+        ri = s[i] - omega * t[i]
+        r[i] = ri
+        acc += ri * ri
+    return acc
+
+
+@nb.njit(cache=True)
+def _nb_amg_iterate(ptr, idx, val, dinv, b, x, normb, tol, maxiter, h, work):
+    """Stationary AMG: x += M (b - A x) until ||b - A x|| <= tol ||b||; returns (cycles, status)."""
+    r = work[0]
+    z = work[1]
+    for it in range(maxiter + 1):
+        rr = _nb_residual(ptr, idx, val, x, b, r)
+        if math.sqrt(rr) <= tol * normb:
+            return it, 0
+        if it == maxiter:
+            break
+        _nb_vcycle(ptr, idx, val, dinv, *h, r, z)
+        _nb_add_scaled(x, z, 1.0)
+    return maxiter, 1
+
+
+class _NumbaHierarchy:
+    """pyamg's hierarchy as flat arrays for :func:`_nb_vcycle` (levels >= 1; level 0 is the matrix
+    passed to each solve, so a reused hierarchy always smooths the current matrix)."""
+
+    def __init__(self, ml, sweeps: int = 1):
+        levels = ml.levels
+        nlev = len(levels)
+        n_l = np.array([lv.A.shape[0] for lv in levels], dtype=np.int64)
+        voff = np.zeros(nlev + 1, dtype=np.int64)
+        np.cumsum(n_l, out=voff[1:])
+
+        def flat(mats):
+            ptrs, idxs, vals, ptr_off, nnz_off = [], [], [], [0], [0]
+            for m in mats:
+                m = sp.csr_matrix(m)
+                ptrs.append(m.indptr.astype(np.int64))
+                idxs.append(m.indices.astype(np.int64))
+                vals.append(m.data.astype(np.float64))
+                ptr_off.append(ptr_off[-1] + m.shape[0] + 1)
+                nnz_off.append(nnz_off[-1] + m.nnz)
+            cat = (lambda a, dt: np.concatenate(a).astype(dt) if a else np.zeros(1, dt))
+            return (cat(ptrs, np.int64), cat(idxs, np.int64), cat(vals, np.float64),
+                    np.array(ptr_off, dtype=np.int64), np.array(nnz_off, dtype=np.int64))
+
+        # level l of the flat A arrays is level l of the hierarchy (slot 0: a placeholder)
+        A = flat([sp.csr_matrix((1, 1))] + [lv.A for lv in levels[1:]])
+        P = flat([lv.P for lv in levels[:-1]])
+        R = flat([lv.R for lv in levels[:-1]])
+        coarse = levels[-1].A
+        coarse = coarse.toarray() if sp.issparse(coarse) else np.asarray(coarse)
+        coarse_inv = np.ascontiguousarray(np.linalg.pinv(coarse), dtype=np.float64)
+        n0 = int(n_l[0])
+        total = int(voff[-1])
+        adinv = np.zeros(total)
+        for lev in range(1, nlev):
+            m = sp.csr_matrix(levels[lev].A)
+            _nb_inv_diagonal(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.astype(np.float64),
+                             adinv[voff[lev]:voff[lev + 1]], False)
+        self.n = n0
+        self.arrays = (np.int64(nlev), n_l, voff, A[0], A[1], A[2], A[3], A[4], adinv,
+                       P[0], P[1], P[2], P[3], P[4], R[0], R[1], R[2], R[3], R[4], coarse_inv, np.int64(sweeps),
+                       np.zeros(total), np.zeros(total), np.zeros(total))
+        self.work = np.zeros((8, n0))
+        self.dinv = np.zeros(n0)
+
+
+class _AmgSetup:
+    def __init__(self, ml, numba_hierarchy=None):
+        self.ml = ml
+        self.nh = numba_hierarchy
+
+
+def _fine(A):
+    return (np.ascontiguousarray(A.indptr), np.ascontiguousarray(A.indices), np.ascontiguousarray(A.data))
+
+
 class _AmgBase(_ReusingSolver):
     Params = AmgParams
 
@@ -258,15 +618,38 @@ class _AmgBase(_ReusingSolver):
         prm = self.params
         gs = ("gauss_seidel", {"sweep": "symmetric"})
         if prm.amg == "sa":
-            return pyamg.smoothed_aggregation_solver(
+            ml = pyamg.smoothed_aggregation_solver(
                 A, symmetry=prm.symmetry, presmoother=gs, postsmoother=gs,
                 max_coarse=prm.max_coarse, max_levels=prm.max_levels)
-        return pyamg.ruge_stuben_solver(A, presmoother=gs, postsmoother=gs,
-                                        max_coarse=prm.max_coarse, max_levels=prm.max_levels)
+        else:
+            ml = pyamg.ruge_stuben_solver(A, presmoother=gs, postsmoother=gs,
+                                          max_coarse=prm.max_coarse, max_levels=prm.max_levels)
+        use_numba = prm.backend == "numba" and prm.cycle == "V" and _csr_f64(A)
+        return _AmgSetup(ml, _NumbaHierarchy(ml) if use_numba else None)
 
-    def _refresh(self, ml, A) -> None:
-        # Gauss-Seidel reads the matrix at call time, so swapping the fine level is consistent.
-        ml.levels[0].A = A
+    def _refresh(self, setup, A) -> None:
+        # Gauss-Seidel reads the matrix at call time, so swapping the fine level is consistent;
+        # the numba cycle is handed the current matrix at every call.
+        setup.ml.levels[0].A = A
+
+    def _numba_loop(self, kernel, setup, A, b, x, normb, maxiter):
+        """Run a compiled solve loop; restart (as ``_bicgstab``) until the explicit residual meets tol."""
+        nh = setup.nh
+        fptr, fidx, fval = _fine(A)
+        _nb_inv_diagonal(fptr, fidx, fval, nh.dinv, bool(A.has_canonical_format))
+        tol = self.params.tol
+        total = 0
+        for _restart in range(4):
+            left = maxiter - total
+            if left <= 0:
+                break
+            its, status = kernel(fptr, fidx, fval, nh.dinv, b, x, normb, tol, left, nh.arrays, nh.work)
+            total += its
+            if not np.all(np.isfinite(x)):
+                break
+            if status == 1 or _rel_residual(A, b, x, normb) <= tol:
+                break
+        return x, total
 
 
 def _amg_preconditioner(ml, cycle: str):
@@ -290,8 +673,10 @@ class PyamgBicgstab(_AmgBase):
 
     name = "pyamg_bicgstab"
 
-    def _iterate(self, ml, A, b, x, normb, maxiter):
-        return _bicgstab(A, b, x, normb, self.params.tol, maxiter, _amg_preconditioner(ml, self.params.cycle))
+    def _iterate(self, setup, A, b, x, normb, maxiter):
+        if setup.nh is not None:
+            return self._numba_loop(_nb_bicgstab, setup, A, b, x, normb, maxiter)
+        return _bicgstab(A, b, x, normb, self.params.tol, maxiter, _amg_preconditioner(setup.ml, self.params.cycle))
 
 
 class Pyamg(_AmgBase):
@@ -299,10 +684,12 @@ class Pyamg(_AmgBase):
 
     name = "pyamg"
 
-    def _iterate(self, ml, A, b, x, normb, maxiter):
+    def _iterate(self, setup, A, b, x, normb, maxiter):
+        if setup.nh is not None:
+            return self._numba_loop(_nb_amg_iterate, setup, A, b, x, normb, maxiter)
         residuals: list[float] = []
-        x = ml.solve(b, x0=x, tol=self.params.tol, maxiter=maxiter, cycle=self.params.cycle,
-                     accel=None, residuals=residuals)
+        x = setup.ml.solve(b, x0=x, tol=self.params.tol, maxiter=maxiter, cycle=self.params.cycle,
+                           accel=None, residuals=residuals)
         return np.asarray(x, dtype=np.float64).ravel(), max(len(residuals) - 1, 0)
 
 
