@@ -157,3 +157,27 @@ def test_duct_scene_wall_distance():
     assert np.allclose(n, [[0, 1], [0, -1], [0, 1], [0, -1], [0, 1]])
     assert scene.length == pytest.approx(160e-6 / 3)
     assert scene.body_force == pytest.approx(10 / (1000 * 160e-6 / 3))
+
+
+def test_duct_scene_rejects_inconsistent_depth(tmp_path):
+    from pathlib import Path
+
+    import yaml
+
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+    from porescale.errors import ConfigError
+
+    cfg = Path(__file__).resolve().parents[1] / "configs" / "kunz2015" / "duct_permeability.yaml"
+    small = ["scene.params.particles_across=10"]
+    with pytest.raises(ConfigError, match="differs"):
+        Simulation(load_config(cfg, small + ["models.params.hele_shaw.depth=50e-6"]), out_dir=tmp_path)
+    with pytest.raises(ConfigError, match="plates"):
+        Simulation(load_config(cfg, small + ["scene.params.depth=null"]), out_dir=tmp_path)
+    raw = yaml.safe_load(cfg.read_text())
+    raw["models"]["dimension_reduction"] = []
+    del raw["models"]["params"]["hele_shaw"]
+    with pytest.raises(ConfigError, match="needs models.dimension_reduction"):
+        Simulation(load_config(raw=raw, overrides=small), out_dir=tmp_path)
+    with pytest.raises(ConfigError, match="whole spacings"):
+        Simulation(load_config(cfg, ["resolution.dx=3e-6"]), out_dir=tmp_path)

@@ -2,10 +2,10 @@
 
 configs/kunz2015/duct_permeability.yaml (DF scheme, Morris walls with beta_max = 10, xu2009
 shifting, implicit Hele-Shaw drag, Eq. 25) at half its resolution.  Measured (docs/models.md):
-kappa_sim is +0.85 % above kappa_reduced at 20 across (+0.24 % at 40 across, the config's
+kappa_sim is +0.87 % above kappa_reduced at 20 across (+0.24 % at 40 across, the config's
 resolution), and the explicit drag gives +0.90 %.  The tolerance 2 % is the target of the Table 1
-runs; a missing or wrong drag (plates would give 4x the permeability, a factor-2 error in
-12 mu/a^2 about 30 %) or the default wall clamp beta_max = 1.5 (+5 % at this resolution) fail it.
+runs; a missing or wrong drag (plates would give 4x the permeability, a factor 2 in 12 mu/a^2
+-42 %) or the default wall clamp beta_max = 1.5 (+4.8 % at this resolution) fail it.
 The result must also be far from the 3D duct value (5.09e-10, 5 % below): the simulation solves
 the reduced model, not the duct.
 """

@@ -22,14 +22,13 @@ models:
   shifting: xu2009
   dimension_reduction: [hele_shaw]
   params:
-    # 1 + d_B/d_A <= 1 + 4.5/0.5 = 10 for a flat wall with 5 layers: no clamp.  The default clamp 1.5
-    # under-enforces no-slip (an O(dx) slip): kappa +2.2 % (b = 160 um), +3.0 % (80 um) at 40 across
+    # 1 + d_B/d_A <= 1 + 4.5/0.5 = 10 for a flat wall with 5 layers: no clamp (the plugin default,
+    # stated here because the result depends on it).  Morris's clamp 1.5 under-enforces no-slip
+    # (an O(dx) slip): kappa +2.2 % (b = 160 um), +3.0 % (80 um) at 40 across
     morris_wall: {beta_max: 10.0}
-    # the first solves (unsheared lattice) have a round-off source that no relative tolerance reaches
-    df: {max_ppe_failures: 10}
     xu2009: {C: 0.04}
     hele_shaw: {depth: 100.0e-6, implicit: true}
-    # relative PPE residual; later in the run the source is the SPH truncation error of div v*
+    # relative PPE residual (1e-8 changes kappa_sim by < 1e-4 relative for b = 160 um)
     pyamg_bicgstab: {tol: 1.0e-6}
 time:
   t_end: 6.5e-3

@@ -223,7 +223,8 @@ def table1(n_terms: int = 1000) -> list[Table1Row]:
 def table1_markdown(n_terms: int = 1000) -> str:
     """Table 1 as a markdown table (what docs/models.md shows)."""
     lines = ["| b (um) | a (um) | kappa_duct Eq. 26 (m^2) | kappa_duct paper | kappa_reduced (m^2) "
-             "| reduced/duct - 1 | kappa_sim paper | sim/reduced - 1 | sim/duct - 1 (printed values) | error printed |",
+             "| reduced/duct - 1 | kappa_sim paper | sim/reduced - 1 | sim/duct - 1 (printed values) "
+             "| error printed |",
              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in table1(n_terms):
         a = "inf" if math.isinf(r.height) else f"{r.height * 1e6:.0f}"

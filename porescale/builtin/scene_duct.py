@@ -130,6 +130,9 @@ class DuctPermeability(SceneBase):
             raise ConfigError([f"resolution.dx: {dx:g} m does not divide the width {b:g} m into whole spacings "
                                f"(b/dx = {b / dx:.6g}); use dx = b/N"])
         support = sim.kernel.support_radius(sim.h) if hasattr(sim, "kernel") else 2.0 * sim.h
+        if P.wall_layers * dx < support * (1.0 - 1e-9):
+            raise ConfigError([f"scene.params.wall_layers: {P.wall_layers} layers ({P.wall_layers * dx:g} m) do not "
+                               f"cover the kernel support {support:g} m; need {math.ceil(support / dx - 1e-9)}"])
         nx_min = int(math.floor(2.0 * support / dx)) + 1
         nx = max(int(round(self.length / dx)), nx_min)
         L = nx * dx
