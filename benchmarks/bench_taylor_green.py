@@ -62,11 +62,25 @@ from porescale.registry import get_registry  # noqa: E402
 
 CONFIG = ROOT / "configs" / "validation" / "taylor_green.yaml"
 
-#: the settings the benchmark runs with on top of the config (each justified in docs/performance.md)
+#: the settings every run of the benchmark adds to the config
 DEFAULT_SET = [
     "models.shifting=xu2009",
     "output.every=50",
 ]
+
+#: the PPE solver settings recommended for this case (justified in docs/performance.md)
+FAST_SOLVER = [
+    "models.params.pyamg_bicgstab.tol=1e-2",
+    "models.params.pyamg_bicgstab.reuse=same_shape",
+    "models.params.pyamg_bicgstab.backend=numba",
+]
+
+#: the rows of the comparison table: (label, scheme variant, extra overrides)
+ROWS = {
+    "config": ("df as in the repository, config's solver settings", "as_is", []),
+    "solver": ("df as in the repository, recommended solver settings", "as_is", FAST_SOLVER),
+    "recommended": ("df with the recommended changes, recommended solver settings", "recommended", FAST_SOLVER),
+}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -96,11 +110,75 @@ def _add_shifting_call(sim) -> None:
     scheme.advance = advance_with_shift
 
 
-def _make_recommended(sim) -> None:
-    """The recommended scheme changes (docs/performance.md), applied to this instance only."""
-    from recommended_scheme import install  # benchmarks/recommended_scheme.py
+def _pin_in_place(system, fluid_mask):
+    """Recommended replacement of ``schemes._pin_first``: the same gauge (row k -> s p_k = 0 with s
+    the median |diagonal|, column k kept in the other rows), edited in the CSR arrays instead of
+    two sparse products and a conversion (pattern kept; the other entries of row k become
+    explicit zeros)."""
+    from porescale.ppe import matrix_diagonal
 
-    install(sim)
+    rows = system.rows
+    cand = np.flatnonzero(fluid_mask[rows])
+    k = int(cand[0]) if cand.size else 0
+    A = system.matrix
+    s, e = int(A.indptr[k]), int(A.indptr[k + 1])
+    hit = np.flatnonzero(A.indices[s:e] == k)
+    if not hit.size:  # no stored diagonal: the scheme's own version
+        return _ORIG_PIN[0](system, fluid_mask)
+    d = np.abs(matrix_diagonal(A))
+    scale = float(np.median(d[d > 0])) if np.any(d > 0) else 1.0
+    A.data[s:e] = 0.0
+    A.data[s + int(hit[0])] = scale
+    return k
+
+
+_ORIG_PIN: list = []
+
+
+def _make_recommended(sim) -> None:
+    """The recommended scheme changes (docs/performance.md), applied to this run only:
+
+    1. the closed-system pin edits the CSR row in place (``_pin_in_place``);
+    2. shifting is applied right after the projection, with the pair cache of the step's start
+       positions (current at that moment), and the position update follows, so one
+       ``update_pairs`` per step serves the next step instead of two.
+    """
+    import types
+
+    import porescale.builtin.schemes as schemes
+
+    if hasattr(schemes, "_pin_first") and not _ORIG_PIN:
+        _ORIG_PIN.append(schemes._pin_first)
+        schemes._pin_first = _pin_in_place
+    scheme = sim.scheme
+    shifting = sim.models.get("shifting")
+    if not all(hasattr(scheme, m) for m in ("predictor", "project", "move")):
+        _add_shifting_call(sim)  # an unknown scheme layout: only add the shifting call
+        return
+
+    def advance(self, sim_, dt):
+        p = sim_.particles
+        fluid = p.real_fluid_mask
+        v_old = p.velocity[fluid].copy()
+        v_star = self.predictor(sim_, dt)
+        self.project(sim_, v_star, dt)
+        if shifting is not None:
+            shifting.shift(sim_, dt)  # pairs of the start-of-step positions are current here
+        kept = getattr(self, "shifting", None)
+        self.shifting = None  # move() must not shift (and update the pairs) a second time
+        try:
+            self.move(sim_, v_old, dt)
+        finally:
+            self.shifting = kept
+
+    scheme.advance = types.MethodType(advance, scheme)
+
+
+def _restore_scheme_module() -> None:
+    import porescale.builtin.schemes as schemes
+
+    if _ORIG_PIN:
+        schemes._pin_first = _ORIG_PIN.pop()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -209,11 +287,14 @@ def run_ours(overrides: list[str], variant: str, stages: bool = True, profile: s
             prof.disable()
             prof.dump_stats(profile)
         _uninstrument()
+        _restore_scheme_module()
     shifting = sim.models.get("shifting")
     diag = summary["final_diagnostics"]
     p = sim.particles
     ve = sim.scene.exact_velocity(p.position, sim.time)
     speed, speed_e = np.linalg.norm(p.velocity, axis=1), np.linalg.norm(ve, axis=1)
+    pe = sim.scene.exact_pressure(p.position, sim.time)
+    dp = (p.pressure - p.pressure.mean()) - (pe - pe.mean())
     return {
         "code": "porescale",
         "variant": variant,
@@ -227,6 +308,7 @@ def run_ours(overrides: list[str], variant: str, stages: bool = True, profile: s
         "decay_error": summary["reference_errors"].get("decay_error", float("nan")),
         "velocity_l1_error": summary["reference_errors"].get("velocity_l1_error", float("nan")),
         "speed_l1_error": float(np.mean(np.abs(speed - speed_e)) / np.mean(speed_e)),
+        "pressure_l1_error": float(np.mean(np.abs(dp)) / np.abs(pe).max()),
         "ppe_iterations_last": diag.get("ppe_iterations"),
         "shift_last": getattr(shifting, "last", {}) if shifting is not None else {},
         "engine_timers_s": summary["timers_s"],
@@ -251,7 +333,11 @@ f = np.exp(-8 * np.pi ** 2 / re_ * t)
 ue = -f * np.cos(2 * np.pi * x) * np.sin(2 * np.pi * y)
 ve = f * np.sin(2 * np.pi * x) * np.cos(2 * np.pi * y)
 vm, vme = np.hypot(u, v), np.hypot(ue, ve)
+p = a.get("p")
+pe = -0.25 * f * f * (np.cos(4 * np.pi * x) + np.cos(4 * np.pi * y))
+dp = (p - p.mean()) - (pe - pe.mean())
 print(json.dumps({"t": t, "steps": int(d["solver_data"]["count"]), "particles": int(len(x)),
+                  "pressure_l1_error": float(np.mean(np.abs(dp)) / np.abs(pe).max()),
                   "decay_error": float(abs(vm.max() - f) / f),
                   "speed_l1_error": float(np.mean(np.abs(vm - vme)) / np.mean(vme)),
                   "velocity_l1_error": float(np.sum(np.hypot(u - ue, v - ve)) / np.sum(vme))}))
@@ -294,11 +380,12 @@ def _print_result(r: dict) -> None:
     if r.get("status") == "failed":
         print(f"{r['code']}: FAILED\n{r.get('error', '')}")
         return
-    print(f"{r['code']} [{r.get('variant', '')}]: {r['steps']} steps to t = {r['t']:.4g}, {r['particles']} particles")
+    print(f"{r['code']} [{r.get('label', r.get('variant', ''))}]: {r['steps']} steps to t = {r['t']:.4g}, {r['particles']} particles")
     print(f"  time loop {r['time_loop_s']:.2f} s ({r['steps'] / r['time_loop_s']:.1f} steps/s); "
           f"startup/compile {r['startup_s']:.2f} s")
     print(f"  decay error {100 * r['decay_error']:.3f} %, L1 velocity error {100 * r['velocity_l1_error']:.3f} %, "
-          f"L1 speed error {100 * r['speed_l1_error']:.3f} %")
+          f"L1 speed error {100 * r['speed_l1_error']:.3f} %, L1 pressure error "
+          f"{100 * r.get('pressure_l1_error', float('nan')):.3f} %")
     st = r.get("stage_timers_s")
     if st:
         print("  inside the loop (s; nested: project contains solve and assembly, move contains update_pairs "
@@ -311,7 +398,8 @@ def _print_result(r: dict) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scheme", choices=("as_is", "recommended", "both"), default="both")
+    ap.add_argument("--rows", nargs="+", choices=tuple(ROWS), default=list(ROWS),
+                    help="which configurations to run (default: all, the table of docs/performance.md)")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="extra config overrides (after the benchmark's defaults)")
     ap.add_argument("--repeat", type=int, default=1, help="time-loop repeats per variant (best reported)")
@@ -330,16 +418,18 @@ def main(argv=None) -> int:
           f"numba threads {numba.get_num_threads()}, Python {platform.python_version()}, "
           f"numpy {np.__version__}, numba {numba.__version__}")
     print(f"import porescale + registry: {t_import:.2f} s")
-    overrides = DEFAULT_SET + args.set
-    variants = ("as_is", "recommended") if args.scheme == "both" else (args.scheme,)
     results = []
-    for v in variants:
+    for row in args.rows:
+        label, variant, extra = ROWS[row]
+        overrides = DEFAULT_SET + extra + args.set
         best = None
         for _ in range(max(args.repeat, 1)):
-            r = run_ours(overrides, v, stages=not args.no_stages, profile=args.profile)
+            r = run_ours(overrides, variant, stages=not args.no_stages, profile=args.profile)
             if best is None or r["time_loop_s"] < best["time_loop_s"]:
                 best = r
         best["import_s"] = t_import
+        best["row"] = row
+        best["label"] = label
         _print_result(best)
         results.append(best)
     if args.pysph:
@@ -351,7 +441,8 @@ def main(argv=None) -> int:
             print(f"  time loop ('Run took') {r['time_loop_s']:.2f} s; setup ('Setup took', Cython compile "
                   f"included when not cached) {r['startup_s']:.2f} s")
             print(f"  decay error {100 * r['decay_error']:.3f} %, L1 velocity error "
-                  f"{100 * r['velocity_l1_error']:.3f} %, L1 speed error {100 * r['speed_l1_error']:.3f} %")
+                  f"{100 * r['velocity_l1_error']:.3f} %, L1 speed error {100 * r['speed_l1_error']:.3f} %, "
+                  f"L1 pressure error {100 * r['pressure_l1_error']:.3f} %")
         results.append(r)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2, default=float))

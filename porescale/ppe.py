@@ -42,10 +42,11 @@ collects everything known:
   ghost coefficients ``a_ij'`` are computed by the caller, e.g. with :func:`ghost_coefficients`
   (the same Eq. 18 coefficient); they are passed as :class:`GhostPairs`.
 
-The CSR pattern is the neighbour list itself, built in numba (count pass, fill pass, per-row sort
-of the columns): the self pair, fixed columns and exact zeros (``a_ij == 0``: pairs at the edge of
-the support, neighbours excluded from a corrected sum) are left out; every row stores its
-diagonal.  Columns are sorted, there are no duplicates (canonical CSR).  A row whose diagonal is
+The CSR pattern is the neighbour list itself, built in numba: one fill pass into slots of each
+row's pair count (+ its ghosts), visiting the pairs in column order given by a counting-sort
+transpose; a compaction only when entries were left out, a count pass only when a row has no self
+pair.  The self pair, fixed columns and exact zeros (``a_ij == 0``: pairs at the edge of the
+support, neighbours excluded from a corrected sum) are left out; every row stores its diagonal.  Columns are sorted, there are no duplicates (canonical CSR).  A row whose diagonal is
 exactly 0 (an isolated particle with no neighbour) gets ``A_ii = 1`` (so ``p_i = rhs_i``, which is
 0 for a zero source); ``PPESystem.n_isolated`` counts them.
 
@@ -103,6 +104,7 @@ __all__ = [
     "assemble_ppe",
     "ghost_coefficients",
     "apply_laplacian",
+    "matrix_diagonal",
     "divergence",
     "pressure_gradient_force",
 ]
@@ -335,51 +337,91 @@ def _count_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2,
         dirichlet[k] = d
 
 
-@nb.njit(cache=True)
-def _row_sort_order(ptr, idx, ncols, order, cptr, trow, tpair):
+#: row chunks of the parallel counting sort (fixed, so the result does not depend on the threads)
+_SORT_CHUNKS = 8
+
+
+@nb.njit(cache=True, parallel=True)
+def _row_sort_order(ptr, idx, ncols, order, cnt, trow, tpair):
     """``order[ptr[i]:ptr[i+1]]`` = the pair indices of row i sorted by column ``idx`` (stable).
 
-    Two counting-sort transposes (serial, O(npairs)): scattering the pairs into column buckets in
-    row order and back into their rows in column order leaves every row sorted.  About 3x
-    cheaper than sorting the rows one by one (measured: 1.1 ms against 3.1 ms for the insertion
-    sort of 2500 rows of 55 neighbours in cell order).  ``cptr`` (ncols + 1), ``trow`` and
-    ``tpair`` (>= npairs) are scratch.
+    Two counting-sort transposes (O(npairs)): scattering the pairs into column buckets in row
+    order and back into their rows in column order leaves every row sorted.  Each transpose runs
+    in parallel over ``C`` fixed chunks (rows, then columns) with per-chunk counts and offsets,
+    so the result is the serial one.  Measured for 2500 rows of 55 neighbours in cell order:
+    0.75 ms serial, against 3.1 ms for sorting the rows one by one (insertion sort).  ``cnt``
+    (C, max(ncols, nrows) + 1) int64, ``trow`` and ``tpair`` (>= npairs) are scratch.
     """
     n = ptr.shape[0] - 1
-    npairs = idx.shape[0]
-    cptr[:] = 0
-    for p in range(npairs):
-        cptr[idx[p] + 1] += 1
+    C = cnt.shape[0]
+    # -- transpose 1: pairs into column buckets, rows in ascending order within each bucket
+    rb = (n + C - 1) // C
+    for c in nb.prange(C):
+        for j in range(ncols):
+            cnt[c, j] = 0
+        for i in range(c * rb, min(n, (c + 1) * rb)):
+            for p in range(ptr[i], ptr[i + 1]):
+                cnt[c, idx[p]] += 1
+    run = 0
     for j in range(ncols):
-        cptr[j + 1] += cptr[j]
-    pos = cptr[:-1].copy()
+        for c in range(C):
+            t = cnt[c, j]
+            cnt[c, j] = run
+            run += t
+    cstart = np.empty(ncols + 1, dtype=np.int64)
+    for j in range(ncols):
+        cstart[j] = cnt[0, j]
+    cstart[ncols] = run
+    for c in nb.prange(C):
+        for i in range(c * rb, min(n, (c + 1) * rb)):
+            for p in range(ptr[i], ptr[i + 1]):
+                j = idx[p]
+                q = cnt[c, j]
+                trow[q] = i
+                tpair[q] = p
+                cnt[c, j] = q + 1
+    # -- transpose 2: buckets back into rows, columns in ascending order within each row
+    cb = (ncols + C - 1) // C
+    for c in nb.prange(C):
+        for i in range(n):
+            cnt[c, i] = 0
+        for j in range(c * cb, min(ncols, (c + 1) * cb)):
+            for q in range(cstart[j], cstart[j + 1]):
+                cnt[c, trow[q]] += 1
     for i in range(n):
-        for p in range(ptr[i], ptr[i + 1]):
-            j = idx[p]
-            q = pos[j]
-            trow[q] = i
-            tpair[q] = p
-            pos[j] = q + 1
-    rpos = ptr[:-1].copy()
-    for j in range(ncols):
-        for q in range(cptr[j], cptr[j + 1]):
-            i = trow[q]
-            t = rpos[i]
-            order[t] = tpair[q]
-            rpos[i] = t + 1
+        run = ptr[i]
+        for c in range(C):
+            t = cnt[c, i]
+            cnt[c, i] = run
+            run += t
+    for c in nb.prange(C):
+        for j in range(c * cb, min(ncols, (c + 1) * cb)):
+            for q in range(cstart[j], cstart[j + 1]):
+                i = trow[q]
+                t = cnt[c, i]
+                order[t] = tpair[q]
+                cnt[c, i] = t + 1
 
 
 @nb.njit(cache=True, parallel=True)
 def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fixed,
-               gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset, isolated):
-    """Write every row (diagonal first), visiting its pairs in ``order`` (column-sorted, see
-    :func:`_row_sort_order`), then insertion-sort the row: linear for the already sorted rows,
-    it only moves the diagonal and the entries ghosts appended."""
+               gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset, isolated,
+               counts, dirichlet, overflow):
+    """Write every row into its slot ``out_ptr[k]:out_ptr[k+1]`` (diagonal first), visiting its
+    pairs in ``order`` (column-sorted, see :func:`_row_sort_order`), then insertion-sort the row:
+    linear for the already sorted rows, it only moves the diagonal and the entries ghosts
+    appended.  ``counts[k]`` receives the entries written (diagonal included), ``dirichlet[k]``
+    whether the row has a fixed neighbour, a ghost or the pinned unknown as a neighbour.  A slot
+    may be longer than its row (an upper bound: the entries left out are not written); a row that
+    does not fit sets ``overflow[k]`` (its slot content is then invalid)."""
     nrows = rows.shape[0]
     for k in nb.prange(nrows):
         i = rows[k]
         s = out_ptr[k]
+        limit = out_ptr[k + 1]
         e = s + 1
+        over = False
+        d = False
         diag = 0.0
         rhs = 0.0
         keep = k != pin
@@ -397,14 +439,21 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
             cj = row_of[ju]
             if cj < 0:
                 rhs -= a * p_fixed[ju]
-            elif keep and cj != pin:
-                out_idx[e] = cj
-                out_val[e] = a
+                d = True
+            elif cj == pin:
+                d = True  # p_k = 0 acts as a fixed value
+            elif keep:
+                if e < limit:
+                    out_idx[e] = cj
+                    out_val[e] = a
+                else:
+                    over = True
                 e += 1
         for g in range(gptr[k], gptr[k + 1]):
             a = gcoef[g]
             if a == 0.0:
                 continue
+            d = True
             # a_ij' (p_i - 2 p_w + p_j), sign-flipped
             diag -= a
             rhs -= 2.0 * a * gpw[g]
@@ -416,23 +465,34 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
                 rhs += a * p_fixed[j]
             elif keep and cj != pin:
                 found = False
-                for q in range(s + 1, e):
+                for q in range(s + 1, min(e, limit)):
                     if out_idx[q] == cj:
                         out_val[q] -= a
                         found = True
                         break
                 if not found:
-                    out_idx[e] = cj
-                    out_val[e] = -a
+                    if e < limit:
+                        out_idx[e] = cj
+                        out_val[e] = -a
+                    else:
+                        over = True
                     e += 1
         if diag == 0.0:
             diag = 1.0
             isolated[k] = True
         else:
             isolated[k] = False
+        counts[k] = e - s
+        dirichlet[k] = d
+        overflow[k] = over
+        if s >= limit:
+            overflow[k] = True
+            continue
         out_idx[s] = k
         out_val[s] = diag
         rhs_offset[k] = rhs if keep else 0.0
+        if over:
+            continue
         # insertion sort of the row by column
         for q in range(s + 1, e):
             cq = out_idx[q]
@@ -444,6 +504,17 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
                 t -= 1
             out_idx[t + 1] = cq
             out_val[t + 1] = vq
+
+
+@nb.njit(cache=True, parallel=True)
+def _compact_rows(src_ptr, counts, src_idx, src_val, dst_ptr, dst_idx, dst_val):
+    """Copy the first ``counts[k]`` entries of every slot to the exact CSR layout ``dst_ptr``."""
+    for k in nb.prange(counts.shape[0]):
+        s = src_ptr[k]
+        t = dst_ptr[k]
+        for q in range(counts[k]):
+            dst_idx[t + q] = src_idx[s + q]
+            dst_val[t + q] = src_val[s + q]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -498,13 +569,18 @@ def _scratch(npairs: int, n: int):
     """Scratch arrays of the assembly, kept between calls: fresh memory is page-faulted in at a
     few GB/s on small VMs, which costs as much as the sort pass itself (docs/performance.md)."""
     out = []
-    for name, size in (("order", npairs), ("cptr", n + 1), ("trow", npairs), ("tpair", npairs)):
+    for name, size, dtype in (("order", npairs, np.int64), ("trow", npairs, np.int32), ("tpair", npairs, np.int64)):
         buf = _SCRATCH.get(name)
         if buf is None or buf.shape[0] < size or buf.shape[0] > 2 * size + 1024:
-            buf = np.empty(size + size // 32 + 64, dtype=np.int64)
+            buf = np.empty(size + size // 32 + 64, dtype=dtype)
             _SCRATCH[name] = buf
-        out.append(buf[:size] if name in ("order", "cptr") else buf)
-    return out
+        out.append(buf[:size] if name == "order" else buf)
+    cnt = _SCRATCH.get("cnt")
+    if cnt is None or cnt.shape[1] < n + 1:
+        cnt = np.empty((_SORT_CHUNKS, n + 1 + n // 32 + 64), dtype=np.int64)
+        _SCRATCH["cnt"] = cnt
+    order, trow, tpair = out
+    return order, cnt, trow, tpair
 
 
 def _per_particle(values, n: int, name: str) -> np.ndarray:
@@ -612,26 +688,47 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
         gptr = np.zeros(nrows + 1, dtype=np.int64)
 
     args = (rows, row_of, pairs.ptr, pairs.idx, pairs.rij, pairs.r, grad, vol, rho, eta2)
+    order, cnt, trow, tpair = _scratch(pairs.idx.shape[0], n)
+    _row_sort_order(pairs.ptr, pairs.idx, n, order, cnt, trow, tpair)
     counts = np.empty(nrows, dtype=np.int64)
     dirichlet = np.empty(nrows, dtype=np.bool_)
-    _count_rows(*args, gptr, gmirror, gcoef, -1, counts, dirichlet)
+    overflow = np.empty(nrows, dtype=np.bool_)
+    rhs_offset = np.empty(nrows)
+    isolated = np.empty(nrows, dtype=np.bool_)
+    gcount = np.diff(gptr)
+    big = int(pairs.idx.shape[0]) + int(gcount.sum()) >= np.iinfo(np.int32).max
+    itype = np.int64 if big else np.int32
+
+    def fill(pin, slots):
+        """One fill pass into the slots ``slots`` (an upper bound or the exact row lengths)."""
+        out_ptr = np.zeros(nrows + 1, dtype=np.int64)
+        np.cumsum(slots, out=out_ptr[1:])
+        out_idx = np.empty(int(out_ptr[-1]), dtype=itype)
+        out_val = np.empty(int(out_ptr[-1]), dtype=np.float64)
+        _fill_rows(*args, pf, gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset,
+                   isolated, counts, dirichlet, overflow)
+        return out_ptr, out_idx, out_val
+
+    # one pass into slots of the row's pair count (+ its ghosts): the self pair's slot holds the
+    # diagonal, so every row fits unless it has no self pair; then the exact two-pass layout
+    slots = (pairs.ptr[rows + 1] - pairs.ptr[rows]) + gcount
+    out_ptr, out_idx, out_val = fill(-1, slots)
     has_dirichlet = bool(dirichlet.any())
     pin = -1
     if nrows and gauge == "auto" and not has_dirichlet:
-        pin = 0
+        pin = 0  # the rows coupled to the pinned unknown are then flagged in ``dirichlet``
+        out_ptr, out_idx, out_val = fill(pin, slots)
+    if overflow.any():
         _count_rows(*args, gptr, gmirror, gcoef, pin, counts, dirichlet)
-
+        out_ptr, out_idx, out_val = fill(pin, counts.copy())
     nnz = int(counts.sum())
-    itype = np.int32 if nnz < np.iinfo(np.int32).max else np.int64
-    out_ptr = np.zeros(nrows + 1, dtype=np.int64)
-    np.cumsum(counts, out=out_ptr[1:])
-    out_idx = np.empty(nnz, dtype=itype)
-    out_val = np.empty(nnz, dtype=np.float64)
-    rhs_offset = np.empty(nrows)
-    isolated = np.empty(nrows, dtype=np.bool_)
-    order, cptr, trow, tpair = _scratch(pairs.idx.shape[0], n)
-    _row_sort_order(pairs.ptr, pairs.idx, n, order, cptr, trow, tpair)
-    _fill_rows(*args, pf, gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset, isolated)
+    if nnz != int(out_ptr[-1]):
+        dst_ptr = np.zeros(nrows + 1, dtype=np.int64)
+        np.cumsum(counts, out=dst_ptr[1:])
+        dst_idx = np.empty(nnz, dtype=itype)
+        dst_val = np.empty(nnz, dtype=np.float64)
+        _compact_rows(out_ptr, counts, out_idx, out_val, dst_ptr, dst_idx, dst_val)
+        out_ptr, out_idx, out_val = dst_ptr, dst_idx, dst_val
 
     indptr = out_ptr.astype(itype, copy=False)
     matrix = sp.csr_matrix((out_val, out_idx, indptr), shape=(nrows, nrows))
@@ -643,6 +740,32 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
         n_isolated=int(np.count_nonzero(isolated)), n_particles=n,
         p_fixed=None if p_fixed is None else pf, row_of=row_of,
     )
+
+
+@nb.njit(cache=True, parallel=True)
+def _csr_diagonal(indptr, indices, data, out):
+    """Diagonal of a canonical (sorted, duplicate-free) CSR matrix by binary search per row."""
+    for i in nb.prange(out.shape[0]):
+        lo = indptr[i]
+        hi = indptr[i + 1]
+        end = hi
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if indices[mid] < i:
+                lo = mid + 1
+            else:
+                hi = mid
+        out[i] = data[lo] if lo < end and indices[lo] == i else 0.0
+
+
+def matrix_diagonal(matrix) -> np.ndarray:
+    """``matrix.diagonal()`` of a square CSR matrix; compiled binary search when it is canonical
+    (as :func:`assemble_ppe` returns it: 10x faster than scipy's for the Taylor-Green PPE)."""
+    if sp.isspmatrix_csr(matrix) and matrix.has_canonical_format and matrix.shape[0] == matrix.shape[1]:
+        out = np.empty(matrix.shape[0])
+        _csr_diagonal(matrix.indptr, matrix.indices, matrix.data, out)
+        return out
+    return np.asarray(matrix.diagonal())
 
 
 def apply_laplacian(pairs, volume, density, pressure, h: float | None = None, use_corrected: bool = False,

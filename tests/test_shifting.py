@@ -179,6 +179,28 @@ def test_taylor_correction_exact_for_linear_field(cls):
     assert err < 1e-10 * np.abs(field(pts)).max()
 
 
+def test_xu_fused_pass_equals_two_passes():
+    from porescale.builtin.shifting import taylor_correct, xu_displacement, xu_shift_fused
+
+    pts, box = _lattice()
+    rng = np.random.default_rng(1)
+    sim = FakeSim(jittered(pts, DX, 0.2, seed=12) % box[1][0], box=box, velocity=rng.normal(size=(len(pts), 2)))
+    p, pairs = sim.particles, sim.pairs
+    move = p.real_fluid_mask
+    move[::5] = False
+    n = p.count
+    dr1, dv1, dr2, dv2 = (np.empty((n, 2)) for _ in range(4))
+    c1, c2 = np.empty(n, bool), np.empty(n, bool)
+    xu_displacement(pairs.ptr, pairs.idx, pairs.rij, pairs.r, move, 0.05 * DX, 0.2 * DX, dr1, c1)
+    taylor_correct(pairs.ptr, pairs.idx, pairs.grad_corr, p.volume, p.velocity, dr1, dv1)
+    xu_shift_fused(pairs.ptr, pairs.idx, pairs.rij, pairs.r, pairs.grad_corr, p.volume, p.velocity, move,
+                   0.05 * DX, 0.2 * DX, dr2, dv2, c2)
+    assert np.any(c1) and np.array_equal(c1, c2)       # the cap is exercised
+    np.testing.assert_allclose(dr2, dr1, rtol=0, atol=1e-14 * np.abs(dr1).max())
+    np.testing.assert_allclose(dv2, dv1, rtol=0, atol=1e-12 * np.abs(dv1).max())
+    assert np.all(dr2[~move] == 0.0) and np.all(dv2[~move] == 0.0)
+
+
 @pytest.mark.parametrize("cls", MODELS)
 def test_walls_push_fluid_away_and_never_move(cls):
     # fluid lattice above a 3-layer wall; the first fluid row is squeezed towards the wall
@@ -211,3 +233,112 @@ def test_ghosts_are_not_moved():
     dr = XuShift().displacement(sim, 0.005)
     assert np.all(dr[ghost] == 0.0)
     assert np.all(np.linalg.norm(dr[~ghost], axis=1) > 0.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# PPE solver: the compiled ("numba") back end of pyamg_bicgstab / pyamg, added for the
+# Taylor-Green speed work of issue 3 (these tests belong with tests/test_ppe.py).
+#
+# It runs pyamg's own V-cycle (symmetric Gauss-Seidel pre/post, pseudo-inverse on the coarsest
+# level) on pyamg's hierarchy, so one cycle must equal pyamg's to round-off (the Gauss-Seidel
+# update is written in residual form, x_i += r_i / a_ii, and the row sums are reassociated:
+# measured difference 5e-15 of |z|; bound 1e-10), the stationary iteration must need the same
+# number of cycles, and every solve must meet the same explicit-residual contract.
+# ---------------------------------------------------------------------------------------------
+def _ppe_problem(m=30, jitter=0.15, seed=3, corrected=True):
+    """Periodic jittered lattice, gauge-fixed pure-Neumann PPE (the Taylor-Green kind of system)."""
+    from porescale.ppe import assemble_ppe
+
+    pts, box = _lattice(m)
+    sim = FakeSim(jittered(pts, DX, jitter, seed=seed) % box[1][0], box=box)
+    sysm = assemble_ppe(sim.pairs, DX * DX, 1.0, sim.h, use_corrected=corrected)
+    rng = np.random.default_rng(seed)
+    return sim, sysm, sysm.rhs(rng.normal(size=sim.particles.count))
+
+
+def test_numba_vcycle_equals_pyamg_cycle():
+    from porescale.builtin import solvers as S
+
+    sim, sysm, b = _ppe_problem()
+    A = sysm.matrix
+    setup = S.PyamgBicgstab({"backend": "numba"})._build(A)
+    assert setup.nh is not None and len(setup.ml.levels) >= 2
+    z_ref = S._amg_preconditioner(setup.ml, "V").matvec(b)
+    dinv = np.empty(A.shape[0])
+    S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, True)
+    np.testing.assert_allclose(dinv, 1.0 / A.diagonal(), rtol=1e-15)
+    z = np.empty_like(b)
+    S._nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z)
+    assert np.abs(z - z_ref).max() < 1e-10 * np.abs(z_ref).max()
+
+
+@pytest.mark.parametrize("name", ["pyamg_bicgstab", "pyamg"])
+def test_numba_backend_solves_like_pyamg(name):
+    reg = build_registry(load_entry_points=False)
+    sim, sysm, b = _ppe_problem()
+    ref = reg.create("pressure_solver", name, {"tol": 1e-10}).solve(sysm.matrix, b)
+    res = reg.create("pressure_solver", name, {"tol": 1e-10, "backend": "numba"}).solve(sysm.matrix, b)
+    assert ref.converged and res.converged and res.residual <= 1e-10
+    r = np.linalg.norm(b - sysm.matrix @ res.x) / np.linalg.norm(b)
+    assert res.residual == pytest.approx(r, rel=1e-6, abs=1e-16)
+    # both solve the same non-singular system to 1e-10: the solutions agree far below that
+    # residual times the condition number (measured 2e-13 and 1e-12 relative)
+    assert np.abs(res.x - ref.x).max() < 1e-7 * np.abs(ref.x).max()
+    if name == "pyamg":
+        assert abs(res.iterations - ref.iterations) <= 1
+
+
+def test_numba_backend_reuse_warm_start_and_rebuild():
+    from porescale.builtin.solvers import Pyamg, PyamgBicgstab
+
+    sim, sysm, b = _ppe_problem(seed=4)
+    _, other, b2 = _ppe_problem(seed=5)          # another particle set, same size: new pattern
+    s = PyamgBicgstab({"tol": 1e-8, "reuse": "same_shape", "backend": "numba"})
+    cold = s.solve(sysm.matrix, b)
+    warm = s.solve(sysm.matrix, b * (1 + 1e-3), x0=cold.x)
+    assert cold.converged and warm.converged and warm.reused_hierarchy and warm.iterations < cold.iterations
+    res = s.solve(other.matrix, b2)               # the old hierarchy preconditions the new matrix
+    assert res.converged and res.reused_hierarchy
+    # a kept hierarchy that cannot converge is rebuilt at once (as for the pyamg back end)
+    s3 = Pyamg({"tol": 1e-8, "reuse": "same_shape", "maxiter": 60, "backend": "numba"})
+    s3.solve(sysm.matrix, b)
+    import scipy.sparse as sp
+
+    res = s3.solve(sp.csr_matrix(sysm.matrix * 1e-3), b)
+    assert res.converged and not res.reused_hierarchy
+
+
+def test_numba_backend_reports_non_convergence():
+    from porescale.builtin.solvers import PyamgBicgstab
+
+    sim, sysm, b = _ppe_problem(seed=6)
+    res = PyamgBicgstab({"tol": 1e-14, "maxiter": 1, "backend": "numba"}).solve(sysm.matrix, b)
+    assert not res.converged and res.iterations == 1 and np.all(np.isfinite(res.x))
+    res = PyamgBicgstab({"backend": "numba"}).solve(sysm.matrix, np.zeros_like(b))
+    assert res.converged and res.iterations == 0 and not res.x.any()
+
+
+def test_assembly_sort_order_and_fast_diagonal():
+    """The counting-sort row order of the PPE assembly is the stable per-row argsort of the
+    columns, and ``matrix_diagonal`` equals scipy's ``diagonal()`` (both exact: integer and copy
+    operations only)."""
+    import scipy.sparse as sp
+
+    from porescale import ppe
+
+    pts, box = _lattice(24)
+    sim = FakeSim(jittered(pts, DX, 0.2, seed=21) % box[1][0], box=box)
+    pairs = sim.pairs
+    n = pairs.n
+    order, cnt, trow, tpair = ppe._scratch(pairs.idx.shape[0], n)
+    ppe._row_sort_order(pairs.ptr, pairs.idx, n, order, cnt, trow, tpair)
+    ptr = pairs.ptr
+    assert any(np.any(np.diff(pairs.idx[ptr[i]:ptr[i + 1]]) < 0) for i in range(n))   # rows not sorted
+    for i in range(n):
+        s, e = ptr[i], ptr[i + 1]
+        np.testing.assert_array_equal(order[s:e], s + np.argsort(pairs.idx[s:e], kind="stable"))
+    A = ppe.assemble_ppe(pairs, DX * DX, 1.0, sim.h, use_corrected=True, gauge="none").matrix
+    np.testing.assert_array_equal(ppe.matrix_diagonal(A), A.diagonal())
+    B = sp.random(40, 40, density=0.1, format="csr", random_state=3)   # some rows without a diagonal
+    B.sum_duplicates()
+    np.testing.assert_array_equal(ppe.matrix_diagonal(B), B.diagonal())

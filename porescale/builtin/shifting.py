@@ -51,7 +51,12 @@ from pydantic import BaseModel, ConfigDict, Field
 from porescale.hooks import hookimpl
 from porescale.interfaces import ShiftingBase
 
-__all__ = ["XuShift", "FickianShift", "xu_displacement", "fickian_displacement", "taylor_correct"]
+__all__ = ["XuShift", "FickianShift", "xu_displacement", "xu_shift_fused", "fickian_displacement",
+           "taylor_correct"]
+
+#: unsigned index casts: numba tests every signed array index for wrap-around, which blocks
+#: vectorisation of the pair loops
+_u = nb.uint64
 
 
 # ---------------------------------------------------------------------------------------------
@@ -76,8 +81,8 @@ def _grad_v_times(ptr, idx, grad, volume, vel, i, dx, dy):
     g11 = 0.0
     ui = vel[i, 0]
     wi = vel[i, 1]
-    for k in range(ptr[i], ptr[i + 1]):
-        j = idx[k]
+    for k in range(_u(ptr[i]), _u(ptr[i + 1])):
+        j = _u(idx[k])
         v = volume[j]
         du = v * (vel[j, 0] - ui)
         dv = v * (vel[j, 1] - wi)
@@ -93,7 +98,8 @@ def xu_displacement(ptr, idx, rij, r, move, scale, cap, out, capped):
     """Xu et al. (2009) Eq. 35: ``out[i] = scale * R_i`` (capped at ``cap``) where ``move[i]``, else 0.
 
     ``scale = C * U_max * dt``.  Pairs with ``r == 0`` (the self pair; coincident particles, whose
-    direction is undefined) are skipped.  ``capped[i]`` says whether the cap was applied.
+    direction is undefined) are skipped.  ``capped[i]`` says whether the cap was applied.  One
+    pass over the pairs: ``R_i = rbar_i^2 sum_j r_ij / r_ij^3`` with ``rbar_i`` a common factor.
     """
     n = ptr.shape[0] - 1
     for i in nb.prange(n):
@@ -104,26 +110,75 @@ def xu_displacement(ptr, idx, rij, r, move, scale, cap, out, capped):
             continue
         s = 0.0
         cnt = 0
-        for k in range(ptr[i], ptr[i + 1]):
-            if r[k] > 0.0:
-                s += r[k]
+        ax = 0.0
+        ay = 0.0
+        for k in range(_u(ptr[i]), _u(ptr[i + 1])):
+            rr = r[k]
+            if rr > 0.0:
+                s += rr
                 cnt += 1
+                f = 1.0 / (rr * rr * rr)
+                ax += f * rij[k, 0]
+                ay += f * rij[k, 1]
         if cnt == 0:
             continue
         rbar = s / cnt
-        rb2 = rbar * rbar
-        ax = 0.0
-        ay = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            rr = r[k]
-            if rr > 0.0:
-                f = rb2 / (rr * rr * rr)  # (rbar^2 / r^2) * (1 / r) for the unit vector
-                ax += f * rij[k, 0]
-                ay += f * rij[k, 1]
-        dx, dy, c = _cap(scale * ax, scale * ay, cap)
+        f = scale * rbar * rbar
+        dx, dy, c = _cap(f * ax, f * ay, cap)
         out[i, 0] = dx
         out[i, 1] = dy
         capped[i] = c
+
+
+@nb.njit(cache=True, parallel=True)
+def xu_shift_fused(ptr, idx, rij, r, grad, volume, vel, move, scale, cap, dr, dv, capped):
+    """:func:`xu_displacement` and :func:`taylor_correct` in one pass over the pairs:
+    ``dr`` as there and ``dv[i] = (grad v)_i dr_i`` (0 where ``dr_i = 0``)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        dr[i, 0] = 0.0
+        dr[i, 1] = 0.0
+        dv[i, 0] = 0.0
+        dv[i, 1] = 0.0
+        capped[i] = False
+        if not move[i]:
+            continue
+        s = 0.0
+        cnt = 0
+        ax = 0.0
+        ay = 0.0
+        g00 = 0.0
+        g01 = 0.0
+        g10 = 0.0
+        g11 = 0.0
+        ui = vel[i, 0]
+        wi = vel[i, 1]
+        for k in range(_u(ptr[i]), _u(ptr[i + 1])):
+            j = _u(idx[k])
+            v = volume[j]
+            du = v * (vel[j, 0] - ui)
+            dw = v * (vel[j, 1] - wi)
+            g00 += du * grad[k, 0]
+            g01 += du * grad[k, 1]
+            g10 += dw * grad[k, 0]
+            g11 += dw * grad[k, 1]
+            rr = r[k]
+            if rr > 0.0:
+                s += rr
+                cnt += 1
+                f = 1.0 / (rr * rr * rr)
+                ax += f * rij[k, 0]
+                ay += f * rij[k, 1]
+        if cnt == 0:
+            continue
+        rbar = s / cnt
+        f = scale * rbar * rbar
+        dx, dy, c = _cap(f * ax, f * ay, cap)
+        dr[i, 0] = dx
+        dr[i, 1] = dy
+        capped[i] = c
+        dv[i, 0] = g00 * dx + g01 * dy
+        dv[i, 1] = g10 * dx + g11 * dy
 
 
 @nb.njit(cache=True, parallel=True)
@@ -143,8 +198,8 @@ def fickian_displacement(ptr, idx, w, grad_w, volume, velocity, move, coef, w_re
             continue
         gx = 0.0
         gy = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
+        for k in range(_u(ptr[i]), _u(ptr[i + 1])):
+            j = _u(idx[k])
             f = volume[j]
             if tic_r != 0.0:
                 f *= 1.0 + tic_r * (w[k] * inv_ref) ** tic_n
@@ -220,17 +275,25 @@ class _ShiftBase(ShiftingBase):
         self._displacement(sim, float(dt), p.real_fluid_mask, dr, capped)
         return dr.copy()
 
+    def _displacement_and_correction(self, sim, dt, move, dr, dv, capped) -> None:
+        """``dr`` and the Taylor velocity change ``dv`` (default: two passes)."""
+        pairs = sim.pairs
+        p = sim.particles
+        self._displacement(sim, dt, move, dr, capped)
+        taylor_correct(pairs.ptr, pairs.idx, pairs.grad_corr, p.volume, p.velocity, dr, dv)
+
     def shift(self, sim, dt: float) -> None:
         p = sim.particles
         n = p.count
         if n == 0:
             return
-        pairs = sim.pairs
         dr, capped, dv = self._buffers(n)
-        self._displacement(sim, float(dt), p.real_fluid_mask, dr, capped)
+        move = p.real_fluid_mask
         if self.params.correct_velocity:
-            taylor_correct(pairs.ptr, pairs.idx, pairs.grad_corr, p.volume, p.velocity, dr, dv)
+            self._displacement_and_correction(sim, float(dt), move, dr, dv, capped)
             p.velocity[:] += dv
+        else:
+            self._displacement(sim, float(dt), move, dr, capped)
         p.position[:] += dr
         self._wrap(sim)
         mag = np.sqrt(np.einsum("ij,ij->i", dr, dr))
@@ -253,14 +316,21 @@ class XuShift(_ShiftBase):
     name = "xu2009"
     Params = XuParams
 
+    def _scale(self, sim, dt, move) -> float:
+        vel = sim.particles.velocity[move]
+        umax = float(np.sqrt(np.max(np.einsum("ij,ij->i", vel, vel)))) if vel.shape[0] else 0.0
+        return self.params.C * umax * dt
+
     def _displacement(self, sim, dt, move, dr, capped) -> None:
+        pairs = sim.pairs
+        xu_displacement(pairs.ptr, pairs.idx, pairs.rij, pairs.r, move, self._scale(sim, dt, move),
+                        self.params.max_shift * sim.dx, dr, capped)
+
+    def _displacement_and_correction(self, sim, dt, move, dr, dv, capped) -> None:
         p = sim.particles
         pairs = sim.pairs
-        vel = p.velocity[move]
-        umax = float(np.sqrt(np.max(np.einsum("ij,ij->i", vel, vel)))) if vel.shape[0] else 0.0
-        scale = self.params.C * umax * dt
-        xu_displacement(pairs.ptr, pairs.idx, pairs.rij, pairs.r, move, scale,
-                        self.params.max_shift * sim.dx, dr, capped)
+        xu_shift_fused(pairs.ptr, pairs.idx, pairs.rij, pairs.r, pairs.grad_corr, p.volume, p.velocity, move,
+                       self._scale(sim, dt, move), self.params.max_shift * sim.dx, dr, dv, capped)
 
 
 class FickianShift(_ShiftBase):

@@ -29,6 +29,21 @@ needs more than ``rebuild_factor * rate0 * decades + 2`` iterations marks the se
 next call rebuilds it.  A reused solve that does not converge is redone at once with a fresh
 setup (the result then reports ``reused_hierarchy=False`` and the summed times and iterations).
 ``direct`` reuses its LU factors only for a numerically identical matrix.
+
+Back ends of the AMG solvers (``backend``)
+------------------------------------------
+``"pyamg"`` (default) runs pyamg's cycles and scipy's BiCGStab: Python code per level, per
+smoothing call and per Krylov step.  ``"numba"`` runs the same V-cycle (symmetric Gauss–Seidel
+pre- and post-smoothing, pseudo-inverse on the coarsest level) on the same pyamg hierarchy, and
+the Krylov loop (the scipy BiCGStab algorithm, or the stationary cycle iteration), in compiled
+loops: one cycle equals pyamg's to round-off, the matrix-vector products and vector updates run
+in parallel, the Gauss–Seidel sweeps stay serial (a parallel l1 hybrid sweep needs a spatial
+block order to keep its smoothing: with particles in index order most neighbours lie in other
+blocks and it needed 2x the iterations).  Measured on the Taylor–Green PPE (2500 unknowns,
+55 entries per row, one thread): 0.55 ms per V-cycle against 0.76 ms, 0.06 ms per
+matrix-vector product against 0.10 ms (numba: unsigned index casts and reassociated row sums),
+5.0 ms against 9.1 ms per warm-started solve to 1e-3.  Only CSR float64 matrices and V-cycles
+take the compiled path; anything else falls back to pyamg.
 """
 
 from __future__ import annotations
