@@ -350,11 +350,13 @@ def pysph_example(python: str) -> Path:
     return Path(out.stdout.strip()) / "taylor_green.py"
 
 
-def run_pysph(python: str, shift_kind: str = "simple", extra: list[str] | None = None) -> dict:
+def run_pysph(python: str, shift_kind: str = "simple", correct_velocity: bool = True,
+              extra: list[str] | None = None) -> dict:
     example = pysph_example(python)
     with tempfile.TemporaryDirectory(prefix="bench_tg_pysph_") as tmp:
         cmd = [python, str(example), "--scheme", "isph", "--nx", "50", "--re", "100", "--tf", "2",
-               "--shift-freq", "1", "--shift-kind", shift_kind, "--shift-correct-vel", "-d", tmp, *(extra or [])]
+               "--shift-freq", "1", "--shift-kind", shift_kind,
+               *(["--shift-correct-vel"] if correct_velocity else []), "-d", tmp, *(extra or [])]
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp)
         wall = time.perf_counter() - t0
@@ -370,7 +372,8 @@ def run_pysph(python: str, shift_kind: str = "simple", extra: list[str] | None =
         if res.returncode != 0:
             return {"code": "pysph", "status": "failed", "error": res.stderr[-2000:], "command": " ".join(cmd)}
         errs = json.loads(res.stdout.strip().splitlines()[-1])
-    return {"code": "pysph", "variant": f"isph + {shift_kind} shift", "status": "finished",
+    label = f"isph + {shift_kind} shift" + (" + velocity correction" if correct_velocity else "")
+    return {"code": "pysph", "variant": label, "label": label, "status": "finished",
             "time_loop_s": float(took.group(1)), "startup_s": float(setup.group(1)) if setup else float("nan"),
             "process_wall_s": wall, **errs, "command": " ".join(cmd[1:])}
 
@@ -407,6 +410,8 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", metavar="FILE", help="cProfile the (last) time loop into FILE")
     ap.add_argument("--pysph", metavar="PYTHON", help="also run PySPH's example with this interpreter")
     ap.add_argument("--pysph-shift", choices=("simple", "fickian"), default="simple")
+    ap.add_argument("--pysph-correct-vel", choices=("yes", "no", "both"), default="both",
+                    help="PySPH's --shift-correct-vel (Taylor velocity correction, as ours does)")
     ap.add_argument("--json", metavar="OUT", help="write all results as JSON")
     args = ap.parse_args(argv)
 
@@ -433,17 +438,19 @@ def main(argv=None) -> int:
         _print_result(best)
         results.append(best)
     if args.pysph:
-        r = run_pysph(args.pysph, args.pysph_shift)
-        if r.get("status") == "failed":
-            _print_result(r)
-        else:
-            print(f"pysph [{r['variant']}]: {r['steps']} steps to t = {r['t']:.4g}, {r['particles']} particles")
-            print(f"  time loop ('Run took') {r['time_loop_s']:.2f} s; setup ('Setup took', Cython compile "
-                  f"included when not cached) {r['startup_s']:.2f} s")
-            print(f"  decay error {100 * r['decay_error']:.3f} %, L1 velocity error "
-                  f"{100 * r['velocity_l1_error']:.3f} %, L1 speed error {100 * r['speed_l1_error']:.3f} %, "
-                  f"L1 pressure error {100 * r['pressure_l1_error']:.3f} %")
-        results.append(r)
+        flags = {"yes": (True,), "no": (False,), "both": (True, False)}[args.pysph_correct_vel]
+        for cv in flags:
+            r = run_pysph(args.pysph, args.pysph_shift, cv)
+            if r.get("status") == "failed":
+                _print_result(r)
+            else:
+                print(f"pysph [{r['variant']}]: {r['steps']} steps to t = {r['t']:.4g}, {r['particles']} particles")
+                print(f"  time loop ('Run took') {r['time_loop_s']:.2f} s; setup ('Setup took', Cython compile "
+                      f"included when not cached) {r['startup_s']:.2f} s")
+                print(f"  decay error {100 * r['decay_error']:.3f} %, L1 velocity error "
+                      f"{100 * r['velocity_l1_error']:.3f} %, L1 speed error {100 * r['speed_l1_error']:.3f} %, "
+                      f"L1 pressure error {100 * r['pressure_l1_error']:.3f} %")
+            results.append(r)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2, default=float))
     return 0 if all(r.get("status") == "finished" for r in results) else 1

@@ -742,10 +742,10 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
     )
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _csr_diagonal(indptr, indices, data, out):
     """Diagonal of a canonical (sorted, duplicate-free) CSR matrix by binary search per row."""
-    for i in nb.prange(out.shape[0]):
+    for i in range(out.shape[0]):
         lo = indptr[i]
         hi = indptr[i + 1]
         end = hi

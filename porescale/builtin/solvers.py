@@ -328,12 +328,13 @@ def _nb_matvec_serial(ptr, idx, val, x, y, add):
             y[i] = s
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _nb_inv_diagonal(ptr, idx, val, out, sorted_rows):
     """out[i] = 1 / A_ii (0 where the diagonal is missing or zero: the row is left alone).
-    ``sorted_rows``: the columns of every row are sorted and unique (binary search)."""
+    ``sorted_rows``: the columns of every row are sorted and unique (binary search).  Serial:
+    ~20 us, less than a parallel region costs when another process holds a core."""
     n = ptr.shape[0] - 1
-    for i in nb.prange(n):
+    for i in range(n):
         d = 0.0
         if sorted_rows:
             lo = ptr[i]
