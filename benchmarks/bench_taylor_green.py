@@ -1,13 +1,15 @@
 """Taylor–Green vortex, ISPH ``df`` + particle shifting, against PySPH's ISPH (issue 3).
 
 Case: periodic unit box, U = 1, Re = 100, 50 x 50 particles, dt = 0.005, 400 steps to t = 2
-(``configs/validation/taylor_green.yaml``).  Reference: max |v| = U exp(-8 pi^2 t / Re).  Errors at
-the end (the scene's ``reference_errors``):
+(``configs/validation/taylor_green.yaml`` + ``models.shifting=xu2009``).  Reference:
+max |v| = U exp(-8 pi^2 t / Re).  Errors at the end, for both codes:
 
 * ``decay_error`` = |max_i |v_i| - U exp(-8 pi^2 t/Re)| / (U exp(-8 pi^2 t/Re));
-* ``velocity_l1_error`` = sum_i |v_i - v_exact(r_i)| / sum_i |v_exact(r_i)| (vector difference).
-  PySPH's example reports the L1 error of the speed instead, mean | |v_i| - |v_e,i| | / mean |v_e,i|,
-  which ignores direction errors and is never larger; both are printed for both codes.
+* ``velocity_l1_error`` = sum_i |v_i - v_exact(r_i)| / sum_i |v_exact(r_i)| (vector difference);
+* ``speed_l1_error`` = mean | |v_i| - |v_e,i| | / mean |v_e,i| (what PySPH's example calls its L1
+  error: it ignores direction errors and is never larger);
+* ``pressure_l1_error`` = mean |p - mean p - (p_e - mean p_e)| / max |p_e| (PySPH's definition);
+* ``energy_error`` = sum |v_i|^2 / sum |v_e,i|^2 - 1.
 
 Timed, in this process:
 
@@ -21,25 +23,28 @@ Timed, in this process:
   and from wrappers the benchmark puts around the scheme's stages and the solver (no change to
   what they compute).
 
-``--scheme as_is`` runs the repository's ``df`` scheme.  If that scheme does not call the shifting
-model yet, the benchmark adds the call the scheme is meant to make at the end of each step
-(``shift(sim, dt)`` then ``sim.update_pairs()``) by a subclass here, not in the repository.
-``--scheme recommended`` runs a subclass with the changes recommended for the scheme in
-docs/performance.md ("Taylor–Green against PySPH"), to measure their effect.
+Rows (``--rows``, default all): ``config`` runs the repository's ``df`` scheme with the config's
+PPE solver settings; ``solver`` the same scheme with the recommended solver settings
+(``FAST_SOLVER``); ``recommended`` also applies the scheme changes recommended in
+docs/performance.md ("Taylor–Green against PySPH") to this run's scheme instance (never to the
+repository's class).  If the repository's scheme does not call the shifting model, the benchmark
+adds the call it is meant to make at the end of each step (``shift(sim, dt)``, then
+``sim.update_pairs()``).
 
 ``--pysph PYTHON`` also runs PySPH's own example (pysph/examples/taylor_green.py, ``--scheme isph``,
-Xu shifting with velocity correction, --nx 50 --re 100 --tf 2, dt = 0.005 from its own limits) with
-that interpreter, reads its "Run took" (time loop) and "Setup took" (start-up, Cython compile
-included) lines, and evaluates the same two errors on its last output file.
+Xu shifting with and/or without its velocity correction, --nx 50 --re 100 --tf 2, dt = 0.005 from
+its own limits) with that interpreter, reads its "Run took" (time loop) and "Setup took"
+(start-up, Cython compile included) lines, and evaluates the same errors on its last output file.
 
-    PYTHONPATH=. .venv/bin/python benchmarks/bench_taylor_green.py [--scheme as_is|recommended|both]
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_taylor_green.py [--rows config solver recommended]
         [--set PATH=VALUE ...] [--pysph /tmp/pysph/bin/python] [--repeat N] [--json OUT]
+
+Timings need an otherwise idle machine: numba's parallel loops wait for their slowest thread.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import platform
@@ -309,6 +314,7 @@ def run_ours(overrides: list[str], variant: str, stages: bool = True, profile: s
         "velocity_l1_error": summary["reference_errors"].get("velocity_l1_error", float("nan")),
         "speed_l1_error": float(np.mean(np.abs(speed - speed_e)) / np.mean(speed_e)),
         "pressure_l1_error": float(np.mean(np.abs(dp)) / np.abs(pe).max()),
+        "energy_error": float(np.sum(speed ** 2) / np.sum(speed_e ** 2) - 1.0),
         "ppe_iterations_last": diag.get("ppe_iterations"),
         "shift_last": getattr(shifting, "last", {}) if shifting is not None else {},
         "engine_timers_s": summary["timers_s"],
@@ -338,6 +344,7 @@ pe = -0.25 * f * f * (np.cos(4 * np.pi * x) + np.cos(4 * np.pi * y))
 dp = (p - p.mean()) - (pe - pe.mean())
 print(json.dumps({"t": t, "steps": int(d["solver_data"]["count"]), "particles": int(len(x)),
                   "pressure_l1_error": float(np.mean(np.abs(dp)) / np.abs(pe).max()),
+                  "energy_error": float(np.sum(vm ** 2) / np.sum(vme ** 2) - 1.0),
                   "decay_error": float(abs(vm.max() - f) / f),
                   "speed_l1_error": float(np.mean(np.abs(vm - vme)) / np.mean(vme)),
                   "velocity_l1_error": float(np.sum(np.hypot(u - ue, v - ve)) / np.sum(vme))}))
@@ -383,12 +390,14 @@ def _print_result(r: dict) -> None:
     if r.get("status") == "failed":
         print(f"{r['code']}: FAILED\n{r.get('error', '')}")
         return
-    print(f"{r['code']} [{r.get('label', r.get('variant', ''))}]: {r['steps']} steps to t = {r['t']:.4g}, {r['particles']} particles")
+    print(f"{r['code']} [{r.get('label', r.get('variant', ''))}]: {r['steps']} steps to t = {r['t']:.4g}, "
+          f"{r['particles']} particles")
     print(f"  time loop {r['time_loop_s']:.2f} s ({r['steps'] / r['time_loop_s']:.1f} steps/s); "
           f"startup/compile {r['startup_s']:.2f} s")
     print(f"  decay error {100 * r['decay_error']:.3f} %, L1 velocity error {100 * r['velocity_l1_error']:.3f} %, "
           f"L1 speed error {100 * r['speed_l1_error']:.3f} %, L1 pressure error "
-          f"{100 * r.get('pressure_l1_error', float('nan')):.3f} %")
+          f"{100 * r.get('pressure_l1_error', float('nan')):.3f} %, kinetic energy error "
+          f"{100 * r.get('energy_error', float('nan')):+.3f} %")
     st = r.get("stage_timers_s")
     if st:
         print("  inside the loop (s; nested: project contains solve and assembly, move contains update_pairs "
@@ -449,7 +458,8 @@ def main(argv=None) -> int:
                       f"included when not cached) {r['startup_s']:.2f} s")
                 print(f"  decay error {100 * r['decay_error']:.3f} %, L1 velocity error "
                       f"{100 * r['velocity_l1_error']:.3f} %, L1 speed error {100 * r['speed_l1_error']:.3f} %, "
-                      f"L1 pressure error {100 * r['pressure_l1_error']:.3f} %")
+                      f"L1 pressure error {100 * r['pressure_l1_error']:.3f} %, kinetic energy error "
+                      f"{100 * r['energy_error']:+.3f} %")
             results.append(r)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2, default=float))

@@ -34,10 +34,16 @@ Both then
 Pressure is not corrected (ISPH recomputes it each step; it only serves as the PPE warm start).
 Interface-aware (tangential-only) shifting is not implemented here.
 
-Everything per pair runs in one fused numba pass over the CSR rows of the pair cache (the
-pairs of the positions before the shift, as the ``ShiftingBase`` contract guarantees); the
-positions and velocities are written after the pass, so the result does not depend on the
-row order or the thread count.
+The pair sums run in numba passes over the CSR rows of the pair cache (the pairs of the
+positions before the shift, as the ``ShiftingBase`` contract guarantees): for ``xu2009`` one
+fused pass gives the displacement and the velocity change (0.5 ms per step for the 2500-particle
+Taylor-Green case on 2 threads); the positions and velocities are written after the pass, so the
+result does not depend on the row order or the thread count.
+
+Strength and support: ``rbar_i`` grows with the support, and with it the shift for a given C.
+With Wendland C2 at h = 2.1 dx (support 4.2 dx) ``rbar ~ 2.8 dx``, against ``~2 dx`` for PySPH's
+quintic spline at h = dx (support 3 dx), so C = 0.04 here shifts about twice as hard as PySPH's
+default; C = 0.02 matches it (docs/performance.md, "Taylor-Green against PySPH").
 """
 
 from __future__ import annotations

@@ -41,9 +41,9 @@ in parallel, the Gauss–Seidel sweeps stay serial (a parallel l1 hybrid sweep n
 block order to keep its smoothing: with particles in index order most neighbours lie in other
 blocks and it needed 2x the iterations).  Measured on the Taylor–Green PPE (2500 unknowns,
 55 entries per row, one thread): 0.55 ms per V-cycle against 0.76 ms, 0.06 ms per
-matrix-vector product against 0.10 ms (numba: unsigned index casts and reassociated row sums),
-5.0 ms against 9.1 ms per warm-started solve to 1e-3.  Only CSR float64 matrices and V-cycles
-take the compiled path; anything else falls back to pyamg.
+matrix-vector product against 0.10 ms (numba: unsigned index casts and reassociated row sums);
+per warm-started solve see docs/performance.md ("Taylor–Green against PySPH").  Only CSR
+float64 matrices and V-cycles take the compiled path; anything else runs on pyamg.
 """
 
 from __future__ import annotations
