@@ -199,6 +199,10 @@ class DivergenceFree(SchemeBase):
         v_old = p.velocity[fluid].copy()
         v_star = self.predictor(sim, dt)
         self.project(sim, v_star, dt)
+        if self.shifting is not None:
+            # shift while the pair cache of the start-of-step positions is current, so that one
+            # pair update per step serves everything (measured: 801 -> 401 updates on Taylor-Green)
+            self.shifting.shift(sim, dt)
         self.move(sim, v_old, dt)
 
     def move(self, sim, v_old: np.ndarray, dt: float) -> None:
@@ -214,10 +218,6 @@ class DivergenceFree(SchemeBase):
         for b in self.boundaries:
             b.before_pairs(sim)
         sim.update_pairs()
-        if self.shifting is not None:
-            self.shifting.shift(sim, dt)
-            sim._wrap_periodic()
-            sim.update_pairs()
 
     def diagnostics(self, sim) -> dict[str, float]:
         out = {}
@@ -240,10 +240,17 @@ def _pin_first(system, fluid_mask: np.ndarray) -> int:
     cand = np.flatnonzero(fluid_mask[rows])
     k = int(cand[0]) if cand.size else 0
     A = system.matrix.tocsr()
-    keep = np.ones(A.shape[0])
-    keep[k] = 0.0
     d = np.abs(A.diagonal())
     scale = float(np.median(d[d > 0])) if np.any(d > 0) else 1.0  # same size as the other rows
+    s, e = int(A.indptr[k]), int(A.indptr[k + 1])
+    hit = np.flatnonzero(A.indices[s:e] == k)
+    if hit.size:  # edit the row in place: p_k = 0
+        A.data[s:e] = 0.0
+        A.data[s + int(hit[0])] = scale
+        system.matrix = A
+        return k
+    keep = np.ones(A.shape[0])
+    keep[k] = 0.0
     E = sp.csr_matrix(([scale], ([k], [k])), shape=A.shape)
     system.matrix = (sp.diags(keep) @ A + E).tocsr()
     return k
