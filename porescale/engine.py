@@ -24,6 +24,7 @@ import numpy as np
 
 from porescale import __version__
 from porescale import fields as field_defs
+from porescale import interface as _interface_fields  # noqa: F401  (registers the two-phase fields)
 from porescale.config import ResolvedConfig
 from porescale.errors import SimulationError
 from porescale.interfaces import KINDS
@@ -45,6 +46,10 @@ class SceneSetup:
     gravity: tuple[float, float] = (0.0, 0.0)
     requires: tuple[str, ...] = ()
     notes: list[str] = field(default_factory=list)
+    #: surface tension sigma_wn [N/m] between the wetting and the non-wetting phase (0: none)
+    sigma: float = 0.0
+    #: static contact angle theta_0 through the wetting phase [deg] (None: the scene has no wetting walls)
+    contact_angle: float | None = None
 
 
 @dataclass
@@ -97,6 +102,7 @@ class Simulation:
         self.support_radius = self.kernel.support_radius(self.h)
         self.setup: SceneSetup = self.scene.build(self)
         self.particles = self.setup.particles
+        self._leave_out_unneeded_models()
 
         self.time = 0.0
         self.step = 0
@@ -109,6 +115,25 @@ class Simulation:
         self.timers: dict[str, float] = {}
         self.plan = self._build_plan()
         self.scheme.setup(self)
+
+    def _leave_out_unneeded_models(self) -> None:
+        """Drop selected models the scene cannot use, each with a note in the run log and metadata:
+        surface tension and contact line without two fluid phases, the contact line without walls."""
+        from porescale.particles import Phase
+
+        phases = self.particles.phases_present()
+        two_phase = Phase.WETTING in phases and Phase.NONWETTING in phases
+        drop = []
+        if not two_phase:
+            drop += [(k, "the scene has one fluid phase") for k in ("surface_tension", "contact_line")]
+        if Phase.SOLID not in phases:
+            drop.append(("contact_line", "the scene has no walls"))
+        for kind, why in drop:
+            m = self.models.pop(kind, None)
+            if m is not None:
+                note = f"{kind} {m.name!r} left out: {why}"
+                self.setup.notes.append(note)
+                log.info(note)
 
     # ---- plan ---------------------------------------------------------------------------
     def _requirements(self) -> list[str]:

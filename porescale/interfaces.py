@@ -135,17 +135,58 @@ class SchemeBase(ModelBase):
 
 
 class SurfaceTensionBase(ModelBase):
+    """Surface tension between the wetting (w) and non-wetting (n) phase (Kunz Sect. 3.1.2).
+
+    ``add_acceleration(sim, acc)`` adds the surface-tension acceleration of every real fluid
+    particle to ``acc`` (n, 2) [m/s^2]; it is called inside the predictor (Eq. 20), after the
+    pair cache and the ``requires`` fields of the current positions are computed.  The physical
+    inputs come from the scene: ``sim.setup.sigma`` [N/m] (2D: per unit depth) and
+    ``sim.setup.contact_angle`` [deg, through w].  ``max_dt(sim)`` returns the model's time-step
+    limits (the capillary limit).  Conformance attributes (``porescale.testing``):
+    ``laplace_tolerance`` (relative error of the Laplace jump the model promises on the kit's
+    static drop) and ``conserves_momentum``.
+    """
+
     kind = "surface_tension"
+    laplace_tolerance: float = 0.05
+    conserves_momentum: bool = False
 
     def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
         raise NotImplementedError
 
+    def max_dt(self, sim) -> dict[str, float]:
+        return capillary_dt(sim)
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        return {}
+
 
 class ContactLineBase(ModelBase):
+    """A force at the wns contact line (Kunz Eq. 12); only selected for scenes with walls."""
+
     kind = "contact_line"
 
     def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
         raise NotImplementedError
+
+    def max_dt(self, sim) -> dict[str, float]:
+        return {}
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        return {}
+
+
+def capillary_dt(sim) -> dict[str, float]:
+    """Morris (2000) capillary limit dt <= 0.25 sqrt(rho_min h^3 / (2 pi sigma)) (MODELS-REFERENCE 6)."""
+    import math
+
+    sigma = float(getattr(sim.setup, "sigma", 0.0) or 0.0)
+    p = sim.particles
+    f = p.real_fluid_mask
+    if sigma <= 0.0 or not f.any():
+        return {}
+    rho_min = float(np.min(p.density[f]))
+    return {"capillary": 0.25 * math.sqrt(rho_min * sim.h ** 3 / (2.0 * math.pi * sigma))}
 
 
 class PressureSolverBase(ModelBase):

@@ -111,3 +111,30 @@ def wall_fluid_divergence(ptr, idx, grad, volume, velocity, row_mask, is_solid, 
             if is_solid[j]:
                 acc += volume[j] * (velocity[i, 0] * grad[k, 0] + velocity[i, 1] * grad[k, 1])
         out[i] += acc
+
+
+@nb.njit(cache=True, parallel=True)
+def number_density(ptr, w, out):
+    """sigma_i = sum_j W_ij over every pair of row i, the self pair included (Hu & Adams 2006;
+    MODELS-REFERENCE 4.2: all neighbours — both phases, wall particles, mirrored ghosts)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        s = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            s += w[k]
+        out[i] = s
+
+
+def lattice_number_density(kernel, h: float, dx: float) -> float:
+    """sigma_0: the kernel sum over a full square lattice of spacing ``dx`` (self included).
+
+    The reference number density of the density-invariant source (MODELS-REFERENCE 4.2).  It is
+    the lattice sum, not 1/dx^2: for Wendland C2 at h = 2.1 dx they differ by a small amount that
+    would otherwise act as a permanent compression source."""
+    import numpy as np
+
+    m = int(np.ceil(kernel.support_radius(h) / dx)) + 1
+    k = np.arange(-m, m + 1, dtype=float) * dx
+    X, Y = np.meshgrid(k, k)
+    r = np.hypot(X, Y).ravel()
+    return float(np.sum(kernel.w(r, h)))

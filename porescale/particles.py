@@ -110,10 +110,20 @@ class ParticleSet:
                     lut[int(p)] = value
                 d[key][s] = lut[ph]
         d["ghost_of"][s] = -1
+        for name in d.keys() - FIELDS.keys():  # model-owned fields start at zero
+            d[name][s] = 0
         d["ident"][s] = np.arange(self._next_ident, self._next_ident + k)
         self._next_ident += k
         self._count += k
         return s
+
+    def ensure_field(self, name: str, shape: tuple[int, ...] = (), dtype=np.float64) -> np.ndarray:
+        """Add a per-particle array owned by a model (zeros for the live rows) unless it exists;
+        it is kept through ``add``, ``remove``, ``reorder`` and ``reserve`` like the built-in
+        fields.  Returns the view of the live rows."""
+        if name not in self._data:
+            self._data[name] = np.zeros((self._capacity,) + tuple(shape), dtype=dtype)
+        return self.field(name)
 
     def reserve(self, capacity: int) -> None:
         """Grow the storage to at least ``capacity`` rows (live rows are kept)."""
@@ -189,7 +199,7 @@ class ParticleSet:
     def copy(self) -> "ParticleSet":
         other = ParticleSet(self._capacity)
         for name, arr in self._data.items():
-            other._data[name][:] = arr
+            other._data[name] = arr.copy()
         other._count = self._count
         other._next_ident = self._next_ident
         return other

@@ -19,6 +19,8 @@ The scheme creates one ``PPETerms`` per solve, lets every selected boundary plug
 * ``source_mask`` (n,) bool: where the projection source of Eq. 17 applies (fluid rows); other
   unknown rows get source 0.
 * ``dirichlet``: True when some boundary prescribes a pressure (else the gauge is fixed).
+* ``auxiliary``: set by the scheme for a solve whose unknown is not the physical pressure
+  (homogeneous boundary data; see the field).
 """
 
 from __future__ import annotations
@@ -50,6 +52,10 @@ class PPETerms:
     #: set by a boundary that prescribes a pressure level (open boundaries); without one the
     #: system is closed and the scheme fixes the gauge (pins one fluid row, removes the mean)
     dirichlet: bool = False
+    #: the solve is for an auxiliary field (the Lagrange multiplier of the density-invariance
+    #: correction in ``dfdi``), not the physical pressure: boundaries give homogeneous data
+    #: (p_w = 0 at open planes; no body force and no v* in the wall rows)
+    auxiliary: bool = False
 
     @classmethod
     def default(cls, particles, is_ghost: np.ndarray | None = None) -> "PPETerms":

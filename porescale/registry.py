@@ -26,6 +26,7 @@ BUILTIN_MODULES = (
     "porescale.builtin.kernels",
     "porescale.builtin.corrections",
     "porescale.builtin.schemes",
+    "porescale.builtin.isph_schemes",
     "porescale.builtin.scenes",
     "porescale.builtin.diagnostics",
     "porescale.builtin.solvers",
@@ -35,6 +36,8 @@ BUILTIN_MODULES = (
     "porescale.builtin.open_boundaries",
     "porescale.builtin.scene_poiseuille",
     "porescale.builtin.shifting",
+    "porescale.builtin.surface_tension",
+    "porescale.builtin.scenes_two_phase",
 )
 
 

@@ -156,7 +156,8 @@ class MirroredDirichlet(BoundaryBase):
         i = rows[sel]
         grad = pairs.grad_corr if sim.scheme.params.corrected else pairs.grad_w
         coef = ghost_coefficients(pairs.rij[sel], grad[sel], p.volume[g], p.density[i], p.density[g], sim.h)
-        terms.ghost_pairs.append(GhostPairs(row=i, mirror=p.ghost_of[g], coef=coef, p_wall=self.ghost_pw[g]))
+        p_wall = np.zeros(g.size) if terms.auxiliary else self.ghost_pw[g]
+        terms.ghost_pairs.append(GhostPairs(row=i, mirror=p.ghost_of[g], coef=coef, p_wall=p_wall))
 
     def after_solve(self, sim) -> None:
         p = sim.particles

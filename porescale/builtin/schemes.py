@@ -3,7 +3,7 @@
 ``prescribed_motion``: particles follow the scene's prescribed velocity field v(r, t) (classical
 RK4 for the trajectories).  It solves no momentum equation; it is the kinematic scheme that tests
 the pipeline and the scenes' kinematic references.  The ISPH projection schemes (DF, DI, DFDI)
-come with the single-phase engine.
+are ``df`` here and ``di`` / ``dfdi`` in ``porescale.builtin.isph_schemes``.
 """
 
 from __future__ import annotations
@@ -78,6 +78,8 @@ class DivergenceFree(SchemeBase):
         self.boundaries = sim.model_lists.get("boundary", [])
         self.dim_red = sim.model_lists.get("dimension_reduction", [])
         self.shifting = sim.models.get("shifting")
+        self.interface_forces = [m for m in (sim.models.get("surface_tension"), sim.models.get("contact_line"))
+                                 if m is not None]
         if np.any(sim.particles.phase == Phase.SOLID) and not any(getattr(b, "handles_walls", False)
                                                                   for b in self.boundaries):
             walls = [e.name for e in sim.registry.entries("boundary") if getattr(e.cls, "handles_walls", False)]
@@ -107,6 +109,8 @@ class DivergenceFree(SchemeBase):
         g = float(np.hypot(*sim.setup.gravity))
         if g > 0:
             out["body_force"] = 0.25 * float(np.sqrt(sim.h / g))  # MODELS-REFERENCE 4.9
+        for m in getattr(self, "interface_forces", []):
+            out.update(m.max_dt(sim))  # the capillary limit
         return out
 
     # -- the step ------------------------------------------------------------------------
@@ -125,6 +129,8 @@ class DivergenceFree(SchemeBase):
                               p.velocity, self.params.viscous_eta2 * sim.h ** 2, fluid, p.phase != Phase.SOLID, acc)
         for b in self.boundaries:
             b.add_viscous(sim, acc)
+        for m in self.interface_forces:  # surface tension (Eq. 7), contact line (Eq. 12)
+            m.add_acceleration(sim, acc)
         for d in self.dim_red:
             d.add_acceleration(sim, acc)
         v_star = p.velocity + dt * acc
@@ -143,26 +149,48 @@ class DivergenceFree(SchemeBase):
 
     def project(self, sim, v_star: np.ndarray, dt: float) -> None:
         """Solve Eq. 17 (divergence-free source Eq. 19) and correct the velocity (Eq. 21)."""
+        from porescale.ppe import divergence
+
+        p = sim.particles
+        sim.fields["v_star"] = v_star
+        div = divergence(sim.pairs, p.volume, v_star, use_corrected=self.params.corrected)
+        for b in self.boundaries:
+            adjust = getattr(b, "adjust_divergence", None)
+            if adjust is not None:
+                adjust(sim, v_star, div, self.params.corrected)
+        self.solve_pressure(sim, div / dt, dt, out=p.pressure)
+        self.correct_velocity(sim, v_star, p.pressure, dt)
+
+    def correct_velocity(self, sim, v_star: np.ndarray, pressure: np.ndarray, dt: float) -> None:
+        """v^{n+1} = v* - dt (grad p / rho) (Eq. 21 with the force form of Eq. 6) on real fluid particles."""
+        from porescale.ppe import pressure_gradient_force
+
+        p = sim.particles
+        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, pressure, use_corrected=self.params.corrected)
+        fluid = p.real_fluid_mask
+        p.velocity[fluid] = v_star[fluid] + dt * acc[fluid]
+
+    def solve_pressure(self, sim, source: np.ndarray, dt: float, out: np.ndarray, auxiliary: bool = False) -> None:
+        """Assemble Eq. 18 with the boundaries' terms, solve it for ``source`` (per particle: the
+        right-hand side of Eq. 17, zeroed off the fluid rows) and write the result to ``out``
+        (unknowns; fixed particles and ghosts follow).  ``auxiliary``: the unknown is a Lagrange
+        multiplier (the density-invariance correction of ``dfdi``), not the pressure, so the
+        boundaries give homogeneous data (p_w = 0 at open planes, no body force or v* at walls)."""
         from porescale.errors import SimulationError
-        from porescale.ppe import assemble_ppe, divergence, pressure_gradient_force
+        from porescale.ppe import assemble_ppe
         from porescale.ppe_terms import PPETerms, apply_row_replacements
 
         p = sim.particles
         pairs = sim.pairs
-        sim.fields["v_star"] = v_star
         terms = PPETerms.default(p, p.is_ghost)
+        terms.auxiliary = auxiliary
         for b in self.boundaries:
             b.ppe_terms(sim, terms)
         system = assemble_ppe(pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
                               p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(),
                               use_corrected=self.params.corrected, gauge="none")
         apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
-        div = divergence(pairs, p.volume, v_star, use_corrected=self.params.corrected)
-        for b in self.boundaries:
-            adjust = getattr(b, "adjust_divergence", None)
-            if adjust is not None:
-                adjust(sim, v_star, div, self.params.corrected)
-        source = div / dt
+        source = np.array(source, dtype=float, copy=True)
         source[~terms.source_mask] = 0.0
         if not terms.dirichlet:
             # closed system: make the source compatible (left null vector ~ V on the fluid rows,
@@ -174,7 +202,7 @@ class DivergenceFree(SchemeBase):
         if not terms.dirichlet:
             pinned = _pin_first(system, terms.source_mask)
             rhs[pinned] = 0.0
-        res = self.solver.solve(system.matrix, rhs, x0=p.pressure[system.rows])
+        res = self.solver.solve(system.matrix, rhs, x0=out[system.rows])
         self.last_solve = res
         if not res.converged:
             self.ppe_failures += 1
@@ -183,15 +211,17 @@ class DivergenceFree(SchemeBase):
                     f"step {sim.step + 1}, t = {sim.time + dt:.6g} s: PPE did not converge "
                     f"(residual {res.residual:.3g} after {res.iterations} iterations)",
                     sim.step + 1, sim.time + dt, "PPE not converged")
-        system.pressure(res.x, out=p.pressure)
+        system.pressure(res.x, out=out)
         if pinned >= 0:  # closed system: pressure defined up to a constant; zero fluid mean
             f = terms.source_mask
-            p.pressure[terms.unknown] -= np.average(p.pressure[f], weights=p.volume[f])
-        for b in self.boundaries:
-            b.after_solve(sim)
-        acc = pressure_gradient_force(pairs, p.volume, p.density, p.pressure, use_corrected=self.params.corrected)
-        fluid = p.real_fluid_mask
-        p.velocity[fluid] = v_star[fluid] + dt * acc[fluid]
+            out[terms.unknown] -= np.average(out[f], weights=p.volume[f])
+        if not auxiliary:  # ``out`` is the pressure field: ghosts and boundaries follow
+            for b in self.boundaries:
+                b.after_solve(sim)
+        else:
+            ghost = np.flatnonzero(p.is_ghost)
+            if ghost.size:  # homogeneous mirror: Eq. 22 with p_w = 0
+                out[ghost] = -out[p.ghost_of[ghost]]
 
     def advance(self, sim, dt: float) -> None:
         p = sim.particles
@@ -225,6 +255,8 @@ class DivergenceFree(SchemeBase):
             diag = getattr(b, "diagnostics", None)
             if diag is not None:
                 out.update(diag(sim))
+        for m in getattr(self, "interface_forces", []):
+            out.update(m.diagnostics(sim))
         r = self.last_solve
         if r is not None:
             out.update({"ppe_iterations": float(r.iterations), "ppe_residual": float(r.residual),

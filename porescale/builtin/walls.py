@@ -150,8 +150,8 @@ class MorrisWall(BoundaryBase):
         cols = np.empty(cap, dtype=np.int64)
         coef = np.empty(cap)
         rhs = np.empty(nsolid)
-        g = sim.setup.gravity
-        v_star = sim.fields.get("v_star")
+        g = (0.0, 0.0) if terms.auxiliary else sim.setup.gravity
+        v_star = None if terms.auxiliary else sim.fields.get("v_star")
         extra = np.zeros((n, 2)) if v_star is None else v_star / sim.dt - np.asarray(g)
         extra[~fluid] = 0.0
         m = _extrapolation_rows(pairs.ptr, pairs.idx, pairs.rij, pairs.w, p.density, solid, fluid,

@@ -1,0 +1,22 @@
+# A circular drop at rest in a periodic unit box (PySPH's periodic equilibrium rod): R = 0.25,
+# sigma = 1, rho = 1 and nu = 0.05 in both phases, 50 x 50 particles; 2D Laplace jump 4.0.
+# Reference model set of Kunz et al. (2015): CSF, DFDI, Xu shifting, Bonet-Lok.
+scene:
+  name: static_drop
+  params: {box: 1.0, radius: 0.25, sigma: 1.0, rho_w: 1.0, rho_n: 1.0, mu_w: 0.05, mu_n: 0.05, particles_across: 50}
+resolution:
+  h_over_dx: 2.1
+models:
+  kernel: wendland_c2
+  correction: bonet_lok
+  scheme: dfdi
+  pressure_solver: pyamg_bicgstab
+  surface_tension: csf
+  shifting: xu2009
+  params:
+    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
+time:
+  t_end: 2.0
+output:
+  dir: out/static_drop
+  every: 200

@@ -1,0 +1,161 @@
+"""The density-invariant ISPH schemes ``di`` and ``dfdi`` (Kunz Sect. 3.3, Eq. 17-21).
+
+Both reuse the predictor (Eq. 20), the PPE assembly with the boundaries' terms (Eq. 18, 22) and
+the velocity correction (Eq. 21) of ``df`` (``porescale.builtin.schemes.DivergenceFree``).
+
+Density invariance is measured by the **number density** ``sigma_i = sum_j W_ij`` over every
+neighbour (both phases, wall particles, mirrored ghosts), not by ``sum_j m_j W_ij``, which would
+smear a density jump between phases (MODELS-REFERENCE 4.2, after Hu & Adams 2006).  The reference
+``sigma_0`` is the kernel sum over the full square lattice of spacing dx
+(``porescale.operators.lattice_number_density``), the initial particle arrangement of every scene.
+Free surfaces (truncated supports) are not handled by either scheme: a scene without walls or
+mirrored ghosts all round would read as under-dense there.
+
+``di`` — density-invariant projection (Shao & Lo 2003; Kunz Eq. 17 right-hand side):
+
+1. v* from Eq. 20 at r^n;
+2. drift r* = r^n + dt v* (boundaries: outflow, inflow, ghosts; new pairs);
+3. solve  div(grad p / rho) = (sigma_0 - sigma*) / (sigma_0 dt^2)  at r*;
+4. v^{n+1} = v* - dt grad p / rho (Eq. 21);
+5. r^{n+1} = r* + dt (v^{n+1} - v*) = r^n + dt v^{n+1} (new pairs); shifting, if selected.
+
+Sign check: compressed (sigma* > sigma_0) gives a negative source, a pressure maximum, and
+-grad p pushes the particles apart; the second drift -dt^2 grad p / rho changes sigma by
+sigma dt^2 div(grad p / rho) = sigma_0 - sigma* to first order.
+
+``dfdi`` — divergence-free and density-invariant (Hu & Adams 2007, the scheme Kunz use; the step
+reconstructed in MODELS-REFERENCE 4.3, tagged [U] there and validated here by test):
+
+1. half drift r^{n+1/2,*} = r^n + dt/2 v^n (new pairs);
+2. density-invariance correction: solve div(grad q / rho) = (sigma_0 - sigma*) / (sigma_0 dt^2)
+   for the Lagrange multiplier q (homogeneous boundary data; q is *not* the pressure), move
+   r^{n+1/2} = r^{n+1/2,*} - dt^2 grad q / rho (new pairs);
+3. v* from Eq. 20 at r^{n+1/2} with v^n;
+4. divergence-free projection (Eq. 17 left, 19, 21) at r^{n+1/2}: p^{n+1} (the physical pressure)
+   and v^{n+1};
+5. second half drift r^{n+1} = r^{n+1/2} + dt/2 v^{n+1} (new pairs);
+6. shifting at the end of the step (Kunz: "ISPH_DFS" of Xu et al. 2009), if selected, on the pairs
+   of step 5.
+
+Cost: two PPE solves and three pair updates per step (``df``: one and one).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from porescale.builtin.schemes import DFParams, DivergenceFree
+from porescale.hooks import hookimpl
+from porescale.operators import lattice_number_density, number_density
+
+
+class _DensityInvariantMixin:
+    def _setup_number_density(self, sim) -> None:
+        self.sigma0 = lattice_number_density(sim.kernel, sim.h, sim.dx)
+        self.density_error = 0.0
+        self.di_solve = None
+
+    def density_source(self, sim, dt: float) -> np.ndarray:
+        """(sigma_0 - sigma_i) / (sigma_0 dt^2) per particle at the current pairs; records the
+        largest relative density error of the real fluid particles."""
+        p = sim.particles
+        sigma = np.empty(p.count)
+        number_density(sim.pairs.ptr, sim.pairs.w, sigma)
+        rel = (self.sigma0 - sigma) / self.sigma0
+        f = p.real_fluid_mask
+        self.density_error = float(np.max(np.abs(rel[f]))) if f.any() else 0.0
+        return rel / (dt * dt)
+
+    def drift(self, sim, displacement: np.ndarray) -> None:
+        """Move the real fluid particles by ``displacement`` (rows of the real fluid mask), then
+        boundaries (outflow, inflow, ghosts) and new pairs."""
+        p = sim.particles
+        p.position[p.real_fluid_mask] += displacement
+        sim._wrap_periodic()
+        for b in self.boundaries:
+            b.after_move(sim)
+        for b in self.boundaries:
+            b.before_pairs(sim)
+        sim.update_pairs()
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        out = super().diagnostics(sim)
+        out["density_error_max"] = float(self.density_error)
+        r = self.di_solve
+        if r is not None:
+            out.update({"di_ppe_iterations": float(r.iterations), "di_ppe_residual": float(r.residual)})
+        return out
+
+
+class DensityInvariant(_DensityInvariantMixin, DivergenceFree):
+    """ISPH density-invariant projection (Shao & Lo 2003; Kunz Eq. 17 right, 20-21)."""
+
+    name = "di"
+    Params = DFParams
+
+    def setup(self, sim) -> None:
+        self._setup_number_density(sim)
+        super().setup(sim)
+
+    def stages(self) -> list[str]:
+        return ["viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", "drift r* = r + dt v*",
+                "number_density", "ppe_density_invariant (Eq. 17 right, 18)", "corrector (Eq. 21)",
+                "position_correction r += dt (v - v*)"]
+
+    def advance(self, sim, dt: float) -> None:
+        p = sim.particles
+        v_star = self.predictor(sim, dt)
+        p.velocity[:] = v_star
+        self.drift(sim, dt * p.velocity[p.real_fluid_mask])
+        v_star = p.velocity.copy()  # rows may have changed (outflow, inflow, ghosts)
+        sim.fields["v_star"] = v_star
+        source = self.density_source(sim, dt)
+        self.solve_pressure(sim, source, dt, out=p.pressure)
+        self.di_solve = self.last_solve
+        self.correct_velocity(sim, v_star, p.pressure, dt)
+        f = p.real_fluid_mask
+        self.drift(sim, dt * (p.velocity[f] - v_star[f]))
+        if self.shifting is not None:
+            self.shifting.shift(sim, dt)
+
+
+class DFDI(_DensityInvariantMixin, DivergenceFree):
+    """ISPH with a density-invariant position correction and a divergence-free projection
+    (Hu & Adams 2007; Kunz Sect. 3.3, the reference scheme)."""
+
+    name = "dfdi"
+    Params = DFParams
+
+    def setup(self, sim) -> None:
+        self._setup_number_density(sim)
+        super().setup(sim)
+
+    def stages(self) -> list[str]:
+        return ["half_drift r + dt/2 v^n", "number_density",
+                "ppe_density_invariant (Eq. 17 right, 18; Lagrange multiplier)", "position_correction",
+                "viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", "ppe_divergence_free (Eq. 17-19)",
+                "corrector (Eq. 21)", "half_drift r + dt/2 v^{n+1}"]
+
+    def advance(self, sim, dt: float) -> None:
+        p = sim.particles
+        self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_mask])
+        # density-invariance correction of the half-step positions
+        source = self.density_source(sim, dt)
+        q = p.ensure_field("density_multiplier")  # kept per particle: the warm start of the next step
+        self.solve_pressure(sim, source, dt, out=q, auxiliary=True)
+        self.di_solve = self.last_solve
+        from porescale.ppe import pressure_gradient_force
+
+        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, q, use_corrected=self.params.corrected)
+        self.drift(sim, dt * dt * acc[p.real_fluid_mask])
+        # divergence-free projection at the corrected half step
+        v_star = self.predictor(sim, dt)
+        self.project(sim, v_star, dt)
+        self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_mask])
+        if self.shifting is not None:
+            self.shifting.shift(sim, dt)
+
+
+@hookimpl
+def porescale_schemes():
+    return [DensityInvariant, DFDI]

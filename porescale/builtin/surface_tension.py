@@ -1,0 +1,90 @@
+"""Built-in surface tension: ``csf`` — the continuum surface force (Brackbill et al. 1992; Morris
+2000), Kunz Eq. 7-11, the reference model.
+
+    F_wn,i = sigma_wn kappa_i n_wn,i            (Eq. 7, delta_wn = |n_wn| inside n_wn)
+    n_wn,i = sum_{j fluid} V_j (c_j - c_i) grad_i W_ij        (Eq. 9, field ``colour_normal``)
+    kappa_i = -div n^_wn                         (Eq. 10)
+
+Only particles with a valid normal, |n_wn,i| > eps / h (Morris 2000 Eq. 20-21; Kunz Fig. 3c),
+get a curvature and a force, and the curvature sums run over valid neighbours only.  Three
+discretisations of Eq. 10 are selectable (``curvature``):
+
+* ``reproducing`` (default): the reproducing divergence of Adami et al. (2010b), exact for a
+  linear n^ field on the truncated neighbour set of the interface band;
+* ``morris``: Morris (2000) Eq. 22-24, normalised by sum_j N_j V_j W_ij;
+* ``kunz``: Eq. 11 as printed (no normalisation; it under-estimates kappa where the band cuts
+  the support).
+
+With n_wn pointing from w into n and kappa = -div n^, the force pushes towards the n side of a
+drop of n, giving p_n - p_w = sigma kappa (2D Laplace: sigma / R).  The constant vertical
+curvature of the Hele-Shaw reduction (Eq. 29-30) enters as ``curvature_offset`` of the selected
+dimension-reduction terms: kappa_tot = kappa + 2 cos(theta) / a.  The acceleration is F / rho_i.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from porescale.hooks import hookimpl
+from porescale.interface import (curvature_morris, curvature_plain, curvature_reproducing, mixing_index,
+                                 unit_normals)
+from porescale.interfaces import SurfaceTensionBase
+
+
+class CSFParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    curvature: Literal["reproducing", "morris", "kunz"] = Field(
+        "reproducing", description="discretisation of kappa = -div n^ (Eq. 10-11)")
+    normal_threshold: float = Field(0.01, gt=0.0, lt=1.0,
+                                    description="valid normal where |n_wn| > normal_threshold / h (Morris 2000)")
+
+
+class CSF(SurfaceTensionBase):
+    """Continuum surface force sigma kappa n_wn (Kunz Eq. 7-11; Morris 2000)."""
+
+    name = "csf"
+    Params = CSFParams
+    requires = ("colour_normal",)
+    laplace_tolerance = 0.02
+    conserves_momentum = False
+
+    def interface_state(self, sim):
+        """(n_wn, valid, n^, kappa) at the current pairs (kappa includes the curvature offsets)."""
+        p = sim.particles
+        pairs = sim.pairs
+        normal = sim.fields["colour_normal"]
+        valid = np.empty(p.count, dtype=np.bool_)
+        unit = np.empty((p.count, 2))
+        unit_normals(normal, self.params.normal_threshold / sim.h, valid, unit)
+        kappa = np.empty(p.count)
+        grad = sim.fields["colour_gradient"]
+        if self.params.curvature == "reproducing":
+            curvature_reproducing(pairs.ptr, pairs.idx, pairs.rij, pairs.grad_w, p.volume, valid, unit, kappa)
+        elif self.params.curvature == "morris":
+            curvature_morris(pairs.ptr, pairs.idx, pairs.grad_w, pairs.w, p.volume, valid, unit, kappa)
+        else:
+            curvature_plain(pairs.ptr, pairs.idx, grad, p.volume, valid, unit, kappa)
+        offset = sum(d.curvature_offset(sim) for d in sim.model_lists.get("dimension_reduction", []))
+        if offset:
+            kappa[valid] += offset
+        return normal, valid, unit, kappa
+
+    def add_acceleration(self, sim, acc: np.ndarray) -> None:
+        p = sim.particles
+        normal, valid, _, kappa = self.interface_state(sim)
+        rows = valid & p.real_fluid_mask
+        sigma = float(sim.setup.sigma)
+        acc[rows] += (sigma * kappa[rows] / p.density[rows])[:, None] * normal[rows]
+        self._last = (int(rows.sum()), float(np.median(kappa[rows])) if rows.any() else 0.0)
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        n, k = getattr(self, "_last", (0, 0.0))
+        return {"interface_particles": float(n), "curvature_median": k, "mixing_index": mixing_index(sim)}
+
+
+@hookimpl
+def porescale_surface_tension_models():
+    return [CSF]

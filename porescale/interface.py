@@ -1,0 +1,235 @@
+"""Interface fields of two-phase runs (Kunz Sect. 3.1.2 and 3.2; MODELS-REFERENCE 6-7).
+
+The colour is the phase label: c = 0 for the wetting phase w, c = 1 for the non-wetting phase n
+(|c| = |c_w - c_n| = 1); wall particles carry no colour and are left out of every colour sum.
+
+Fields (registered in ``porescale.fields``; computed after each pair update only when a selected
+model requires them, so a single-phase run computes none of them):
+
+``colour_gradient``
+    the per-pair gradient the colour sums use: the Bonet–Lok gradient corrected over the **fluid**
+    neighbours only (Kunz Fig. 3b: the support next to a wall is missing; the first-order
+    correction over the fluid neighbours restores the linear part, MODELS-REFERENCE 7.3) when
+    the scene has wall particles, else the configured corrected gradient of the pair cache.
+``colour_normal``
+    n_wn,i = sum_j V_j (c_j - c_i) grad_i W_ij over fluid j (Eq. 9), for real fluid particles;
+    it points from w into n, and delta_wn = |n_wn| integrates to one across the interface.
+``wall_normal``
+    unit normal of the solid pointing into the fluid, at fluid particles within the kernel support
+    of a wall: the scene's exact geometry (``scene.wall_distance``) when it has one, else the
+    kernel estimate d_i = sum_b V_b (r_i - r_b) W_ib over solid b (Huber et al. 2016, MODELS-REFERENCE 7.2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from porescale.fields import FieldDef, register_field
+from porescale.particles import Phase
+
+__all__ = ["colour_normal", "curvature_reproducing", "curvature_morris", "curvature_plain",
+           "unit_normals", "mixing_index"]
+
+
+@nb.njit(cache=True, parallel=True)
+def colour_normal(ptr, idx, grad, volume, colour, is_fluid, rows, out):
+    """Eq. 9: ``out[i] = sum_{j fluid} V_j (c_j - c_i) grad[k]`` for ``rows[i]``, else 0."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        gx = 0.0
+        gy = 0.0
+        if rows[i]:
+            ci = colour[i]
+            for k in range(ptr[i], ptr[i + 1]):
+                j = idx[k]
+                if is_fluid[j]:
+                    dc = volume[j] * (colour[j] - ci)
+                    gx += dc * grad[k, 0]
+                    gy += dc * grad[k, 1]
+        out[i, 0] = gx
+        out[i, 1] = gy
+
+
+@nb.njit(cache=True, parallel=True)
+def unit_normals(normal, eps, valid_out, unit_out):
+    """Validity N_i = |n_i| > eps (Morris 2000 Eq. 20-21) and the unit normal (0 where invalid)."""
+    n = normal.shape[0]
+    for i in nb.prange(n):
+        m = math.sqrt(normal[i, 0] ** 2 + normal[i, 1] ** 2)
+        if m > eps:
+            valid_out[i] = True
+            unit_out[i, 0] = normal[i, 0] / m
+            unit_out[i, 1] = normal[i, 1] / m
+        else:
+            valid_out[i] = False
+            unit_out[i, 0] = 0.0
+            unit_out[i, 1] = 0.0
+
+
+@nb.njit(cache=True, parallel=True)
+def curvature_reproducing(ptr, idx, rij, grad, volume, valid, unit, out):
+    """kappa_i = -div n^ with the reproducing divergence over valid neighbours (Adami et al. 2010b;
+    MODELS-REFERENCE 10): ``2 sum_j N_j V_j (n^_j - n^_i).g_ij / sum_j N_j V_j r_ij.g_ij``
+    (exact for a linear n^ field on any neighbour set; the denominator is -2 on a full support)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        out[i] = 0.0
+        if not valid[i]:
+            continue
+        num = 0.0
+        den = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if valid[j]:
+                v = volume[j]
+                num += v * ((unit[j, 0] - unit[i, 0]) * grad[k, 0] + (unit[j, 1] - unit[i, 1]) * grad[k, 1])
+                den += v * (rij[k, 0] * grad[k, 0] + rij[k, 1] * grad[k, 1])
+        if den < 0.0:
+            out[i] = 2.0 * num / den
+
+
+@nb.njit(cache=True, parallel=True)
+def curvature_morris(ptr, idx, grad, w, volume, valid, unit, out):
+    """kappa_i = -sum_j N_j V_j (n^_j - n^_i).g_ij / sum_j N_j V_j W_ij (Morris 2000 Eq. 22-24)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        out[i] = 0.0
+        if not valid[i]:
+            continue
+        num = 0.0
+        den = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if valid[j]:
+                v = volume[j]
+                num += v * ((unit[j, 0] - unit[i, 0]) * grad[k, 0] + (unit[j, 1] - unit[i, 1]) * grad[k, 1])
+                den += v * w[k]
+        if den > 0.0:
+            out[i] = -num / den
+
+
+@nb.njit(cache=True, parallel=True)
+def curvature_plain(ptr, idx, grad, volume, valid, unit, out):
+    """Kunz Eq. 11 as printed: kappa_i = -sum_j N_j V_j (n^_j - n^_i).g_ij (no normalisation)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        out[i] = 0.0
+        if not valid[i]:
+            continue
+        num = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if valid[j]:
+                num += volume[j] * ((unit[j, 0] - unit[i, 0]) * grad[k, 0] + (unit[j, 1] - unit[i, 1]) * grad[k, 1])
+        out[i] = -num
+
+
+@nb.njit(cache=True, parallel=True)
+def _wall_moment(ptr, idx, rij, w, volume, is_solid, rows, out):
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        dx = 0.0
+        dy = 0.0
+        if rows[i]:
+            for k in range(ptr[i], ptr[i + 1]):
+                if is_solid[idx[k]]:
+                    v = volume[idx[k]] * w[k]
+                    dx += v * rij[k, 0]
+                    dy += v * rij[k, 1]
+        out[i, 0] = dx
+        out[i, 1] = dy
+
+
+@nb.njit(cache=True, parallel=True)
+def _mixing(ptr, idx, w, phase, rows, out):
+    """Per row: fraction (kernel-weighted) of the fluid neighbours of the other phase."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        out[i] = 0.0
+        if not rows[i]:
+            continue
+        same = 0.0
+        other = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if phase[j] == 0 or phase[j] == 1:
+                if phase[j] == phase[i]:
+                    same += w[k]
+                else:
+                    other += w[k]
+        if same + other > 0.0:
+            out[i] = other / (same + other)
+
+
+def mixing_index(sim, threshold: float = 0.5) -> float:
+    """Index of phase mixing: the fraction of real fluid particles whose kernel-weighted fluid
+    neighbourhood (self included) is more than ``threshold`` the other phase.
+
+    At a clean interface that is flat or convex towards the other phase a particle sees at most
+    about half of its support on the other side (its own weight tips it below one half), so the
+    index is 0; it counts particles of one phase that have wandered into the other."""
+    p = sim.particles
+    pairs = sim.pairs
+    rows = p.real_fluid_mask
+    frac = np.empty(p.count)
+    _mixing(pairs.ptr, pairs.idx, pairs.w, p.phase, rows, frac)
+    n = int(rows.sum())
+    return float(np.count_nonzero(frac[rows] > threshold)) / n if n else 0.0
+
+
+# ---------------------------------------------------------------------------------------------
+# fields
+# ---------------------------------------------------------------------------------------------
+def colour(particles) -> np.ndarray:
+    """c = 1 for the non-wetting phase, 0 otherwise (walls are excluded from colour sums)."""
+    return (particles.phase == Phase.NONWETTING).astype(np.float64)
+
+
+def _colour_gradient(sim) -> np.ndarray:
+    from porescale.correction import correct
+
+    p = sim.particles
+    solid = p.phase == Phase.SOLID
+    if not solid.any() or sim.correction.name == "none":
+        return sim.pairs.grad_corr
+    order = 0 if sim.correction.name == "shepard" else 1
+    res = correct(sim.pairs, p.volume, order=order, include=p.fluid_mask)
+    return res.grad
+
+
+def _colour_normal(sim) -> np.ndarray:
+    p = sim.particles
+    out = np.empty((p.count, 2))
+    colour_normal(sim.pairs.ptr, sim.pairs.idx, sim.fields["colour_gradient"], p.volume, colour(p),
+                  p.fluid_mask, p.real_fluid_mask, out)
+    return out
+
+
+def _wall_normal(sim) -> np.ndarray:
+    p = sim.particles
+    pairs = sim.pairs
+    solid = p.phase == Phase.SOLID
+    out = np.zeros((p.count, 2))
+    rows = p.fluid_mask
+    d = np.empty((p.count, 2))
+    _wall_moment(pairs.ptr, pairs.idx, pairs.rij, pairs.w, p.volume, solid, rows, d)
+    near = rows & (np.hypot(d[:, 0], d[:, 1]) > 0.0)
+    if not near.any():
+        return out
+    if hasattr(sim.scene, "wall_distance"):
+        out[near] = sim.scene.wall_distance(p.position[near])[1]
+    else:
+        out[near] = d[near] / np.hypot(d[near, 0], d[near, 1])[:, None]
+    return out
+
+
+register_field(FieldDef("colour_gradient", compute=_colour_gradient,
+                        description="per-pair gradient of the colour sums (Bonet-Lok over fluid neighbours "
+                                    "next to walls)"))
+register_field(FieldDef("colour_normal", requires=("colour_gradient",), compute=_colour_normal,
+                        description="n_wn = sum_j V_j (c_j - c_i) grad W_ij (Eq. 9), w -> n"))
+register_field(FieldDef("wall_normal", compute=_wall_normal,
+                        description="unit solid normal into the fluid at fluid particles near walls"))
