@@ -3,6 +3,8 @@
     porescale run CONFIG [--set PATH=VALUE ...] [--out DIR]
     porescale plugins [--kind KIND]
     porescale config-schema
+    porescale compare MATRIX.yaml [--out DIR] [--scheduler ADDRESS] [--workers N]
+    porescale validate [--quick] [--case NAME ...] [--doc PATH]
 
 User mistakes (bad config, unknown plugin, unphysical parameter) and simulation failures end
 with one line per problem on stderr and a non-zero exit (2 for input, 3 for a failed run).
@@ -93,6 +95,12 @@ def build_parser() -> argparse.ArgumentParser:
     pl.set_defaults(func=_cmd_plugins)
     s = sub.add_parser("config-schema", help="print the JSON schema of a run config")
     s.set_defaults(func=_cmd_schema)
+    # issue 5: comparisons and validation live in their own modules
+    from porescale.compare.command import add_parser as add_compare
+    from porescale.validate import add_parser as add_validate
+
+    add_compare(sub)
+    add_validate(sub)
     return p
 
 

@@ -1,0 +1,64 @@
+"""``porescale compare MATRIX.yaml [--out DIR] [--scheduler ADDRESS] [--workers N]``."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    c = sub.add_parser("compare", help="run a variant matrix -> error against run time (table, CSV, plot)")
+    c.add_argument("matrix", help="matrix YAML (base config + axes), e.g. configs/compare/poiseuille_solvers.yaml")
+    c.add_argument("--out", default=None, help="output folder (default: out/compare/<matrix name>)")
+    c.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler (default: a local cluster, one worker per core)")
+    c.add_argument("--workers", type=int, default=None, help="workers of the local cluster (default: cores)")
+    c.set_defaults(func=cmd_compare)
+
+
+def cmd_compare(args) -> int:
+    from porescale.compare.execute import run_matrix
+    from porescale.compare.matrix import load_matrix
+    from porescale.compare.report import write_reports
+    from porescale.errors import ConfigError
+
+    matrix = load_matrix(args.matrix)
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError([f"--workers {args.workers}: must be at least 1"])
+    _precheck(matrix)
+    out = Path(args.out or Path("out") / "compare" / Path(args.matrix).stem)
+    print(f"porescale compare: {matrix.title}: {len(matrix.runs)} runs -> {out}")
+    rows = run_matrix(matrix, out, scheduler=args.scheduler, n_workers=args.workers, stream=sys.stdout)
+    command = "porescale compare " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 \
+        else f"porescale compare {args.matrix}"
+    files = write_reports(matrix, rows, out, command)
+    n_fail = sum(r["status"] != "ok" for _, r in rows)
+    print(f"finished: {len(rows)} runs, {n_fail} failed; " + ", ".join(str(p) for p in files.values()))
+    return 0
+
+
+def _precheck(matrix) -> None:
+    """Validate every run's config before starting a cluster.
+
+    If no run has a valid config, that is a user mistake: a ConfigError naming the distinct problems.
+    Runs with an invalid config among valid ones stay in the matrix and become failed rows with
+    the reason (e.g. one variant names a plugin that is not installed here).
+    """
+    from porescale.config import load_config
+    from porescale.errors import ConfigError
+
+    problems: list[str] = []
+    valid = 0
+    for spec in matrix.runs:
+        try:
+            load_config(raw=matrix.base, overrides=spec.overrides)
+            valid += 1
+        except ConfigError as exc:
+            for line in exc.lines:
+                if line not in problems:
+                    problems.append(line)
+    if not valid:
+        raise ConfigError([f"{matrix.path}: no run has a valid config: {p}" for p in problems])
+    for p in problems:
+        print(f"warning: {p} (those runs will be failed rows)", file=sys.stderr)
