@@ -1,0 +1,115 @@
+"""`porescale compare`: matrix expansion, one-line errors, reports, and Dask execution with a
+worker that dies in the middle of a small matrix."""
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from porescale.compare.matrix import load_matrix
+from porescale.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+DISK = ROOT / "configs" / "demo" / "rotating_disk.yaml"
+
+
+def _write(tmp_path, text, name="m.yaml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_product_expands_every_combination_with_overrides(tmp_path):
+    m = load_matrix(_write(tmp_path, f"""
+base: {DISK}
+set: {{time.t_end: 0.001}}
+axes:
+  models.correction: [bonet_lok, {{value: none, label: plain, set: {{models.kernel: cubic_spline}}}}]
+  scene.params.particles_per_radius: [4, 6, 8]
+"""))
+    assert len(m.runs) == 6
+    assert m.resolution == "scene.params.particles_per_radius"
+    assert len({r.run_id for r in m.runs}) == 6
+    plain = [r for r in m.runs if r.variant == {"models.correction": "plain"}]
+    assert [r.resolution for r in plain] == [4, 6, 8]
+    assert 'models.kernel="cubic_spline"' in plain[0].overrides
+    assert 'time.t_end=0.001' in plain[0].overrides
+
+
+def test_listed_combinations_run_only_those(tmp_path):
+    m = load_matrix(_write(tmp_path, f"""
+base: {DISK}
+axes:
+  models.correction: [bonet_lok, none]
+  resolution.dx: [1.0e-5, 5.0e-6]
+combinations:
+  - {{models.correction: none, resolution.dx: 1.0e-5}}
+  - {{models.correction: bonet_lok, resolution.dx: 5.0e-6}}
+"""))
+    assert [(r.variant["models.correction"], r.resolution) for r in m.runs] == [("none", 1e-5), ("bonet_lok", 5e-6)]
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("base: nowhere.yaml\naxes: {{resolution.dx: [1.0]}}", "no such config file"),
+    ("base: {disk}\naxes: {{resolution.dx: 3}}", "non-empty list"),
+    ("base: {disk}\naxes: {{resolution.dx: [1]}}\nresolution: scene.params.x", "is not an axis"),
+    ("base: {disk}\naxis: {{resolution.dx: [1]}}", "axis: unknown key"),
+])
+def test_matrix_mistakes_are_one_line_errors(tmp_path, text, fragment):
+    p = _write(tmp_path, text.format(disk=DISK))
+    with pytest.raises(ConfigError) as exc:
+        load_matrix(p)
+    assert any(fragment in line for line in exc.value.lines)
+
+
+def test_cli_bad_matrix_exits_2_without_traceback(tmp_path, cli):
+    p = _write(tmp_path, f"base: {DISK}\naxes: {{models.kernel: [no_such_kernel]}}\n")
+    r = cli(["compare", str(p), "--out", str(tmp_path / "o")])
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert "unknown kernel 'no_such_kernel'" in r.stderr and r.stderr.startswith("error: ")
+
+
+def test_worker_killed_mid_matrix_keeps_others_retries_and_resumes(tmp_path):
+    """Four rotating-disk runs on a 2-worker local cluster.  Run `ppr-6` kills its own worker
+    process (SIGKILL) at step 2 on its first attempt: the scheduler reruns it once and it
+    finishes.  Run `ppr-8` kills its worker on its first two attempts: it becomes a failed row
+    naming the dead worker.  The other runs are unaffected.  A rerun of the same matrix skips
+    the three finished runs (their summary.json is valid) and retries only the failed one,
+    which now finishes (its attempt counter is past the kill hook's two attempts)."""
+    from porescale.compare.execute import run_matrix
+    from porescale.compare.report import write_reports
+
+    p = _write(tmp_path, f"""
+base: {DISK}
+set: {{time.t_end: 0.004, output.every: 1000}}
+axes:
+  scene.params.particles_per_radius: [4, 5, 6, 8]
+testing:
+  kill_worker: {{match: "(per_radius-6|per_radius-8)$", at_step: 2, attempts: 1}}
+""")
+    # per-run attempts: make ppr-8 die twice
+    m = load_matrix(p)
+    for spec in m.runs:
+        if spec.run_id.endswith("-8"):
+            spec.testing["kill_worker"]["attempts"] = 2
+    out = tmp_path / "out"
+    rows = dict((s.run_id, r) for s, r in run_matrix(m, out, n_workers=2))
+    ids = [s.run_id for s in m.runs]
+    r4, r5, r6, r8 = (rows[i] for i in ids)
+    assert r4["status"] == r5["status"] == "ok" and r4["attempts"] == r5["attempts"] == 1
+    assert r6["status"] == "ok" and r6["attempts"] == 2 and r6["stable"]
+    assert r8["status"] == "failed" and "worker process died" in r8["failure"]
+    assert r4["errors"]["position_error_max"] < 1e-3
+
+    files = write_reports(m, list(zip(m.runs, rows.values())), out, "porescale compare m.yaml")
+    table = list(csv.DictReader(open(files["csv"])))
+    assert len(table) == 4 and [t["status"] for t in table] == ["ok", "ok", "ok", "failed"]
+    assert "**failed**" in files["md"].read_text()
+    assert files["png"].stat().st_size > 0
+
+    again = dict((s.run_id, r) for s, r in run_matrix(load_matrix(p), out, n_workers=2))
+    assert [again[i].get("resumed", False) for i in ids] == [True, True, True, False]
+    assert again[ids[3]]["status"] == "ok" and again[ids[3]]["attempts"] == 3
+    assert json.loads((out / "runs" / ids[0] / "summary.json").read_text())["status"] == "finished"
