@@ -1,20 +1,17 @@
-"""The plugin's own checks: it is registered through its entry point and behaves as a kernel."""
+"""The plugin's own checks: it is registered through its entry point and passes porescale's
+conformance kit for kernels (normalisation, symmetry, compact support, gradient)."""
 
-import numpy as np
-
+import porescale.testing
 from porescale.registry import get_registry
+from porescale_gaussian.plugin import Gaussian
 
 
 def test_registered_through_entry_point():
     entry = get_registry().entry("kernel", "gaussian")
     assert entry.package == "porescale-gaussian"
+    assert entry.cls is Gaussian
 
 
-def test_normalised():
-    """Lattice sum at h/dx = 20 equals the exact integral 1 to well below 1e-6."""
-    k = get_registry().create("kernel", "gaussian")
-    h, dx = 1.0, 0.05
-    g = np.arange(-70, 71) * dx
-    xx, yy = np.meshgrid(g, g)
-    r = np.sqrt(xx ** 2 + yy ** 2).ravel()
-    assert abs(np.sum(k.w(r, h)) * dx * dx - 1.0) < 1e-6
+@porescale.testing.parametrize_with_checks([Gaussian])
+def test_conformance(plugin, check):
+    check(plugin)
