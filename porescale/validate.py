@@ -1,2 +1,232 @@
-def add_parser(sub):
-    pass
+"""``porescale validate [--quick]``: every validation case against its analytic reference.
+
+The cases are listed in ``configs/validation/cases.yaml`` (name, config, ``quick`` overrides,
+``bounds`` / ``quick_bounds`` on the scene's reference errors).  Third-party scenes can add
+cases with a class attribute ``validation_cases``: a list of mappings of the same form, with
+``config`` an absolute path or relative to the current folder.  Registered scenes that have a
+reference (they override ``reference_errors``) but no case are listed as not covered.
+
+The runs go through the same Dask execution as ``porescale compare`` (one task per case, resumable
+in ``--out``).  The report, ``docs/validation.md`` by default, starts with the command and the
+generated tables and figures, followed verbatim by the hand-written fragments
+``docs/validation/*.md`` in sorted filename order.  Exit status 1 when a case misses a bound
+or fails.
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import platform
+import shlex
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from porescale.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = ROOT / "configs" / "validation" / "cases.yaml"
+FRAGMENTS = ROOT / "docs" / "validation"
+
+
+@dataclass
+class Case:
+    name: str
+    title: str
+    config: Path
+    quick: list[str] = field(default_factory=list)
+    bounds: dict[str, float] = field(default_factory=dict)
+    quick_bounds: dict[str, float] = field(default_factory=dict)
+
+    def bounds_for(self, quick: bool) -> dict[str, float]:
+        return {**self.bounds, **self.quick_bounds} if quick else dict(self.bounds)
+
+
+def _case(entry: dict, where: str, base_dir: Path) -> Case:
+    known = {"name", "title", "config", "quick", "bounds", "quick_bounds"}
+    bad = [k for k in entry if k not in known]
+    if bad or "name" not in entry or "config" not in entry:
+        raise ConfigError([f"{where}: a case needs name and config (known keys: {', '.join(sorted(known))}); "
+                           f"got {', '.join(entry)}"])
+    cfg = Path(str(entry["config"]))
+    return Case(str(entry["name"]), str(entry.get("title", entry["name"])),
+                cfg if cfg.is_absolute() else (base_dir / cfg).resolve(), [str(s) for s in entry.get("quick") or []],
+                {k: float(v) for k, v in (entry.get("bounds") or {}).items()},
+                {k: float(v) for k, v in (entry.get("quick_bounds") or {}).items()})
+
+
+def load_cases(path: Path = CASES, registry=None) -> list[Case]:
+    """The cases of the index file plus those declared by registered scenes."""
+    if not path.is_file():
+        raise ConfigError([f"{path}: no such case index"])
+    data = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(data, dict) or not isinstance(data.get("cases"), list):
+        raise ConfigError([f"{path}: expected a mapping with a list 'cases'"])
+    cases = [_case(e, f"{path}: cases[{i}]", path.parent) for i, e in enumerate(data["cases"])]
+    if registry is None:
+        from porescale.registry import get_registry
+
+        registry = get_registry()
+    for e in registry.entries("scene"):
+        for i, entry in enumerate(getattr(e.cls, "validation_cases", ()) or ()):
+            cases.append(_case(dict(entry), f"scene {e.name}: validation_cases[{i}]", Path.cwd()))
+    names = [c.name for c in cases]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ConfigError([f"validation case names must be unique: {', '.join(dup)}"])
+    return cases
+
+
+def uncovered_scenes(cases: list[Case], registry) -> list[str]:
+    """Registered scenes with a reference (``reference_errors`` overridden) and no case."""
+    from porescale.config import load_raw
+    from porescale.interfaces import SceneBase
+
+    covered = set()
+    for c in cases:
+        try:
+            covered.add(load_raw(c.config)["scene"]["name"])
+        except (ConfigError, KeyError, TypeError):
+            pass
+    return [e.name for e in registry.entries("scene")
+            if e.cls.reference_errors is not SceneBase.reference_errors and e.name not in covered]
+
+
+# ---------------------------------------------------------------------------------------------
+def _figure(case: Case, run_dir: Path, metrics: list[str], path: Path) -> Path | None:
+    """Each bounded error over simulated time (from the run's diagnostics), log scale."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from porescale.io import open_run
+
+    try:
+        with open_run(run_dir / "run.h5") as run:
+            d = {k: np.asarray(v) for k, v in run.diagnostics.items()}
+    except Exception:
+        return None
+    shown = [m for m in metrics if m in d and np.any(np.asarray(d[m]) > 0)]
+    if not shown or "time" not in d:
+        return None
+    fig, ax = plt.subplots(figsize=(5.5, 3.4))
+    for m in shown:
+        ax.plot(d["time"], np.maximum(d[m], 1e-300), label=m)
+    ax.set_yscale("log")
+    ax.set_xlabel("simulated time t [s]")
+    ax.set_ylabel("error against the reference [-]")
+    ax.set_title(case.title, fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _fmt(v) -> str:
+    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.3g}"
+
+
+def write_report(doc: Path, command: str, quick: bool, results: list[tuple[Case, dict, Path]],
+                 uncovered: list[str], fragments_dir: Path = FRAGMENTS) -> tuple[Path, int]:
+    """Write the validation page; returns (path, number of cases out of bounds or failed)."""
+    from porescale.io import git_revision
+
+    doc = Path(doc)
+    fig_dir = doc.parent / "validation" / "generated"
+    lines = ["# Validation", "",
+             f"Generated by `{command}` on {datetime.date.today().isoformat()} (git {git_revision(ROOT) or 'unknown'}, "
+             f"{platform.node()}, one Dask worker per core, NUMBA_NUM_THREADS=1)"
+             + (" with the coarse `quick` overrides of configs/validation/cases.yaml" if quick else "") + ".",
+             "Regenerate: `porescale validate` (full resolution, long) or `porescale validate --quick` "
+             "(coarse, < 10 min on 2 cores). Cases, overrides and bounds: `configs/validation/cases.yaml`; "
+             "hand-written notes: `docs/validation/*.md` (included below, do not edit this page).", "",
+             "| case | scene | particles | steps | wall time (s) | result |", "|---|---|---|---|---|---|"]
+    n_bad = 0
+    details = []
+    for case, row, run_dir in results:
+        bounds = case.bounds_for(quick)
+        rows = []
+        ok = row["status"] == "ok"
+        for m, b in bounds.items():
+            v = row["errors"].get(m)
+            good = v is not None and math.isfinite(v) and v <= b
+            ok = ok and good
+            rows.append(f"| {m} | {_fmt(v)} | {b:g} | {'yes' if good else '**no**'} |")
+        for m, v in row["errors"].items():
+            if m not in bounds:
+                rows.append(f"| {m} | {_fmt(v)} | | |")
+        n_bad += not ok
+        result = "pass" if ok else ("**failed**: " + row["failure"] if row["status"] != "ok" else "**out of bounds**")
+        scene = "-"
+        try:
+            scene = yaml.safe_load(case.config.read_text())["scene"]["name"]
+        except Exception:
+            pass
+        lines.append(f"| [{case.name}](#{case.name}) | {scene} | {row['particles'] or '-'} | "
+                     f"{row['steps'] or '-'} | {_fmt(row['wall_time_s'])} | {result.replace('|', '/')} |")
+        cfg = case.config.relative_to(ROOT) if case.config.is_relative_to(ROOT) else case.config
+        sets = " ".join(f"--set {shlex.quote(s)}" for s in case.quick) if quick else ""
+        part = [f"### {case.name}", "", f"{case.title}. Run: `porescale run {cfg}{(' ' + sets) if sets else ''}`", ""]
+        part += ["| error | value | bound | within |", "|---|---|---|---|", *rows, ""]
+        fig = _figure(case, run_dir, list(bounds), fig_dir / f"{case.name}.png")
+        if fig is not None:
+            part += [f"![{case.name}]({fig.relative_to(doc.parent).as_posix()})", ""]
+        details += part
+    lines.append("")
+    if uncovered:
+        lines += [f"Scenes with a reference but no validation case: {', '.join(uncovered)}.", ""]
+    lines += ["## Generated results", ""] + details
+    for frag in sorted(Path(fragments_dir).glob("*.md")):
+        lines += [f"<!-- included verbatim from docs/validation/{frag.name} -->", "", frag.read_text().rstrip(), ""]
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    doc.write_text("\n".join(lines) + "\n")
+    return doc, n_bad
+
+
+# ---------------------------------------------------------------------------------------------
+def add_parser(sub) -> None:
+    v = sub.add_parser("validate", help="run every validation case against its reference -> docs/validation.md")
+    v.add_argument("--quick", action="store_true", help="coarse resolutions (< 10 min on 2 cores)")
+    v.add_argument("--case", action="append", default=[], metavar="NAME", help="only these cases (repeatable)")
+    v.add_argument("--cases", default=str(CASES), help="case index (default: configs/validation/cases.yaml)")
+    v.add_argument("--doc", default=str(ROOT / "docs" / "validation.md"), help="report to write")
+    v.add_argument("--out", default=None, help="run folders (default: out/validate or out/validate-quick)")
+    v.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler")
+    v.add_argument("--workers", type=int, default=None, help="workers of the local cluster (default: cores)")
+    v.set_defaults(func=cmd_validate)
+
+
+def cmd_validate(args) -> int:
+    from porescale.compare.execute import run_matrix
+    from porescale.compare.matrix import Matrix, RunSpec
+    from porescale.config import load_raw
+    from porescale.registry import get_registry
+
+    registry = get_registry()
+    cases = load_cases(Path(args.cases), registry)
+    if args.case:
+        unknown = [n for n in args.case if n not in {c.name for c in cases}]
+        if unknown:
+            raise ConfigError([f"--case {n}: no such case; cases: {', '.join(c.name for c in cases)}" for n in unknown])
+        cases = [c for c in cases if c.name in args.case]
+    specs = []
+    for c in cases:
+        base = load_raw(c.config)
+        specs.append(RunSpec(c.name, {}, None, "", list(c.quick) if args.quick else [], base=base))
+    matrix = Matrix(Path(args.cases), "validation", {}, [], {}, None, None, specs)
+    out = Path(args.out or Path("out") / ("validate-quick" if args.quick else "validate"))
+    print(f"porescale validate{' --quick' if args.quick else ''}: {len(cases)} cases -> {out}")
+    rows = run_matrix(matrix, out, scheduler=args.scheduler, n_workers=args.workers, stream=sys.stdout)
+    results = [(c, row, out.resolve() / "runs" / c.name) for c, (_, row) in zip(cases, rows)]
+    command = "porescale validate" + (" --quick" if args.quick else "") + "".join(f" --case {n}" for n in args.case)
+    doc, n_bad = write_report(Path(args.doc), command, args.quick, results, uncovered_scenes(cases, registry))
+    print(f"wrote {doc}: {len(cases) - n_bad} of {len(cases)} cases within their bounds")
+    return 1 if n_bad else 0

@@ -204,7 +204,8 @@ def run_matrix(matrix: Matrix, out_dir: str | Path, scheduler: str | None = None
                   file=stream, flush=True)
             futures = {}
             for spec in todo:
-                fut = client.submit(run_task, matrix.base, spec.run_id, spec.overrides, str(runs_dir / spec.run_id),
+                base = matrix.base if spec.base is None else spec.base
+                fut = client.submit(run_task, base, spec.run_id, spec.overrides, str(runs_dir / spec.run_id),
                                     spec.testing, key=f"porescale-run-{spec.run_id}-{time.time_ns()}", pure=False)
                 futures[fut] = spec
             for fut in as_completed(list(futures)):
@@ -223,8 +224,9 @@ def run_matrix(matrix: Matrix, out_dir: str | Path, scheduler: str | None = None
                 rows[spec.run_id] = row
                 done += 1
                 state = "ok" if row["status"] == "ok" else f"FAILED ({row['failure'][:80]})"
-                print(f"compare: [{done}/{n}] {spec.variant_label} @ {spec.resolution_label}: "
-                      f"{row['wall_time_s']:.1f} s, {state}", file=stream, flush=True)
+                label = (spec.variant_label if spec.variant else spec.run_id) + \
+                    (f" @ {spec.resolution_label}" if spec.resolution_label else "")
+                print(f"compare: [{done}/{n}] {label}: {row['wall_time_s']:.1f} s, {state}", file=stream, flush=True)
         finally:
             client.close()
             if cluster is not None:

@@ -64,6 +64,7 @@ class RunSpec:
     resolution_label: str
     overrides: list[str]               # ``PATH=JSON`` strings for porescale.config.load_config
     testing: dict = field(default_factory=dict)
+    base: dict | None = None           # this run's own base config (validation cases); None: the matrix's
 
     @property
     def variant_label(self) -> str:
