@@ -128,6 +128,26 @@ def curvature_plain(ptr, idx, grad, volume, valid, unit, out):
 
 
 @nb.njit(cache=True, parallel=True)
+def shepard_average(ptr, idx, w, volume, valid, phi, out):
+    """out_i = sum_j N_j V_j phi_j W_ij / sum_j N_j V_j W_ij on valid rows (0 elsewhere)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        out[i] = 0.0
+        if not valid[i]:
+            continue
+        num = 0.0
+        den = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if valid[j]:
+                a = volume[j] * w[k]
+                num += a * phi[j]
+                den += a
+        if den > 0.0:
+            out[i] = num / den
+
+
+@nb.njit(cache=True, parallel=True)
 def _wall_moment(ptr, idx, rij, w, volume, is_solid, rows, out):
     n = ptr.shape[0] - 1
     for i in nb.prange(n):

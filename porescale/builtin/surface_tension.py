@@ -29,7 +29,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
-from porescale.interface import (curvature_morris, curvature_plain, curvature_reproducing, mixing_index,
+from porescale.interface import (curvature_morris, shepard_average, curvature_plain, curvature_reproducing, mixing_index,
                                  unit_normals)
 from porescale.interfaces import SurfaceTensionBase
 
@@ -37,9 +37,11 @@ from porescale.interfaces import SurfaceTensionBase
 class CSFParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     curvature: Literal["reproducing", "morris", "kunz"] = Field(
-        "reproducing", description="discretisation of kappa = -div n^ (Eq. 10-11)")
+        "morris", description="discretisation of kappa = -div n^ (Eq. 10-11)")
     normal_threshold: float = Field(0.01, gt=0.0, lt=1.0,
                                     description="valid normal where |n_wn| > normal_threshold / h (Morris 2000)")
+    curvature_smoothing: int = Field(0, ge=0, le=4, description="passes of a Shepard average of kappa over the "
+                                                               "valid neighbours (0: none)")
 
 
 class CSF(SurfaceTensionBase):
@@ -67,6 +69,10 @@ class CSF(SurfaceTensionBase):
             curvature_morris(pairs.ptr, pairs.idx, pairs.grad_w, pairs.w, p.volume, valid, unit, kappa)
         else:
             curvature_plain(pairs.ptr, pairs.idx, grad, p.volume, valid, unit, kappa)
+        for _ in range(self.params.curvature_smoothing):
+            smoothed = np.empty_like(kappa)
+            shepard_average(pairs.ptr, pairs.idx, pairs.w, p.volume, valid, kappa, smoothed)
+            kappa = smoothed
         offset = sum(d.curvature_offset(sim) for d in sim.model_lists.get("dimension_reduction", []))
         if offset:
             kappa[valid] += offset
