@@ -225,6 +225,8 @@ class PairCache:
         _fill_gradient(self.rij, self.r, self.dwdr, self.grad_w)
         self.w_corr = self.w
         self.grad_corr = self.grad_w
+        #: per-row column sort of the pairs, made by the first PPE assembly on these pairs
+        self.column_order = None
 
     # -- sizes ---------------------------------------------------------------------------------
     @property

@@ -689,8 +689,16 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
         gptr = np.zeros(nrows + 1, dtype=np.int64)
 
     args = (rows, row_of, pairs.ptr, pairs.idx, pairs.rij, pairs.r, grad, vol, rho, eta2)
-    order, cnt, trow, tpair = _scratch(pairs.idx.shape[0], n)
-    _row_sort_order(pairs.ptr, pairs.idx, n, order, cnt, trow, tpair)
+    order = getattr(pairs, "column_order", None)
+    if order is None or order.shape[0] != pairs.idx.shape[0]:
+        # depends on the neighbour lists only: kept on the pair cache until its next fill
+        order, cnt, trow, tpair = _scratch(pairs.idx.shape[0], n)
+        _row_sort_order(pairs.ptr, pairs.idx, n, order, cnt, trow, tpair)
+        order = order.copy()
+        try:
+            pairs.column_order = order
+        except AttributeError:  # a pairs-like object without the slot
+            pass
     counts = np.empty(nrows, dtype=np.int64)
     dirichlet = np.empty(nrows, dtype=np.bool_)
     overflow = np.empty(nrows, dtype=np.bool_)

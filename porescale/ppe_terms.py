@@ -130,4 +130,28 @@ def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: 
     system.matrix.sort_indices()
     system.rhs_offset = system.rhs_offset.copy()
     system.rhs_offset[rr] = offset
+    system.replaced_rows = rr
+    system.row_scale = scale
     return rr
+
+
+def boundary_offset(system, terms: PPETerms) -> np.ndarray | None:
+    """The known part ``c`` of ``A x = c - b`` for new boundary data on an already assembled
+    ``system`` with the same pairs, unknowns, ghost coefficients and replaced-row coefficients
+    (a second solve within one pair update: only p_w of the ghosts and the replaced rows'
+    right-hand sides change).  None when fixed particles carry a non-zero pressure (their
+    columns would have to be re-eliminated): the caller then assembles anew."""
+    if np.any(terms.p_fixed[~terms.unknown] != 0.0):
+        return None
+    out = np.zeros(system.nrows)
+    g = terms.merged_ghosts()
+    if g is not None and len(g.row):
+        k = system.row_of[g.row]
+        keep = k >= 0
+        np.add.at(out, k[keep], -2.0 * g.coef[keep] * g.p_wall[keep])  # Eq. 22 elimination (ppe._fill_rows)
+    if terms.row_replacements:
+        rr = getattr(system, "replaced_rows", None)
+        if rr is None:
+            return None
+        out[rr] = system.row_scale * np.concatenate([r.rhs for r in terms.row_replacements])
+    return out

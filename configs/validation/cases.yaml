@@ -56,3 +56,23 @@ cases:
     config: ../kunz2015/table1_b160_plates.yaml
     quick: [scene.params.particles_across=20]
     bounds: {kappa_rel_error: 0.02, profile_rel_l2_error: 0.03}
+  - name: static_drop
+    title: "Static drop (PySPH's periodic rod): Laplace jump and spurious currents"
+    config: ../two_phase/static_drop.yaml
+    quick: [time.t_end=0.2]
+    # issue 4: the reference (csf + dfdi) keeps Ca = mu |v|max / sigma below 1e-3; jump within 2 %
+    # once settled.  Measured at 50 across: jump 1.5 % high, Ca 3.5e-3 at t = 0.5 (not met yet)
+    bounds: {laplace_error_mean_late: 0.02, capillary_number: 1.0e-3}
+  - name: laplace
+    title: "Laplace: a square drop relaxes to a circle, jump sigma / R"
+    config: ../two_phase/laplace.yaml
+    quick: [scene.params.particles_across=30, time.t_end=0.3]
+    # issue 4: within 2 % of sigma / R at R / dx >= 20 (60 across)
+    bounds: {laplace_error_mean_late: 0.02}
+    quick_bounds: {laplace_error_mean_late: 0.05}
+  - name: flat_interface
+    title: "Flat interface at rest: no jump"
+    config: ../two_phase/flat_interface.yaml
+    quick: [time.t_end=0.05]
+    # |p_n - p_w| dx / sigma: zero curvature gives round-off; 1e-6 catches any spurious normal force
+    bounds: {pressure_jump_over_sigma_per_dx: 1.0e-6}

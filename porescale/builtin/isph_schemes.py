@@ -42,7 +42,10 @@ Cost: two PPE solves and three pair updates per step (``df``: one and one).
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
+from pydantic import Field
 
 from porescale.builtin.schemes import DFParams, DivergenceFree
 from porescale.hooks import hookimpl
@@ -119,12 +122,21 @@ class DensityInvariant(_DensityInvariantMixin, DivergenceFree):
             self.shifting.shift(sim, dt)
 
 
+class DFDIParams(DFParams):
+    pair_updates: Literal["one", "two", "every_move"] = Field(
+        "one", description="'one': a single neighbour / pair update per step, at the half-drift positions; the "
+                           "small density-invariance correction (~1e-3 dx) and the end-of-step drift move the "
+                           "particles without new pairs, and shifting is computed on the half-step pairs and "
+                           "added to the final drift.  'every_move': new pairs after every move (three per step), "
+                           "for checking")
+
+
 class DFDI(_DensityInvariantMixin, DivergenceFree):
     """ISPH with a density-invariant position correction and a divergence-free projection
     (Hu & Adams 2007; Kunz Sect. 3.3, the reference scheme)."""
 
     name = "dfdi"
-    Params = DFParams
+    Params = DFDIParams
 
     def setup(self, sim) -> None:
         self._setup_number_density(sim)
@@ -137,24 +149,38 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
                 "corrector (Eq. 21)", "half_drift r + dt/2 v^{n+1}"]
 
     def advance(self, sim, dt: float) -> None:
+        from porescale.ppe import pressure_gradient_force
+
         p = sim.particles
+        exact = self.params.pair_updates == "every_move"
+        corrected_pairs = self.params.pair_updates in ("two", "every_move")
         self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_mask])
         # density-invariance correction of the half-step positions
         source = self.density_source(sim, dt)
         q = p.ensure_field("density_multiplier")  # kept per particle: the warm start of the next step
         self.solve_pressure(sim, source, dt, out=q, auxiliary=True)
         self.di_solve = self.last_solve
-        from porescale.ppe import pressure_gradient_force
-
         acc = pressure_gradient_force(sim.pairs, p.volume, p.density, q, use_corrected=self.params.corrected)
-        self.drift(sim, dt * dt * acc[p.real_fluid_mask])
+        fluid = p.real_fluid_mask
+        if corrected_pairs:
+            self.drift(sim, dt * dt * acc[fluid])
+        else:
+            p.position[fluid] += dt * dt * acc[fluid]
         # divergence-free projection at the corrected half step
         v_star = self.predictor(sim, dt)
         self.project(sim, v_star, dt)
-        self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_mask])
+        if exact:
+            self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_mask])
+            if self.shifting is not None:
+                self.shifting.shift(sim, dt)
+            return
+        # shifting on the half-step pairs, added to the final half drift; the next step's half
+        # drift makes the new pairs
         if self.shifting is not None:
             self.shifting.shift(sim, dt)
-
+        fluid = p.real_fluid_mask
+        p.position[fluid] += 0.5 * dt * p.velocity[fluid]
+        sim._wrap_periodic()
 
 @hookimpl
 def porescale_schemes():

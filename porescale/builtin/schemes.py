@@ -56,6 +56,11 @@ class DFParams(BaseModel):
     position_update: Literal["end_velocity", "trapezoidal"] = Field(
         "trapezoidal", description="r += dt v^{n+1}, or r += dt (v^n + v^{n+1}) / 2 (Cummins & Rudman)")
     max_ppe_failures: int = Field(0, ge=0, description="non-converged PPE solves tolerated before the run stops")
+    projection: Literal["standard", "incremental"] = Field(
+        "standard", description="'standard': solve for p^{n+1} (Eq. 17-21 as printed); 'incremental': the "
+                                "predictor carries -grad p^n / rho and the PPE solves for the increment, so a steady "
+                                "state satisfies the consistent balance div(v* - dt grad p / rho) = 0 "
+                                "(see DivergenceFree.project)")
     viscous_eta2: float = Field(1e-4, gt=0.0, le=0.1,
                                 description="regulariser eta^2 / h^2 of the Morris viscous term (Morris: 0.01, which "
                                             "weakens the operator by ~1.5 % at h/dx = 2.1; PySPH: 1e-4)")
@@ -153,12 +158,25 @@ class DivergenceFree(SchemeBase):
 
         p = sim.particles
         sim.fields["v_star"] = v_star
-        div = divergence(sim.pairs, p.volume, v_star, use_corrected=self.params.corrected)
+        incremental = self.params.projection == "incremental"
+        v_src = v_star
+        if incremental:
+            from porescale.ppe import pressure_gradient_force
+
+            acc = pressure_gradient_force(sim.pairs, p.volume, p.density, p.pressure,
+                                          use_corrected=self.params.corrected)
+            fluid = p.real_fluid_mask
+            v_src = v_star.copy()
+            v_src[fluid] += dt * acc[fluid]
+            ghost = p.is_ghost
+            if ghost.any():
+                v_src[ghost] = v_src[p.ghost_of[ghost]]
+        div = divergence(sim.pairs, p.volume, v_src, use_corrected=self.params.corrected)
         for b in self.boundaries:
             adjust = getattr(b, "adjust_divergence", None)
             if adjust is not None:
-                adjust(sim, v_star, div, self.params.corrected)
-        self.solve_pressure(sim, div / dt, dt, out=p.pressure)
+                adjust(sim, v_src, div, self.params.corrected)
+        self.solve_pressure(sim, div / dt, dt, out=p.pressure, incremental=incremental)
         self.correct_velocity(sim, v_star, p.pressure, dt)
 
     def correct_velocity(self, sim, v_star: np.ndarray, pressure: np.ndarray, dt: float) -> None:
@@ -170,12 +188,21 @@ class DivergenceFree(SchemeBase):
         fluid = p.real_fluid_mask
         p.velocity[fluid] = v_star[fluid] + dt * acc[fluid]
 
-    def solve_pressure(self, sim, source: np.ndarray, dt: float, out: np.ndarray, auxiliary: bool = False) -> None:
+    def solve_pressure(self, sim, source: np.ndarray, dt: float, out: np.ndarray, auxiliary: bool = False,
+                       incremental: bool = False) -> None:
         """Assemble Eq. 18 with the boundaries' terms, solve it for ``source`` (per particle: the
         right-hand side of Eq. 17, zeroed off the fluid rows) and write the result to ``out``
         (unknowns; fixed particles and ghosts follow).  ``auxiliary``: the unknown is a Lagrange
         multiplier (the density-invariance correction of ``dfdi``), not the pressure, so the
-        boundaries give homogeneous data (p_w = 0 at open planes, no body force or v* at walls)."""
+        boundaries give homogeneous data (p_w = 0 at open planes, no body force or v* at walls).
+
+        ``incremental``: ``source`` is div(v* - dt grad p^n / rho) / dt and the fluid rows solve
+        L p^{n+1} = L p^n + source, i.e. L (p^{n+1} - p^n) = source (pressure-increment projection):
+        with A = -L and the known ghost / fixed contributions c of the assembled rows
+        (A x = c - b), L p^n = c - A p^n, so the fluid rows' right-hand side becomes A p^n - source.
+        Boundary rows (walls, pinned gauge) keep their own equations for the full pressure.  At a
+        fixed point p^{n+1} = p^n the source vanishes: the corrected velocity is divergence-free in
+        the discrete divergence of Eq. 19, not only up to the mismatch of Eq. 18 with it."""
         from porescale.errors import SimulationError
         from porescale.ppe import assemble_ppe
         from porescale.ppe_terms import PPETerms, apply_row_replacements
@@ -186,10 +213,24 @@ class DivergenceFree(SchemeBase):
         terms.auxiliary = auxiliary
         for b in self.boundaries:
             b.ppe_terms(sim, terms)
-        system = assemble_ppe(pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
-                              p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(),
-                              use_corrected=self.params.corrected, gauge="none")
-        apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
+        # a second solve on the same pairs (dfdi: the density-invariance multiplier, then the
+        # pressure) reuses the assembled matrix; only the boundary data are new
+        key = (sim.counters["pair_updates"], p.count)
+        cached = getattr(self, "_system_cache", None)
+        offset = None
+        if cached is not None and cached[0] == key:
+            from porescale.ppe_terms import boundary_offset
+
+            offset = boundary_offset(cached[1], terms)
+        if offset is not None:
+            system = cached[1]
+            system.rhs_offset = offset
+        else:
+            system = assemble_ppe(pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
+                                  p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(),
+                                  use_corrected=self.params.corrected, gauge="none")
+            apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
+            self._system_cache = (key, system)
         source = np.array(source, dtype=float, copy=True)
         source[~terms.source_mask] = 0.0
         if not terms.dirichlet:
@@ -198,6 +239,10 @@ class DivergenceFree(SchemeBase):
             f = terms.source_mask
             source[f] -= np.average(source[f], weights=p.volume[f])
         rhs = system.rhs(source)
+        if incremental:
+            f_rows = terms.source_mask[system.rows]
+            ap = system.matrix @ out[system.rows]
+            rhs[f_rows] += ap[f_rows] - system.rhs_offset[f_rows]
         pinned = -1
         if not terms.dirichlet:
             pinned = _pin_first(system, terms.source_mask)

@@ -1,0 +1,73 @@
+"""The density-invariant schemes ``di`` / ``dfdi`` and the pressure-increment projection.
+
+References: the kinematic identities of the projection (a reused PPE matrix must give the same
+known part as a fresh assembly), the decaying Taylor-Green vortex (max |v| ~ exp(-8 pi^2 t / Re))
+and the jittered hydrostatic box (rest, p = rho g (H - y)).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from porescale.config import load_config
+from porescale.engine import Simulation
+from porescale.ppe import assemble_ppe
+from porescale.ppe_terms import PPETerms, apply_row_replacements, boundary_offset
+
+ROOT = Path(__file__).resolve().parents[1]
+POIS = ROOT / "configs" / "kunz2015" / "poiseuille.yaml"
+TG = ROOT / "configs" / "validation" / "taylor_green.yaml"
+HYDRO = ROOT / "configs" / "kunz2015" / "hydrostatic.yaml"
+
+
+def _terms(sim, auxiliary):
+    p = sim.particles
+    terms = PPETerms.default(p, p.is_ghost)
+    terms.auxiliary = auxiliary
+    for b in sim.scheme.boundaries:
+        b.ppe_terms(sim, terms)
+    return terms
+
+
+def _assemble(sim, terms):
+    p = sim.particles
+    system = assemble_ppe(sim.pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
+                          p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(), use_corrected=True, gauge="none")
+    apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
+    return system
+
+
+def test_reused_matrix_gets_the_boundary_data_of_a_fresh_assembly():
+    """Poiseuille (walls + Dirichlet ghosts, p_w = dp at the inlet) with a non-zero v* in the wall
+    rows: the known part c from ``boundary_offset`` on the matrix assembled for homogeneous data
+    equals the fresh assembly's to round-off, and the matrices are identical."""
+    sim = Simulation(load_config(POIS, ["scene.params.particles_across=10", "models.scheme=dfdi"]), out_dir=None)
+    sim.dt = 1e-6
+    rng = np.random.default_rng(3)
+    sim.fields["v_star"] = 1e-3 * rng.standard_normal((sim.particles.count, 2))
+    aux = _assemble(sim, _terms(sim, True))
+    full_terms = _terms(sim, False)
+    full = _assemble(sim, full_terms)
+    assert abs(aux.matrix - full.matrix).max() == 0.0
+    assert np.max(np.abs(full.rhs_offset)) > 0.0  # the data are not trivially zero
+    assert np.max(np.abs(aux.rhs_offset)) == 0.0  # homogeneous data
+    c = boundary_offset(aux, full_terms)
+    assert np.allclose(c, full.rhs_offset, rtol=1e-12, atol=1e-12 * np.max(np.abs(full.rhs_offset)))
+
+
+@pytest.mark.parametrize("scheme", ["dfdi", "di"])
+def test_density_invariant_schemes_run_taylor_green(tmp_path, scheme):
+    """30 x 30 Taylor-Green to t = 0.5 (100 steps, standard projection).  Measured: decay error
+    dfdi 0.33 %, di 1.8 % (DI alone is noisy, Xu et al. 2009), df 0.73 %.  Bounds 1 % (dfdi:
+    fails if it falls back to df's accuracy) and 3 % (di).  The largest number-density error
+    (dfdi: before its correction, at the half-drift positions) measured 0.85 % (dfdi) and 0.48 %
+    (di); bound 2 %: a scheme that ignored density would drift past it."""
+    ov = ["scene.params.particles_per_side=30", "time.t_end=0.5", f"models.scheme={scheme}",
+          f"output.dir={tmp_path}"]
+    s = Simulation(load_config(TG, ov), out_dir=tmp_path).run()
+    err = s["reference_errors"]
+    assert err["decay_error"] < (0.01 if scheme == "dfdi" else 0.03)
+    assert s["final_diagnostics"]["density_error_max"] < 0.02
