@@ -14,6 +14,7 @@ models:
   surface_tension: csf
   shifting: xu2009
   params:
+    dfdi: {projection: incremental}
     pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
 time:
   t_end: 2.0

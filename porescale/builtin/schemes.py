@@ -61,6 +61,12 @@ class DFParams(BaseModel):
                                 "predictor carries -grad p^n / rho and the PPE solves for the increment, so a steady "
                                 "state satisfies the consistent balance div(v* - dt grad p / rho) = 0 "
                                 "(see DivergenceFree.project)")
+    increment_weight: float = Field(
+        1.0, ge=0.0, le=1.0,
+        description="lambda of the incremental projection: L p^{n+1} = lambda L p^n + div(v* - lambda dt grad p^n / rho) "
+                    "/ dt; 1 is the pure pressure-increment scheme (modes with div grad p = 0 are then never damped; "
+                    "measured: 30 % pressure noise at a Poiseuille inlet), lambda < 1 damps them by (1 - lambda) a step "
+                    "and leaves (1 - lambda) / lambda of the standard scheme's Eq. 18 / Eq. 19 mismatch")
     viscous_eta2: float = Field(1e-4, gt=0.0, le=0.1,
                                 description="regulariser eta^2 / h^2 of the Morris viscous term (Morris: 0.01, which "
                                             "weakens the operator by ~1.5 % at h/dx = 2.1; PySPH: 1e-4)")
@@ -167,7 +173,7 @@ class DivergenceFree(SchemeBase):
                                           use_corrected=self.params.corrected)
             fluid = p.real_fluid_mask
             v_src = v_star.copy()
-            v_src[fluid] += dt * acc[fluid]
+            v_src[fluid] += self.params.increment_weight * dt * acc[fluid]
             ghost = p.is_ghost
             if ghost.any():
                 v_src[ghost] = v_src[p.ghost_of[ghost]]
@@ -196,13 +202,14 @@ class DivergenceFree(SchemeBase):
         multiplier (the density-invariance correction of ``dfdi``), not the pressure, so the
         boundaries give homogeneous data (p_w = 0 at open planes, no body force or v* at walls).
 
-        ``incremental``: ``source`` is div(v* - dt grad p^n / rho) / dt and the fluid rows solve
-        L p^{n+1} = L p^n + source, i.e. L (p^{n+1} - p^n) = source (pressure-increment projection):
-        with A = -L and the known ghost / fixed contributions c of the assembled rows
-        (A x = c - b), L p^n = c - A p^n, so the fluid rows' right-hand side becomes A p^n - source.
-        Boundary rows (walls, pinned gauge) keep their own equations for the full pressure.  At a
-        fixed point p^{n+1} = p^n the source vanishes: the corrected velocity is divergence-free in
-        the discrete divergence of Eq. 19, not only up to the mismatch of Eq. 18 with it."""
+        ``incremental``: ``source`` is div(v* - lambda dt grad p^n / rho) / dt and the fluid rows solve
+        L p^{n+1} = lambda L p^n + source (lambda = ``increment_weight``; 1: the pressure-increment
+        projection L (p^{n+1} - p^n) = source): with A = -L and the known ghost / fixed
+        contributions c of the assembled rows (A x = c - b), L p^n = c - A p^n.  The solve is for
+        the increment p^{n+1} - p^n.
+        Boundary rows (walls, pinned gauge) keep their own equations for the full pressure.  For lambda = 1 a
+        fixed point p^{n+1} = p^n has zero source: the corrected velocity is divergence-free in the
+        discrete divergence of Eq. 19, not only up to the mismatch of Eq. 18 with it."""
         from porescale.errors import SimulationError
         from porescale.ppe import assemble_ppe
         from porescale.ppe_terms import PPETerms, apply_row_replacements
@@ -239,15 +246,24 @@ class DivergenceFree(SchemeBase):
             f = terms.source_mask
             source[f] -= np.average(source[f], weights=p.volume[f])
         rhs = system.rhs(source)
+        x_old = None
         if incremental:
+            # solve for the increment d = p^{n+1} - p^n: fluid rows A d = -source, the other rows
+            # (walls, ...) A d = their residual at p^n; the relative tolerance then applies to the
+            # size of the update, not to the large known boundary terms
+            x_old = out[system.rows].copy()
             f_rows = terms.source_mask[system.rows]
-            ap = system.matrix @ out[system.rows]
-            rhs[f_rows] += ap[f_rows] - system.rhs_offset[f_rows]
+            ap = system.matrix @ x_old
+            lam = float(getattr(self.params, "increment_weight", 1.0))
+            rhs[f_rows] += lam * (ap[f_rows] - system.rhs_offset[f_rows])
+            rhs -= ap
         pinned = -1
         if not terms.dirichlet:
             pinned = _pin_first(system, terms.source_mask)
             rhs[pinned] = 0.0
-        res = self.solver.solve(system.matrix, rhs, x0=out[system.rows])
+        res = self.solver.solve(system.matrix, rhs, x0=None if incremental else out[system.rows])
+        if incremental:
+            res.x = res.x + x_old
         self.last_solve = res
         if not res.converged:
             self.ppe_failures += 1
