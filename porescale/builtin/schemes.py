@@ -261,9 +261,14 @@ class DivergenceFree(SchemeBase):
         if not terms.dirichlet:
             pinned = _pin_first(system, terms.source_mask)
             rhs[pinned] = 0.0
-        res = self.solver.solve(system.matrix, rhs, x0=None if incremental else out[system.rows])
-        if incremental:
+        if incremental:  # warm start: the last step's increment, kept per particle
+            last = p.ensure_field("pressure_increment")
+            res = self.solver.solve(system.matrix, rhs, x0=last[system.rows].copy())
+            last[:] = 0.0
+            last[system.rows] = res.x
             res.x = res.x + x_old
+        else:
+            res = self.solver.solve(system.matrix, rhs, x0=out[system.rows])
         self.last_solve = res
         if not res.converged:
             self.ppe_failures += 1

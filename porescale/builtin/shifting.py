@@ -32,7 +32,8 @@ Both then
   particles never move, they only act as neighbours.
 
 Pressure is not corrected (ISPH recomputes it each step; it only serves as the PPE warm start).
-Interface-aware (tangential-only) shifting is not implemented here.
+``xu2009_interface`` is the interface-aware variant (tangential only in the wn band, never into
+a wall; ``XuInterfaceShift``).
 
 The pair sums run in numba passes over the CSR rows of the pair cache (the pairs of the
 positions before the shift, as the ``ShiftingBase`` contract guarantees): for ``xu2009`` one
@@ -281,6 +282,10 @@ class _ShiftBase(ShiftingBase):
         self._displacement(sim, float(dt), p.real_fluid_mask, dr, capped)
         return dr.copy()
 
+    def _restrict(self, sim, dr) -> bool:
+        """Hook of the interface-aware variants: edit ``dr`` in place; True when it changed."""
+        return False
+
     def _displacement_and_correction(self, sim, dt, move, dr, dv, capped) -> None:
         """``dr`` and the Taylor velocity change ``dv`` (default: two passes)."""
         pairs = sim.pairs
@@ -297,9 +302,13 @@ class _ShiftBase(ShiftingBase):
         move = p.real_fluid_mask
         if self.params.correct_velocity:
             self._displacement_and_correction(sim, float(dt), move, dr, dv, capped)
+            if self._restrict(sim, dr):
+                pairs = sim.pairs
+                taylor_correct(pairs.ptr, pairs.idx, pairs.grad_corr, p.volume, p.velocity, dr, dv)
             p.velocity[:] += dv
         else:
             self._displacement(sim, float(dt), move, dr, capped)
+            self._restrict(sim, dr)
         p.position[:] += dr
         self._wrap(sim)
         mag = np.sqrt(np.einsum("ij,ij->i", dr, dr))
@@ -355,6 +364,47 @@ class FickianShift(_ShiftBase):
                              prm.max_shift * sim.dx, dr, capped)
 
 
+class InterfaceParams(XuParams):
+    band_reference: float = Field(0.1, gt=0.0, le=10.0,
+                                  description="|n_wn| h at which the normal part is removed in full; the weight is "
+                                              "min(1, |n_wn| h / band_reference)")
+
+
+class XuInterfaceShift(XuShift):
+    """Xu et al. (2009) shifting, tangential only at the wn interface (after Lind et al. 2012) and
+    never into a wall (MODELS-REFERENCE 5.3).
+
+    The displacement is computed over all neighbours (both phases, walls), then
+
+    * in the interface band the part along the colour normal is removed with the weight
+      w_i = min(1, |n_wn,i| h / band_reference):  dr <- dr - w_i (dr . n^) n^, so particles slide
+      along the interface but do not cross it (the colour is a label and cannot be corrected);
+    * next to a wall the part pointing into the solid is removed: dr <- dr - min(0, dr . n_s) n_s.
+
+    The velocity is Taylor-corrected with the restricted displacement."""
+
+    name = "xu2009_interface"
+    Params = InterfaceParams
+    requires = ("colour_normal", "wall_normal")
+
+    def _restrict(self, sim, dr) -> bool:
+        n = sim.fields["colour_normal"]
+        mag = np.sqrt(np.einsum("ij,ij->i", n, n))
+        band = mag > 0.0
+        if band.any():
+            unit = np.zeros_like(n)
+            unit[band] = n[band] / mag[band, None]
+            w = np.minimum(1.0, mag * sim.h / self.params.band_reference)
+            dn = np.einsum("ij,ij->i", dr, unit)
+            dr -= (w * dn)[:, None] * unit
+        ns = sim.fields["wall_normal"]
+        into = np.einsum("ij,ij->i", dr, ns)
+        wall = into < 0.0
+        if wall.any():
+            dr[wall] -= into[wall, None] * ns[wall]
+        return bool(band.any() or wall.any())
+
+
 @hookimpl
 def porescale_shifting_models():
-    return [XuShift, FickianShift]
+    return [XuShift, FickianShift, XuInterfaceShift]
