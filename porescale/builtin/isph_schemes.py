@@ -160,7 +160,8 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         q = p.ensure_field("density_multiplier")  # kept per particle: the warm start of the next step
         self.solve_pressure(sim, source, dt, out=q, auxiliary=True)
         self.di_solve = self.last_solve
-        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, q, use_corrected=self.params.corrected)
+        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, q, use_corrected=self.params.corrected,
+                                      form=self.pressure_form)
         fluid = p.real_fluid_mask
         if corrected_pairs:
             self.drift(sim, dt * dt * acc[fluid])

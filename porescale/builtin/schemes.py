@@ -67,6 +67,10 @@ class DFParams(BaseModel):
                     "/ dt; 1 is the pure pressure-increment scheme (modes with div grad p = 0 are then never damped; "
                     "measured: 30 % pressure noise at a Poiseuille inlet), lambda < 1 damps them by (1 - lambda) a step "
                     "and leaves (1 - lambda) / lambda of the standard scheme's Eq. 18 / Eq. 19 mismatch")
+    pressure_force: Literal["auto", "eq6", "pair_density"] = Field(
+        "auto", description="pressure acceleration: Kunz Eq. 6, or with the Eq. 18 pair density 2/(rho_i + rho_j) "
+                            "(consistent with the PPE across a density jump); 'auto': Eq. 6 when all fluid particles "
+                            "have one density, else pair_density (porescale.ppe.pressure_gradient_force)")
     viscous_eta2: float = Field(1e-4, gt=0.0, le=0.1,
                                 description="regulariser eta^2 / h^2 of the Morris viscous term (Morris: 0.01, which "
                                             "weakens the operator by ~1.5 % at h/dx = 2.1; PySPH: 1e-4)")
@@ -98,6 +102,12 @@ class DivergenceFree(SchemeBase):
                                f"boundary (available: {', '.join(walls) or 'none'})"])
         for b in self.boundaries:
             b.setup(sim)
+        form = self.params.pressure_force
+        if form == "auto":
+            f = sim.particles.fluid_mask
+            rho = sim.particles.density[f]
+            form = "eq6" if rho.size == 0 or np.ptp(rho) == 0.0 else "pair_density"
+        self.pressure_form = form
         self.last_solve = None
         self.ppe_failures = 0
         for b in self.boundaries:
@@ -170,7 +180,7 @@ class DivergenceFree(SchemeBase):
             from porescale.ppe import pressure_gradient_force
 
             acc = pressure_gradient_force(sim.pairs, p.volume, p.density, p.pressure,
-                                          use_corrected=self.params.corrected)
+                                          use_corrected=self.params.corrected, form=self.pressure_form)
             fluid = p.real_fluid_mask
             v_src = v_star.copy()
             v_src[fluid] += self.params.increment_weight * dt * acc[fluid]
@@ -190,7 +200,8 @@ class DivergenceFree(SchemeBase):
         from porescale.ppe import pressure_gradient_force
 
         p = sim.particles
-        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, pressure, use_corrected=self.params.corrected)
+        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, pressure, use_corrected=self.params.corrected,
+                                      form=self.pressure_form)
         fluid = p.real_fluid_mask
         p.velocity[fluid] = v_star[fluid] + dt * acc[fluid]
 

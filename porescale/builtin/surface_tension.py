@@ -18,7 +18,9 @@ discretisations of Eq. 10 are selectable (``curvature``):
 With n_wn pointing from w into n and kappa = -div n^, the force pushes towards the n side of a
 drop of n, giving p_n - p_w = sigma kappa (2D Laplace: sigma / R).  The constant vertical
 curvature of the Hele-Shaw reduction (Eq. 29-30) enters as ``curvature_offset`` of the selected
-dimension-reduction terms: kappa_tot = kappa + 2 cos(theta) / a.  The acceleration is F / rho_i.
+dimension-reduction terms: kappa_tot = kappa + 2 cos(theta) / a.  The acceleration is F / rho_i,
+or with the density-scaled delta of Brackbill et al. (1992) (``density_weighting``, the default)
+sigma kappa n_wn 2 / (rho_w + rho_n) — the same at equal densities.
 """
 
 from __future__ import annotations
@@ -40,6 +42,12 @@ class CSFParams(BaseModel):
         "morris", description="discretisation of kappa = -div n^ (Eq. 10-11)")
     normal_threshold: float = Field(0.01, gt=0.0, lt=1.0,
                                     description="valid normal where |n_wn| > normal_threshold / h (Morris 2000)")
+    density_weighting: bool = Field(True, description="Brackbill et al. (1992) density-scaled delta: the force "
+                                                       "per volume times 2 rho_i / (rho_w + rho_n), so the "
+                                                       "acceleration sigma kappa n 2 / (rho_w + rho_n) is the same on "
+                                                       "both sides (identity at equal densities; without it a light "
+                                                       "phase next to a heavy one gets rho_heavy / rho_light times "
+                                                       "the acceleration)")
     curvature_smoothing: int = Field(0, ge=0, le=4, description="passes of a Shepard average of kappa over the "
                                                                "valid neighbours (0: none)")
 
@@ -85,8 +93,24 @@ class CSF(SurfaceTensionBase):
         normal, valid, _, kappa = self.interface_state(sim)
         rows = valid & p.real_fluid_mask
         sigma = float(sim.setup.sigma)
-        acc[rows] += (sigma * kappa[rows] / p.density[rows])[:, None] * normal[rows]
+        if self.params.density_weighting:
+            rho = self._mean_density(p)
+            acc[rows] += (sigma * kappa[rows] / rho)[:, None] * normal[rows]
+        else:
+            acc[rows] += (sigma * kappa[rows] / p.density[rows])[:, None] * normal[rows]
         self._last = (int(rows.sum()), float(np.median(kappa[rows])) if rows.any() else 0.0)
+
+    @staticmethod
+    def _mean_density(p) -> float:
+        """(rho_w + rho_n) / 2 from the particles of the two phases."""
+        from porescale.particles import Phase
+
+        rho = []
+        for ph in (Phase.WETTING, Phase.NONWETTING):
+            m = p.phase == ph
+            if m.any():
+                rho.append(float(p.density[m][0]))
+        return float(np.mean(rho))
 
     def diagnostics(self, sim) -> dict[str, float]:
         n, k = getattr(self, "_last", (0, 0.0))
