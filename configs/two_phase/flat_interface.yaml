@@ -14,7 +14,8 @@ models:
   shifting: xu2009
   params:
     dfdi: {projection: incremental}
-    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
+    # the relative residual of the increment: jump and Ca agree to 3 digits from 1e-6 to 1e-2 (static drop, t = 0.5)
+    pyamg_bicgstab: {tol: 1.0e-2, reuse: same_shape, backend: numba}
 time:
   t_end: 0.2
 output:

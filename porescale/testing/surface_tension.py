@@ -28,11 +28,16 @@ from porescale.testing import _runs
 FLAT_SCENE = "flat_interface"
 DROP_SCENE = "static_drop"
 LAPLACE_METRICS = ("laplace_pressure_error", "pressure_jump_error", "laplace_error")
-#: models of the two-phase check runs besides the surface tension under test (edit when the
-#: two-phase reference setup lands: DFDI, CLF, ...)
-TWO_PHASE_MODELS = {"kernel": "wendland_c2", "correction": "bonet_lok", "pressure_solver": "pyamg_bicgstab"}
-DROP_T_END = 1.0e-3
-DROP_MAX_STEPS = 200
+#: models of the two-phase check runs besides the surface tension under test: the reference set of
+#: configs/two_phase/static_drop.yaml (DFDI with the incremental projection, Xu shifting, Bonet-Lok)
+TWO_PHASE_MODELS = {"kernel": "wendland_c2", "correction": "bonet_lok", "pressure_solver": "pyamg_bicgstab",
+                    "shifting": "xu2009"}
+TWO_PHASE_PARAMS = {"dfdi": {"projection": "incremental"},
+                    "pyamg_bicgstab": {"tol": 1.0e-2, "reuse": "same_shape", "backend": "numba"}}
+#: t = 0.1 is past the start-up transient of the default drop (R = 0.25, sigma = 1, rho = 1,
+#: mu = 0.05: capillary time sqrt(rho R^3 / sigma) = 0.125); ~117 capillary-limited steps
+DROP_T_END = 0.1
+DROP_MAX_STEPS = 400
 
 
 def _skip(reason: str):
@@ -45,6 +50,8 @@ def _config(scene: str, cls, reg) -> dict:
     schemes = reg.names("scheme")
     scheme = next((s for s in ("dfdi", "df") if s in schemes), None)
     models = dict(TWO_PHASE_MODELS, scheme=scheme, surface_tension=cls.name)
+    if scheme == "dfdi":
+        models["params"] = {k: dict(v) for k, v in TWO_PHASE_PARAMS.items()}
     return {"scene": {"name": scene}, "models": models,
             "time": {"t_end": DROP_T_END, "max_steps": DROP_MAX_STEPS}, "output": {"every": 100000}}
 
