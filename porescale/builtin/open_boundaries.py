@@ -45,7 +45,7 @@ class OpenBoundary:
 
 class MirroredDirichletParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    ghost_depth: float = Field(1.0, gt=0.0, le=2.0,
+    ghost_depth: float = Field(2.0, gt=0.0, le=2.0,
                                description="ghost layer depth in units of the kernel support radius")
 
 

@@ -47,10 +47,16 @@ class MorrisWallParams(BaseModel):
 
 
 @nb.njit(cache=True)
-def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, gx, gy, extra_acc, wall_normal,
-                        rows_out, ptr_out, cols_out, coef_out, rhs_out):
+def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, ghost_of, ghost_pw, gx, gy, extra_acc,
+                        wall_normal, rows_out, ptr_out, cols_out, coef_out, rhs_out):
     """Rows p_b - sum_f p_f W_bf / S_b = sum_f rho_f [g . r_bf + (a_f . n_b)(n_b . r_bf)] W_bf / S_b
-    for solid b with fluid neighbours (a_f = v*_f / dt - g); returns the number of rows written."""
+    for solid b with real fluid neighbours (a_f = v*_f / dt - g); returns the number of rows written.
+
+    The sums run over the real fluid neighbours *and* the mirrored Dirichlet ghosts f' (ghost_of[f']
+    = j >= 0) with their eliminated pressure p_f' = 2 p_w - p_j (Eq. 22): coefficient +W/S on p_j,
+    2 p_w W / S on the right-hand side.  Without the ghosts a wall particle next to an open plane
+    averages the fluid on one side only and its pressure is biased (by ~8 % of dp at the Poiseuille
+    corners, 16 across), which bends the whole pressure profile."""
     n = ptr.shape[0] - 1
     m = 0
     nnz = 0
@@ -59,26 +65,41 @@ def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, gx, gy, e
         if not is_solid[b]:
             continue
         s = 0.0
+        s_real = 0.0
         for k in range(ptr[b], ptr[b + 1]):
-            if is_fluid[idx[k]]:
+            f = idx[k]
+            if is_fluid[f]:
                 s += w[k]
-        if s <= 0.0:
+                s_real += w[k]
+            elif ghost_of[f] >= 0:
+                s += w[k]
+        if s_real <= 0.0:
             continue
         rows_out[m] = b
         cols_out[nnz] = b
         coef_out[nnz] = 1.0
         nnz += 1
         acc = 0.0
+        pw = 0.0
         for k in range(ptr[b], ptr[b + 1]):
             f = idx[k]
-            if is_fluid[f] and w[k] > 0.0:
+            if w[k] <= 0.0:
+                continue
+            gh = ghost_of[f] >= 0
+            if not (is_fluid[f] or gh):
+                continue
+            if gh:
+                cols_out[nnz] = ghost_of[f]
+                coef_out[nnz] = w[k] / s
+                pw += 2.0 * ghost_pw[f] * w[k]
+            else:
                 cols_out[nnz] = f
                 coef_out[nnz] = -w[k] / s
-                nnz += 1
-                an = extra_acc[f, 0] * wall_normal[b, 0] + extra_acc[f, 1] * wall_normal[b, 1]
-                rn = rij[k, 0] * wall_normal[b, 0] + rij[k, 1] * wall_normal[b, 1]
-                acc += density[f] * (gx * rij[k, 0] + gy * rij[k, 1] + an * rn) * w[k]
-        rhs_out[m] = acc / s
+            nnz += 1
+            an = extra_acc[f, 0] * wall_normal[b, 0] + extra_acc[f, 1] * wall_normal[b, 1]
+            rn = rij[k, 0] * wall_normal[b, 0] + rij[k, 1] * wall_normal[b, 1]
+            acc += density[f] * (gx * rij[k, 0] + gy * rij[k, 1] + an * rn) * w[k]
+        rhs_out[m] = (acc + pw) / s
         m += 1
         ptr_out[m] = nnz
     return m
@@ -153,9 +174,16 @@ class MorrisWall(BoundaryBase):
         g = sim.setup.gravity
         v_star = sim.fields.get("v_star")
         extra = np.zeros((n, 2)) if v_star is None else v_star / sim.dt - np.asarray(g)
-        extra[~fluid] = 0.0
+        ghost = p.is_ghost
+        extra[~(fluid | ghost)] = 0.0
+        ghost_pw = np.zeros(n)
+        for b in getattr(sim.scheme, "boundaries", []):
+            pw = getattr(b, "ghost_pw", None)
+            if pw is not None and pw.shape == (n,):
+                ghost_pw += pw
         m = _extrapolation_rows(pairs.ptr, pairs.idx, pairs.rij, pairs.w, p.density, solid, fluid,
-                                float(g[0]), float(g[1]), extra, self._wall_normals(sim), rows, ptr, cols, coef, rhs)
+                                np.ascontiguousarray(p.ghost_of), ghost_pw, float(g[0]), float(g[1]), extra,
+                                self._wall_normals(sim), rows, ptr, cols, coef, rhs)
         active = np.zeros(n, dtype=bool)
         active[rows[:m]] = True
         terms.unknown[solid & ~active] = False  # deep wall particles: no fluid neighbour
