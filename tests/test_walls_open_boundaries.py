@@ -66,7 +66,10 @@ def test_poiseuille_coarse_against_series(tmp_path):
 
 
 def test_ghosts_mirror_positions_velocities_and_pressures(tmp_path):
-    sim = Simulation(load_config(POIS, ["scene.params.particles_across=10"]), out_dir=None)
+    """ghost_layout = mirror (Kunz Fig. 4b): mirror images, velocities copied, p' = 2 p_w - p."""
+    sim = Simulation(load_config(POIS, ["scene.params.particles_across=10",
+                                        "models.params.mirrored_dirichlet={ghost_layout: mirror, ghost_depth: 1.0}"]),
+                     out_dir=None)
     p = sim.particles
     p.pressure[p.real_fluid_mask] = 3.0
     ob = next(b for b in sim.scheme.boundaries if b.name == "mirrored_dirichlet")
@@ -82,3 +85,70 @@ def test_ghosts_mirror_positions_velocities_and_pressures(tmp_path):
     np.testing.assert_allclose(p.pressure[g[inlet]], 2 * 9.964 - 3.0)
     np.testing.assert_allclose(p.pressure[g[~inlet]], -3.0)
     assert np.all(np.abs(p.position[src, 0] - np.where(inlet, 0.0, L)) < sim.support_radius)
+
+
+def test_lattice_ghosts_continue_the_slots_with_the_dirichlet_extension(tmp_path):
+    """ghost_layout = lattice (default): after the particles moved by different amounts per row,
+    every row continues through the plane with spacing dx, the ghost pressure is the antisymmetric
+    extension 2 p_w - p(mirror point) (exact for a linear field) and the velocity is copied."""
+    sim = Simulation(load_config(POIS, ["scene.params.particles_across=10"]), out_dir=None)
+    p = sim.particles
+    dx, L, dp = sim.dx, 3 * 160e-6, 9.964
+    f = p.real_fluid_mask
+    p.position[f, 0] += 0.37 * dx * np.sin(40.0 * p.position[f, 1] / 160e-6) ** 2  # row-dependent shift
+    p.velocity[f, 0] = p.position[f, 1]
+    ob = next(b for b in sim.scheme.boundaries if b.name == "mirrored_dirichlet")
+    ob.before_pairs(sim)
+    f = p.real_fluid_mask
+    p.pressure[f] = dp * (1.0 - p.position[f, 0] / L)
+    ob.after_solve(sim)
+    g = np.flatnonzero(p.is_ghost)
+    x, y = p.position[g, 0], p.position[g, 1]
+    np.testing.assert_allclose(p.pressure[g], dp * (1.0 - x / L), atol=1e-12 * dp)
+    np.testing.assert_allclose(p.velocity[g, 0], y)
+    for gi in g[:50]:  # each ghost continues the lattice row of its neighbour in the slot
+        row = f & (np.abs(p.position[:, 1] - p.position[gi, 1]) < 1e-3 * dx)
+        step = np.abs(p.position[row, 0] - p.position[gi, 0]) / dx
+        assert np.min(np.abs(step - np.round(step))) < 1e-9
+    assert np.all((x < 0) | (x > L))
+    assert np.all(np.minimum(np.abs(x), np.abs(x - L)) < 2.0 * sim.support_radius)
+
+
+def _pressure_profile_errors_from_steady(overrides, steps=40):
+    """16 across, started from the exact steady profile; the slab-mean pressure error of every step."""
+    from porescale.analysis.poiseuille import steady_centreline  # noqa: F401  (scene reference)
+
+    sim = Simulation(load_config(POIS, ["scene.params.particles_across=16"] + overrides), out_dir=None)
+    p = sim.particles
+    sc = sim.scene
+    P = sc.params
+    F, nu = sc._force(), P.mu / P.rho
+    f = p.real_fluid_mask
+    y = p.position[f, 1]
+    p.velocity[f, 0] = F / (2 * nu) * y * (P.D - y)
+    g = p.is_ghost
+    p.velocity[g] = p.velocity[p.ghost_of[g]]
+    sim.update_pairs()
+    errs = []
+    for _ in range(steps):
+        sim.dt = sim.choose_dt()
+        sim.scheme.advance(sim, sim.dt)
+        sim.time += sim.dt
+        sim.step += 1
+        errs.append(sc._errors(sim)["pressure_profile_error"])
+    return np.array(errs)
+
+
+def test_poiseuille_pressure_stays_linear_from_the_steady_profile():
+    """Regression test of the pressure linearity (issue 3, docs/validation.md "Poiseuille flow").
+
+    Started from the exact steady profile, 16 across, 40 steps (t* ~ 0.9, ~10 s): the steady flow
+    needs a linear pressure, so any deviation is discretisation error of the boundaries.
+    Measured (slab means, max over the 40 steps): 0.13 % of dp with the lattice ghosts and the
+    ghosts in the wall-pressure rows; 1.67 % with Kunz's mirror images; 2.3 % before the wall
+    rows saw the ghosts.  On the starting lattice the linear pressure is exact (3e-14 with a direct
+    solve, 5e-8 with the configured BiCGStab tolerance).  Bound:
+    0.3 % (2x the measured value, 5x below the mirror layout)."""
+    errs = _pressure_profile_errors_from_steady([])
+    assert errs[0] < 1e-6  # first step: exact up to the PPE tolerance (measured 5e-8)
+    assert errs.max() < 3e-3

@@ -50,6 +50,12 @@ def profiles(run_path: str, out_png: str) -> list[dict]:
     last = snaps[-1]
     f = (last.phase != 2) & (last.fields["ghost_of"] < 0)
     x, p = last.position[f, 0], last.pressure[f]
+    if "x_solved" in last.fields:
+        # the pressure belongs to the positions of its PPE solve (the start of the last step);
+        # particles inserted after that solve have none
+        xs = last.fields["x_solved"][f]
+        ok = np.isfinite(xs)
+        x, p = xs[ok], p[ok]
     nb = max(int(L / (2.0 * run.metadata["dx"])), 4)
     k = np.clip((x / L * nb).astype(int), 0, nb - 1)
     cnt = np.bincount(k, minlength=nb)

@@ -24,6 +24,7 @@ sees it.  Volume fluxes through each plane are recorded as diagnostics.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -46,7 +47,14 @@ class OpenBoundary:
 class MirroredDirichletParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     ghost_depth: float = Field(2.0, gt=0.0, le=2.0,
-                               description="ghost layer depth in units of the kernel support radius")
+                               description="ghost layer depth in units of the kernel support radius (2: the "
+                                           "wall particles next to an open plane see a complete ghost layer "
+                                           "in their pressure extrapolation)")
+    ghost_layout: Literal["lattice", "mirror"] = Field(
+        "lattice", description="ghost positions: 'mirror' (Kunz Fig. 4b: the mirror image of each particle) or "
+                               "'lattice' (each lattice slot continued through the plane with spacing dx; "
+                               "pressure 2 p_w - p at the mirror point, interpolated along the slot; see "
+                               "docs/models.md)")
 
 
 class MirroredDirichlet(BoundaryBase):
@@ -63,6 +71,7 @@ class MirroredDirichlet(BoundaryBase):
                                f"scene {sim.scene.name!r} has none"])
         self.planes: list[OpenBoundary] = list(sim.scene.open_boundaries(sim))
         self.ghost_pw = np.zeros(0)
+        self.solved_at = None
         self.stats = {f"{b.name}_{k}": 0.0 for b in self.planes for k in ("inserted", "removed")}
 
     # -- geometry --------------------------------------------------------------------------
@@ -116,30 +125,106 @@ class MirroredDirichlet(BoundaryBase):
                 p.field("pressure")[s] = p.pressure[src]
                 self.stats[f"{b.name}_inserted"] += int(new.size)
         # ghosts
+        self._make_ghosts(sim)
+
+    def _make_ghosts(self, sim) -> None:
+        """Ghost layer of every plane; per ghost g: ``ghost_of`` (velocity source), and the pressure
+        extension p_g = 2 p_w - [(1 - theta) p_a + theta p_b] (``ghost_a``, ``ghost_b``,
+        ``ghost_theta``, ``ghost_pw``; per-particle arrays, zero / -1 off the ghosts)."""
+        p = sim.particles
+        dx = sim.dx
         radius = self.params.ghost_depth * sim.support_radius
-        gpos, gsrc, gpw = [], [], []
+        gpos, gsrc, ga, gb, gth, gpw = [], [], [], [], [], []
         for b in self.planes:
-            x0, n, _ = self._frame(b)
+            x0, n, t = self._frame(b)
             fluid = np.flatnonzero(p.real_fluid_mask)
             d = -((p.position[fluid] - x0) @ n)
-            near = fluid[(d >= 0.0) & (d < radius)]
-            if near.size:
-                rel = p.position[near] - x0
-                gpos.append(p.position[near] - 2.0 * np.outer(rel @ n, n))
-                gsrc.append(near)
-                gpw.append(np.full(near.size, float(b.pressure)))
+            if self.params.ghost_layout == "mirror":
+                near = fluid[(d >= 0.0) & (d < radius)]
+                if near.size:
+                    rel = p.position[near] - x0
+                    gpos.append(p.position[near] - 2.0 * np.outer(rel @ n, n))
+                    gsrc.append(near)
+                    ga.append(near)
+                    gb.append(near)
+                    gth.append(np.zeros(near.size))
+                    gpw.append(np.full(near.size, float(b.pressure)))
+                continue
+            # "lattice": continue every lattice slot (row of particles normal to the plane) through
+            # the plane with the slot's spacing dx, starting from the slot's particle nearest the
+            # plane; the mirror point of a ghost at depth -e lies at depth e inside, between two
+            # particles of the slot (or before the first: linear extrapolation from the first two)
+            sel = (d >= 0.0) & (d < radius + 2.0 * dx)
+            idx, dep = fluid[sel], d[sel]
+            lo, hi = b.extent
+            nslots = max(int(round((hi - lo) / dx)), 1)
+            slot = np.floor(((p.position[idx] - x0) @ t - lo) / dx).astype(np.int64)
+            ok = (slot >= 0) & (slot < nslots)
+            idx, dep, slot = idx[ok], dep[ok], slot[ok]
+            order = np.lexsort((dep, slot))
+            idx, dep, slot = idx[order], dep[order], slot[order]
+            starts = np.searchsorted(slot, np.arange(nslots + 1))
+            for k in range(nslots):
+                s0, s1 = starts[k], starts[k + 1]
+                if s1 == s0:
+                    continue
+                first = idx[s0]
+                m = np.arange(1, int(np.ceil((radius + dep[s0]) / dx)) + 1)
+                e = m * dx - dep[s0]  # ghost depths outside
+                m, e = m[e < radius], e[e < radius]
+                if m.size == 0:
+                    continue
+                gpos.append(p.position[first] + np.outer(m * dx, n))
+                sd = dep[s0:s1]
+                si = idx[s0:s1]
+                if sd.size == 1:
+                    a_ = np.full(m.size, si[0])
+                    b_ = a_
+                    th = np.zeros(m.size)
+                    src = a_
+                else:
+                    j = np.clip(np.searchsorted(sd, e) - 1, 0, sd.size - 2)
+                    a_, b_ = si[j], si[j + 1]
+                    th = (e - sd[j]) / (sd[j + 1] - sd[j])
+                    src = np.where(th < 0.5, a_, b_)
+                gsrc.append(src)
+                ga.append(a_)
+                gb.append(b_)
+                gth.append(th)
+                gpw.append(np.full(m.size, float(b.pressure)))
         if gpos:
             src = np.concatenate(gsrc)
             s = p.add(np.vstack(gpos), p.phase[src].copy(), p.volume[src].copy(), velocity=p.velocity[src].copy())
             p.field("density")[s] = p.density[src]
             p.field("viscosity")[s] = p.viscosity[src]
             p.field("ghost_of")[s] = src
-            pw = np.concatenate(gpw)
-            p.field("pressure")[s] = 2.0 * pw - p.pressure[src]
             self.ghost_pw = np.zeros(p.count)
-            self.ghost_pw[s] = pw
+            self.ghost_pw[s] = np.concatenate(gpw)
+            self.ghost_a = np.full(p.count, -1, dtype=np.int64)
+            self.ghost_b = np.full(p.count, -1, dtype=np.int64)
+            self.ghost_theta = np.zeros(p.count)
+            self.ghost_a[s] = np.concatenate(ga)
+            self.ghost_b[s] = np.concatenate(gb)
+            self.ghost_theta[s] = np.concatenate(gth)
+            self._set_ghost_pressure(p)
         else:
             self.ghost_pw = np.zeros(p.count)
+            self.ghost_a = np.full(p.count, -1, dtype=np.int64)
+            self.ghost_b = np.full(p.count, -1, dtype=np.int64)
+            self.ghost_theta = np.zeros(p.count)
+
+    def _set_ghost_pressure(self, p) -> None:
+        g = np.flatnonzero(p.is_ghost)
+        if g.size:
+            th = self.ghost_theta[g]
+            p.pressure[g] = 2.0 * self.ghost_pw[g] - ((1.0 - th) * p.pressure[self.ghost_a[g]]
+                                                     + th * p.pressure[self.ghost_b[g]])
+
+    def ghost_pressure_map(self, n: int):
+        """(a, b, theta, p_w) per particle: p_g = 2 p_w - (1 - theta) p_a - theta p_b for ghosts."""
+        if getattr(self, "ghost_a", None) is None or self.ghost_a.shape != (n,):
+            return None
+        return self.ghost_a, self.ghost_b, self.ghost_theta, self.ghost_pw
 
     def ppe_terms(self, sim, terms) -> None:
         from porescale.ppe import GhostPairs, ghost_coefficients
@@ -156,13 +241,22 @@ class MirroredDirichlet(BoundaryBase):
         i = rows[sel]
         grad = pairs.grad_corr if sim.scheme.params.corrected else pairs.grad_w
         coef = ghost_coefficients(pairs.rij[sel], grad[sel], p.volume[g], p.density[i], p.density[g], sim.h)
-        terms.ghost_pairs.append(GhostPairs(row=i, mirror=p.ghost_of[g], coef=coef, p_wall=self.ghost_pw[g]))
+        th = self.ghost_theta[g]
+        # p_g = 2 p_w - (1 - theta) p_a - theta p_b: one GhostPairs entry per interpolation point
+        # (weights summing to 1, so the diagonal and the 2 p_w term come out as for a mirror)
+        terms.ghost_pairs.append(GhostPairs(row=np.concatenate([i, i]),
+                                            mirror=np.concatenate([self.ghost_a[g], self.ghost_b[g]]),
+                                            coef=np.concatenate([coef * (1.0 - th), coef * th]),
+                                            p_wall=np.concatenate([self.ghost_pw[g], self.ghost_pw[g]])))
 
     def after_solve(self, sim) -> None:
         p = sim.particles
-        ghost = np.flatnonzero(p.is_ghost)
-        if ghost.size:
-            p.pressure[ghost] = 2.0 * self.ghost_pw[ghost] - p.pressure[p.ghost_of[ghost]]
+        self._set_ghost_pressure(p)
+        # where the pressure was solved: the PPE is assembled at the start-of-step positions, the
+        # particles then move by ~dt v (at 50 across 0.05 % of dp along the channel on average);
+        # a pressure diagnostic compares with a reference at these positions (scene_poiseuille)
+        f = p.real_fluid_mask
+        self.solved_at = (p.ident[f].copy(), p.position[f].copy())
 
     def diagnostics(self, sim) -> dict[str, float]:
         """Cumulative inserted / removed particle volumes and the current volume flux through each

@@ -96,17 +96,43 @@ class Poiseuille(SceneBase):
         u_ex = self.exact_u(pos[:, 1], sim.time)
         umax_t = float(np.max(self.exact_u(np.array([0.5 * P.D]), sim.time)))
         verr = float(np.mean(np.abs(p.velocity[f, 0] - u_ex)) / umax_t) if umax_t > 0 else 0.0
-        p_lin = P.dp * (1.0 - pos[:, 0] / self._L())
-        dev = p.pressure[f] - p_lin
-        perr = float(np.max(np.abs(dev)) / abs(P.dp)) if P.dp else 0.0
-        # pressure along the channel (Kunz Fig. 5b): cross-section means in slabs two spacings wide
+        # the pressure p^{n+1} belongs to the positions at which the PPE was solved (start of the
+        # step); compare it there, over the particles that took part in that solve (not those
+        # inserted at the inlet afterwards, which carry a copied pressure until the next solve)
+        xs = self._solved_x(sim)
+        ok = np.isfinite(xs)
+        perr, pprof = self._pressure_errors(sim, xs[ok], p.pressure[f][ok])
+        _, pprof_end = self._pressure_errors(sim, pos[:, 0], p.pressure[f])
+        return {"velocity_error_mean": verr, "pressure_error_max": perr, "pressure_profile_error": pprof,
+                "pressure_profile_error_end_positions": pprof_end,
+                "t_star": sim.time * self.u_max() / P.D, "v_y_max": float(np.max(np.abs(p.velocity[f, 1])))}
+
+    def _solved_x(self, sim) -> np.ndarray:
+        """x at which each real fluid particle's pressure was solved (NaN: not in the last solve)."""
+        p = sim.particles
+        f = p.real_fluid_mask
+        rec = next((b.solved_at for b in getattr(sim.scheme, "boundaries", [])
+                    if getattr(b, "solved_at", None) is not None), None)
+        if rec is None or len(rec[0]) == 0:
+            return p.position[f, 0].copy()
+        ids, xs = rec
+        order = np.argsort(ids)
+        k = np.clip(np.searchsorted(ids[order], p.ident[f]), 0, len(ids) - 1)
+        ok = ids[order][k] == p.ident[f]
+        return np.where(ok, xs[order][k][:, 0], np.nan)
+
+    def _pressure_errors(self, sim, x, pressure) -> tuple[float, float]:
+        """max |p - p_linear| / dp over particles, and over cross-section means in slabs two
+        spacings wide (Kunz Fig. 5b)."""
+        P = self.params
+        if not P.dp or x.size == 0:
+            return 0.0, 0.0
+        dev = pressure - P.dp * (1.0 - x / self._L())
         nb = max(int(self._L() / (2.0 * sim.dx)), 1)
-        k = np.clip((pos[:, 0] / self._L() * nb).astype(np.int64), 0, nb - 1)
+        k = np.clip((x / self._L() * nb).astype(np.int64), 0, nb - 1)
         cnt = np.bincount(k, minlength=nb)
         prof = np.bincount(k, weights=dev, minlength=nb)[cnt > 0] / cnt[cnt > 0]
-        pprof = float(np.max(np.abs(prof)) / abs(P.dp)) if P.dp else 0.0
-        return {"velocity_error_mean": verr, "pressure_error_max": perr, "pressure_profile_error": pprof,
-                "t_star": sim.time * self.u_max() / P.D, "v_y_max": float(np.max(np.abs(p.velocity[f, 1])))}
+        return float(np.max(np.abs(dev)) / abs(P.dp)), float(np.max(np.abs(prof)) / abs(P.dp))
 
     def diagnostics(self, sim) -> dict[str, float]:
         return self._errors(sim)
@@ -116,7 +142,10 @@ class Poiseuille(SceneBase):
         return {k: e[k] for k in ("velocity_error_mean", "pressure_error_max", "pressure_profile_error", "t_star")}
 
     def snapshot_fields(self, sim) -> dict[str, np.ndarray]:
-        return {"u_exact": self.exact_u(sim.particles.position[:, 1], sim.time)}
+        p = sim.particles
+        xs = np.full(p.count, np.nan)
+        xs[p.real_fluid_mask] = self._solved_x(sim)
+        return {"u_exact": self.exact_u(p.position[:, 1], sim.time), "x_solved": xs}
 
 
 @hookimpl

@@ -47,14 +47,15 @@ class MorrisWallParams(BaseModel):
 
 
 @nb.njit(cache=True)
-def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, ghost_of, ghost_pw, gx, gy, extra_acc,
-                        wall_normal, rows_out, ptr_out, cols_out, coef_out, rhs_out):
+def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, ghost_a, ghost_b, ghost_theta, ghost_pw,
+                        gx, gy, extra_acc, wall_normal, rows_out, ptr_out, cols_out, coef_out, rhs_out):
     """Rows p_b - sum_f p_f W_bf / S_b = sum_f rho_f [g . r_bf + (a_f . n_b)(n_b . r_bf)] W_bf / S_b
     for solid b with real fluid neighbours (a_f = v*_f / dt - g); returns the number of rows written.
 
-    The sums run over the real fluid neighbours *and* the mirrored Dirichlet ghosts f' (ghost_of[f']
-    = j >= 0) with their eliminated pressure p_f' = 2 p_w - p_j (Eq. 22): coefficient +W/S on p_j,
-    2 p_w W / S on the right-hand side.  Without the ghosts a wall particle next to an open plane
+    The sums run over the real fluid neighbours *and* the Dirichlet ghosts g of the open boundaries
+    (ghost_a[g] >= 0) with their eliminated pressure p_g = 2 p_w - (1 - theta) p_a - theta p_b
+    (Eq. 22; a = b, theta = 0 for a mirror image): coefficients +(1 - theta) W/S on p_a, +theta W/S
+    on p_b, 2 p_w W / S on the right-hand side.  Without the ghosts a wall particle next to an open plane
     averages the fluid on one side only and its pressure is biased (by ~8 % of dp at the Poiseuille
     corners, 16 across), which bends the whole pressure profile."""
     n = ptr.shape[0] - 1
@@ -71,7 +72,7 @@ def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, ghost_of,
             if is_fluid[f]:
                 s += w[k]
                 s_real += w[k]
-            elif ghost_of[f] >= 0:
+            elif ghost_a[f] >= 0:
                 s += w[k]
         if s_real <= 0.0:
             continue
@@ -85,17 +86,23 @@ def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, ghost_of,
             f = idx[k]
             if w[k] <= 0.0:
                 continue
-            gh = ghost_of[f] >= 0
+            gh = ghost_a[f] >= 0
             if not (is_fluid[f] or gh):
                 continue
             if gh:
-                cols_out[nnz] = ghost_of[f]
-                coef_out[nnz] = w[k] / s
+                th = ghost_theta[f]
+                cols_out[nnz] = ghost_a[f]
+                coef_out[nnz] = (1.0 - th) * w[k] / s
+                nnz += 1
+                if th != 0.0:
+                    cols_out[nnz] = ghost_b[f]
+                    coef_out[nnz] = th * w[k] / s
+                    nnz += 1
                 pw += 2.0 * ghost_pw[f] * w[k]
             else:
                 cols_out[nnz] = f
                 coef_out[nnz] = -w[k] / s
-            nnz += 1
+                nnz += 1
             an = extra_acc[f, 0] * wall_normal[b, 0] + extra_acc[f, 1] * wall_normal[b, 1]
             rn = rij[k, 0] * wall_normal[b, 0] + rij[k, 1] * wall_normal[b, 1]
             acc += density[f] * (gx * rij[k, 0] + gy * rij[k, 1] + an * rn) * w[k]
@@ -167,7 +174,7 @@ class MorrisWall(BoundaryBase):
         nsolid = int(solid.sum())
         rows = np.empty(nsolid, dtype=np.int64)
         ptr = np.empty(nsolid + 1, dtype=np.int64)
-        cap = pairs.idx.shape[0] + nsolid
+        cap = 2 * pairs.idx.shape[0] + nsolid  # a ghost neighbour may take two columns
         cols = np.empty(cap, dtype=np.int64)
         coef = np.empty(cap)
         rhs = np.empty(nsolid)
@@ -176,14 +183,19 @@ class MorrisWall(BoundaryBase):
         extra = np.zeros((n, 2)) if v_star is None else v_star / sim.dt - np.asarray(g)
         ghost = p.is_ghost
         extra[~(fluid | ghost)] = 0.0
-        ghost_pw = np.zeros(n)
+        # pressures of the open-boundary ghosts in terms of the unknowns (mirrored_dirichlet)
+        ga = np.full(n, -1, dtype=np.int64)
+        gb = np.full(n, -1, dtype=np.int64)
+        gth = np.zeros(n)
+        gpw = np.zeros(n)
         for b in getattr(sim.scheme, "boundaries", []):
-            pw = getattr(b, "ghost_pw", None)
-            if pw is not None and pw.shape == (n,):
-                ghost_pw += pw
-        m = _extrapolation_rows(pairs.ptr, pairs.idx, pairs.rij, pairs.w, p.density, solid, fluid,
-                                np.ascontiguousarray(p.ghost_of), ghost_pw, float(g[0]), float(g[1]), extra,
-                                self._wall_normals(sim), rows, ptr, cols, coef, rhs)
+            fn = getattr(b, "ghost_pressure_map", None)
+            gm = fn(n) if fn is not None else None
+            if gm is not None:
+                use = gm[0] >= 0
+                ga[use], gb[use], gth[use], gpw[use] = gm[0][use], gm[1][use], gm[2][use], gm[3][use]
+        m = _extrapolation_rows(pairs.ptr, pairs.idx, pairs.rij, pairs.w, p.density, solid, fluid, ga, gb, gth, gpw,
+                                float(g[0]), float(g[1]), extra, self._wall_normals(sim), rows, ptr, cols, coef, rhs)
         active = np.zeros(n, dtype=bool)
         active[rows[:m]] = True
         terms.unknown[solid & ~active] = False  # deep wall particles: no fluid neighbour
