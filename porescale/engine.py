@@ -205,7 +205,15 @@ class Simulation:
             lim = ", ".join(f"{k} = {v:.3g} s" for k, v in limits.items())
             raise SimulationError(f"step {self.step}, t = {self.time:.6g} s: time step {dt} is not a positive "
                                   f"number (limits: {lim})", self.step, self.time, "invalid time step")
-        return min(dt, cfg.t_end - self.time) if cfg.t_end - self.time > 1e-12 * cfg.t_end else dt
+        rem = cfg.t_end - self.time
+        if rem <= 1e-12 * cfg.t_end:
+            return dt
+        # reach t_end without a last step much shorter than the others: over the last ten steps
+        # the remainder is split evenly (>= 0.9 of the limit).  A clipped step of a few percent
+        # of dt showed up in the projection pressure, whose divergence part scales with
+        # dt_previous / dt (Poiseuille at 16 across: 0.55 % of dp after a 1 % step; docs/validation.md)
+        k = int(np.ceil(rem / dt * (1.0 - 1e-12)))
+        return rem / k if k <= 10 else dt
 
     # ---- checks -------------------------------------------------------------------------
     def _wrap_periodic(self) -> None:
