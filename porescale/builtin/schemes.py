@@ -299,6 +299,10 @@ class DivergenceFree(SchemeBase):
             ghost = np.flatnonzero(p.is_ghost)
             if ghost.size:  # homogeneous mirror: Eq. 22 with p_w = 0
                 out[ghost] = -out[p.ghost_of[ghost]]
+                for b in self.boundaries:
+                    fill = getattr(b, "fill_ghosts_homogeneous", None)
+                    if fill is not None:
+                        fill(sim, out)
 
     def advance(self, sim, dt: float) -> None:
         p = sim.particles
