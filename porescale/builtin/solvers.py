@@ -90,6 +90,11 @@ class AmgParams(ReuseParams):
         "hermitian", description="pyamg smoothed-aggregation symmetry setting (rs ignores it)")
     max_coarse: int = Field(10, ge=1, description="size of the coarsest level (solved by pinv)")
     max_levels: int = Field(10, ge=2, description="maximum number of levels")
+    smoother: Literal["symmetric_gs", "gs_fb"] = Field(
+        "symmetric_gs", description="symmetric_gs: one symmetric Gauss-Seidel sweep (forward + backward) before "
+                                    "and after the coarse correction (pyamg's default); gs_fb: one forward sweep "
+                                    "before, one backward sweep after (half the smoothing work, still a "
+                                    "symmetric cycle)")
     backend: Literal["pyamg", "numba"] = Field(
         "pyamg", description="who runs the cycles on pyamg's hierarchy: pyamg (Python per level and per "
                              "Krylov step) or porescale's compiled V-cycle and Krylov loop (the same "
@@ -366,8 +371,19 @@ def _gs_row(ptr, idx, val, dinv, x, b, i):
 
 @nb.njit(cache=True)
 def _nb_gs(ptr, idx, val, dinv, x, b, sweeps):
-    """Symmetric Gauss-Seidel (forward then backward sweep), as pyamg's ``sweep="symmetric"``."""
+    """Symmetric Gauss-Seidel (forward then backward sweep), as pyamg's ``sweep="symmetric"``.
+
+    ``sweeps`` < 0 selects one one-directional sweep: -1 forward, -2 backward (the ``gs_fb``
+    smoother: forward before, backward after the coarse correction)."""
     n = ptr.shape[0] - 1
+    if sweeps == -1:
+        for i in range(n):
+            _gs_row(ptr, idx, val, dinv, x, b, i)
+        return
+    if sweeps == -2:
+        for i in range(n - 1, -1, -1):
+            _gs_row(ptr, idx, val, dinv, x, b, i)
+        return
     for _ in range(sweeps):
         for i in range(n):
             _gs_row(ptr, idx, val, dinv, x, b, i)
@@ -387,6 +403,7 @@ def _nb_vcycle(fptr, fidx, fval, fdinv, nlev, n_l, voff, aptr, aidx, aval, aptr_
     n0 = n_l[0]
     for i in range(n0):
         bs[i] = rhs[i]
+    post = sweeps if sweeps > 0 else np.int64(-2)  # gs_fb: forward before, backward after
     # down
     for lev in range(nlev - 1):
         o = voff[lev]
@@ -435,13 +452,13 @@ def _nb_vcycle(fptr, fidx, fval, fdinv, nlev, n_l, voff, aptr, aidx, aval, aptr_
         xc = xs[oc:oc + n_l[lev + 1]]
         if lev == 0:
             _nb_prolong_add(pp, pi, pv, xc, x)
-            _nb_gs(fptr, fidx, fval, fdinv, x, b, sweeps)
+            _nb_gs(fptr, fidx, fval, fdinv, x, b, post)
         else:
             _nb_matvec_serial(pp, pi, pv, xc, x, True)
             ap = aptr[aptr_off[lev]:aptr_off[lev] + n + 1]
             ai = aidx[annz_off[lev]:annz_off[lev + 1]]
             av = aval[annz_off[lev]:annz_off[lev + 1]]
-            _nb_gs(ap, ai, av, adinv[o:o + n], x, b, sweeps)
+            _nb_gs(ap, ai, av, adinv[o:o + n], x, b, post)
     for i in range(n0):
         z[i] = xs[i]
 
@@ -632,16 +649,20 @@ class _AmgBase(_ReusingSolver):
         import pyamg
 
         prm = self.params
-        gs = ("gauss_seidel", {"sweep": "symmetric"})
+        if prm.smoother == "gs_fb":
+            pre, post, sweeps = ("gauss_seidel", {"sweep": "forward"}), ("gauss_seidel", {"sweep": "backward"}), -1
+        else:
+            pre = post = ("gauss_seidel", {"sweep": "symmetric"})
+            sweeps = 1
         if prm.amg == "sa":
             ml = pyamg.smoothed_aggregation_solver(
-                A, symmetry=prm.symmetry, presmoother=gs, postsmoother=gs,
+                A, symmetry=prm.symmetry, presmoother=pre, postsmoother=post,
                 max_coarse=prm.max_coarse, max_levels=prm.max_levels)
         else:
-            ml = pyamg.ruge_stuben_solver(A, presmoother=gs, postsmoother=gs,
+            ml = pyamg.ruge_stuben_solver(A, presmoother=pre, postsmoother=post,
                                           max_coarse=prm.max_coarse, max_levels=prm.max_levels)
         use_numba = prm.backend == "numba" and prm.cycle == "V" and _csr_f64(A)
-        return _AmgSetup(ml, _NumbaHierarchy(ml) if use_numba else None)
+        return _AmgSetup(ml, _NumbaHierarchy(ml, sweeps=sweeps) if use_numba else None)
 
     def _refresh(self, setup, A) -> None:
         # Gauss-Seidel reads the matrix at call time, so swapping the fine level is consistent;

@@ -1,0 +1,305 @@
+"""Microseconds per particle-step of the full single-phase ISPH step, with each stage's share.
+
+Case (default): the Taylor–Green vortex of ``configs/validation/taylor_green.yaml`` (periodic unit
+box, Re = 100, Wendland C2, h/dx = 2.1, Bonet–Lok, ``df``, ``xu2009`` shifting, ``pyamg_bicgstab``
+with the config's settings) at ``--per-side`` 316 particles a side (99 856 particles), dt fixed
+at ``--dt`` (5e-4: below the viscous limit 0.125 h^2/nu = 5.5e-4 at this resolution).  The run does
+``--warmup`` steps (hierarchy build, first calls), then ``--steps`` measured steps; ``--set``
+overrides any config field (e.g. another PPE solver setting, or another scene such as Poiseuille).
+
+Timing: each stage is timed by a wrapper the benchmark puts around the function that does it
+(nothing that is computed changes, and no source file is edited).  Wrappers nest; each stage
+gets its *exclusive* time (the time of the stages called inside it is subtracted), wall time
+(``perf_counter``) and process CPU time (``process_time``), so the shares add up to the whole
+measured window.  The window runs from the end of step ``warmup`` to the end of the last step
+(``porescale_after_step`` hook), so it contains whole steps: dt choice, the scheme's step,
+wrap/checks, diagnostics, the HDF5 diagnostics row and the snapshots due (``output.every``).
+Stages:
+
+* neighbours / pair cache / kernel correction / fields: ``Simulation.update_pairs`` split by
+  the engine's own timers (``sim.timers``);
+* viscous force + predictor: ``scheme.predictor`` (Morris viscous term, v*);
+* PPE assembly: ``porescale.ppe.assemble_ppe`` + ``porescale.ppe_terms.apply_row_replacements``
+  + ``PPETerms.default``;
+* PPE solve: the solver plugin's ``solve``;
+* divergence (source) and pressure force: ``porescale.ppe.divergence`` /
+  ``pressure_gradient_force``; "projection, rest" is what else ``scheme.project`` does (source
+  masking, gauge pin, pressure scatter, corrector);
+* shifting: the shifting plugin's ``shift``;
+* boundaries: every method of the boundary plugins;
+* diagnostics: ``Simulation.compute_diagnostics``; output: ``RunWriter.append_diagnostics`` and
+  ``write_snapshot``;
+* engine rest: whatever is left of the window (dt choice, position update, periodic wrap,
+  finite checks, hooks).
+
+The warm-start residual of every PPE solve (||b - A x0|| / ||b||) is recorded outside the timed
+window (its cost is excluded from all stages).
+
+    NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python \\
+        benchmarks/bench_step.py [--per-side 316] [--steps 30] [--warmup 5] [--set PATH=VALUE ...] [--json OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from porescale.config import load_config  # noqa: E402
+from porescale.engine import Simulation  # noqa: E402
+from porescale.hooks import hookimpl  # noqa: E402
+from porescale.registry import get_registry  # noqa: E402
+
+CONFIG = ROOT / "configs" / "validation" / "taylor_green.yaml"
+
+STAGE_ORDER = ["neighbours", "pair cache", "kernel correction (Bonet-Lok)", "fields", "viscous force + predictor",
+               "PPE assembly", "PPE solve", "divergence (PPE source)", "pressure force", "projection, rest",
+               "shifting", "boundaries", "diagnostics", "output (HDF5)", "engine rest"]
+
+
+class Timers:
+    """Exclusive wall and CPU time per label; active only while ``on``."""
+
+    def __init__(self):
+        self.wall: dict[str, float] = {}
+        self.cpu: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+        self.stack: list[list[float]] = []  # [wall child time, cpu child time] per open frame
+        self.on = False
+        self._undo: list = []
+
+    def wrap(self, obj, name: str, label: str) -> None:
+        fn = getattr(obj, name, None)
+        if fn is None or getattr(fn, "_bench_wrapped", False):
+            return
+        timers = self
+
+        def timed(*a, **k):
+            if not timers.on:
+                return fn(*a, **k)
+            timers.stack.append([0.0, 0.0])
+            w0, c0 = time.perf_counter(), time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                dw, dc = time.perf_counter() - w0, time.process_time() - c0
+                child = timers.stack.pop()
+                timers.wall[label] = timers.wall.get(label, 0.0) + dw - child[0]
+                timers.cpu[label] = timers.cpu.get(label, 0.0) + dc - child[1]
+                timers.calls[label] = timers.calls.get(label, 0) + 1
+                if timers.stack:
+                    timers.stack[-1][0] += dw
+                    timers.stack[-1][1] += dc
+
+        timed._bench_wrapped = True
+        raw = getattr(obj, "__dict__", {}).get(name)  # the class/module entry itself (classmethods stay so)
+        self._undo.append((obj, name, raw))
+        setattr(obj, name, timed)
+
+    def exclude(self, seconds_wall: float, seconds_cpu: float) -> None:
+        """Time spent by the benchmark itself inside an open frame: not charged to that frame."""
+        if self.stack:
+            self.stack[-1][0] += seconds_wall
+            self.stack[-1][1] += seconds_cpu
+
+    def unwrap(self) -> None:
+        for obj, name, orig in reversed(self._undo):
+            if orig is None:
+                try:
+                    delattr(obj, name)
+                except AttributeError:
+                    pass
+            else:
+                setattr(obj, name, orig)
+        self._undo.clear()
+
+
+class Window:
+    """after_step hook: opens the measured window after ``warmup`` steps, closes it at the end."""
+
+    def __init__(self, timers: Timers, warmup: int, steps: int):
+        self.timers, self.warmup, self.last = timers, warmup, warmup + steps
+        self.t0 = self.c0 = self.t1 = self.c1 = None
+        self.pairs_at_open = None
+
+    @hookimpl
+    def porescale_after_step(self, sim):
+        if sim.step == self.warmup:
+            self.pairs_at_open = dict(sim.timers)
+            self.timers.on = True
+            self.t0, self.c0 = time.perf_counter(), time.process_time()
+        elif sim.step == self.last:
+            self.t1, self.c1 = time.perf_counter(), time.process_time()
+            self.timers.on = False
+            self.pairs_at_close = dict(sim.timers)
+
+
+def instrument(sim, timers: Timers, residuals: list) -> None:
+    import porescale.io as io
+    import porescale.ppe as ppe
+    import porescale.ppe_terms as ppe_terms
+
+    sch = sim.scheme
+    timers.wrap(sim, "update_pairs", "update_pairs")
+    timers.wrap(sch, "predictor", "viscous force + predictor")
+    timers.wrap(sch, "project", "projection, rest")
+    timers.wrap(ppe, "assemble_ppe", "PPE assembly")
+    timers.wrap(ppe_terms, "apply_row_replacements", "PPE assembly")
+    timers.wrap(ppe_terms.PPETerms, "default", "PPE assembly")
+    timers.wrap(ppe, "divergence", "divergence (PPE source)")
+    timers.wrap(ppe, "pressure_gradient_force", "pressure force")
+    solver = getattr(sch, "solver", None)
+    if solver is not None:
+        timers.wrap(solver, "solve", "PPE solve")
+        timed_solve = solver.solve
+
+        def solve_with_r0(matrix, rhs, x0=None):
+            # warm-start residual, outside every stage's time
+            w0, c0 = time.perf_counter(), time.process_time()
+            if timers.on and x0 is not None:
+                b = np.asarray(rhs, dtype=np.float64)
+                nb = float(np.linalg.norm(b))
+                if nb > 0:
+                    residuals.append(float(np.linalg.norm(b - matrix @ np.asarray(x0, dtype=np.float64)) / nb))
+            timers.exclude(time.perf_counter() - w0, time.process_time() - c0)
+            return timed_solve(matrix, rhs, x0=x0)
+
+        solver.solve = solve_with_r0
+    shifting = sim.models.get("shifting")
+    if shifting is not None:
+        timers.wrap(shifting, "shift", "shifting")
+    for b in sim.model_lists.get("boundary", []):
+        for m in ("before_pairs", "after_move", "ppe_terms", "add_viscous", "after_solve", "adjust_divergence",
+                  "diagnostics"):
+            timers.wrap(b, m, "boundaries")
+    timers.wrap(sim, "compute_diagnostics", "diagnostics")
+    timers.wrap(io.RunWriter, "append_diagnostics", "output (HDF5)")
+    timers.wrap(io.RunWriter, "write_snapshot", "output (HDF5)")
+    timers.wrap(sim, "choose_dt", "engine rest")
+
+
+def run(args) -> dict:
+    overrides = [f"scene.params.particles_per_side={args.per_side}", f"time.dt={args.dt}",
+                 f"time.max_steps={args.warmup + args.steps}", "time.t_end=1000.0",
+                 f"output.every={args.output_every}", "output.progress='off'"] + list(args.set)
+    reg = get_registry()
+    with tempfile.TemporaryDirectory(prefix="bench_step_") as tmp:
+        # numba cache load / first calls on a small copy of the case
+        small = [o for o in overrides if not o.startswith(("scene.params.particles_per_side", "time.max_steps"))]
+        warm = Simulation(load_config(CONFIG, small + ["scene.params.particles_per_side=40", "time.max_steps=3"],
+                                      registry=reg), reg, out_dir=Path(tmp) / "warm")
+        warm.run()
+        del warm
+        t0 = time.perf_counter()
+        timers = Timers()
+        window = Window(timers, args.warmup, args.steps)
+        sim = Simulation(load_config(CONFIG, overrides, registry=reg), reg, out_dir=Path(tmp) / "run",
+                         observers=[window])
+        build_s = time.perf_counter() - t0
+        residuals: list[float] = []
+        instrument(sim, timers, residuals)
+        iters: list[int] = []
+        rebuilds = [0]
+        solver = getattr(sim.scheme, "solver", None)
+
+        class Counter:
+            @hookimpl
+            def porescale_after_step(self, sim):
+                r = getattr(sim.scheme, "last_solve", None)
+                if timers.on and r is not None:
+                    iters.append(int(r.iterations))
+                    rebuilds[0] += int(not r.reused_hierarchy)
+
+        counter = Counter()
+        sim.pm.register(counter)
+        try:
+            summary = sim.run()
+        finally:
+            sim.pm.unregister(counter)
+            timers.unwrap()
+    if window.t1 is None:
+        raise SystemExit(f"run ended before the measured window closed: {summary['status']}")
+    wall, cpu = window.t1 - window.t0, window.c1 - window.c0
+    # split update_pairs by the engine's own timers (wall); CPU in the same proportions
+    up_w, up_c = timers.wall.pop("update_pairs", 0.0), timers.cpu.pop("update_pairs", 0.0)
+    parts = {k: window.pairs_at_close.get(k, 0.0) - window.pairs_at_open.get(k, 0.0)
+             for k in ("neighbours", "pair_cache", "kernel_correction", "fields")}
+    tot = sum(parts.values()) or 1.0
+    names = {"neighbours": "neighbours", "pair_cache": "pair cache",
+             "kernel_correction": "kernel correction (Bonet-Lok)", "fields": "fields"}
+    for k, v in parts.items():
+        timers.wall[names[k]] = up_w * v / tot
+        timers.cpu[names[k]] = up_c * v / tot
+    timers.wall["engine rest"] = timers.wall.get("engine rest", 0.0) + wall - sum(timers.wall.values())
+    timers.cpu["engine rest"] = timers.cpu.get("engine rest", 0.0) + cpu - sum(timers.cpu.values())
+    n = int(summary["particles"])
+    ps = n * args.steps
+    return {
+        "case": str(CONFIG.relative_to(ROOT)), "overrides": overrides, "particles": n, "steps": args.steps,
+        "warmup": args.warmup, "status": summary["status"], "build_s": build_s,
+        "wall_s": wall, "cpu_s": cpu, "us_per_particle_step_wall": 1e6 * wall / ps,
+        "us_per_particle_step_cpu": 1e6 * cpu / ps,
+        "stages_wall_s": timers.wall, "stages_cpu_s": timers.cpu, "calls": timers.calls,
+        "ppe_iterations_mean": float(np.mean(iters)) if iters else None,
+        "ppe_rebuilds": rebuilds[0], "ppe_r0_median": float(np.median(residuals)) if residuals else None,
+        "ppe_r0_max": float(np.max(residuals)) if residuals else None,
+        "solver": type(solver).__name__ if solver is not None else None,
+        "solver_params": solver.params.model_dump() if solver is not None else None,
+        "reference_errors": summary.get("reference_errors"),
+        "threads": os.environ.get("NUMBA_NUM_THREADS", "default"), "machine": platform.processor() or platform.machine(),
+    }
+
+
+def markdown(r: dict) -> str:
+    ps = r["particles"] * r["steps"]
+    lines = [f"{r['particles']} particles, {r['steps']} steps after {r['warmup']} warm-up steps, numba threads "
+             f"{r['threads']}; overrides: `{' '.join(r['overrides'])}`", "",
+             f"**{r['us_per_particle_step_cpu']:.2f} us per particle-step (CPU)**, "
+             f"{r['us_per_particle_step_wall']:.2f} us (wall); {r['cpu_s'] / r['steps']:.3f} s CPU per step; "
+             f"PPE: {r['ppe_iterations_mean']:.2f} iterations a step, {r['ppe_rebuilds']} hierarchy builds in the "
+             f"window, warm-start residual median {r['ppe_r0_median']:.2g} (max {r['ppe_r0_max']:.2g}).", "",
+             "| stage | CPU s | CPU share | us per particle-step (CPU) | wall s | calls |",
+             "|---|---:|---:|---:|---:|---:|"]
+    for k in STAGE_ORDER + sorted(set(r["stages_cpu_s"]) - set(STAGE_ORDER)):
+        if k not in r["stages_cpu_s"]:
+            continue
+        c = r["stages_cpu_s"][k]
+        lines.append(f"| {k} | {c:.3f} | {100 * c / r['cpu_s']:.1f} % | {1e6 * c / ps:.2f} | "
+                     f"{r['stages_wall_s'].get(k, 0.0):.3f} | {r['calls'].get(k, '')} |")
+    lines.append(f"| **total** | {r['cpu_s']:.3f} | 100 % | {r['us_per_particle_step_cpu']:.2f} | {r['wall_s']:.3f} | |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--per-side", type=int, default=316)
+    ap.add_argument("--dt", type=float, default=5e-4)
+    ap.add_argument("--steps", type=int, default=30)
+    ap.add_argument("--warmup", type=int, default=5)
+    ap.add_argument("--output-every", type=int, default=50)
+    ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
+    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--markdown", type=Path, default=None)
+    args = ap.parse_args(argv)
+    r = run(args)
+    text = markdown(r)
+    print(text)
+    if args.json is not None:
+        args.json.write_text(json.dumps(r, indent=2, default=float) + "\n")
+    if args.markdown is not None:
+        args.markdown.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,105 @@
+"""Options of the AMG PPE solvers added for the in-simulation cost (issue 3): the ``gs_fb``
+smoother (one forward Gauss-Seidel sweep before the coarse correction, one backward sweep after)
+with smoothed aggregation and Ruge-Stuben, on both back ends.
+
+Checks and why they can fail:
+
+* the compiled V-cycle with ``gs_fb`` equals pyamg's cycle built with presmoother forward /
+  postsmoother backward Gauss-Seidel (measured difference ~1e-15 of |z|; bound 1e-10 relative) —
+  a wrong sweep direction or a swapped pre/post gives an O(1) difference;
+* the ``symmetric_gs`` default is unchanged (same comparison);
+* every combination (sa/rs x gs_fb/symmetric_gs x pyamg/numba) solves the Bonet-Lok corrected
+  (non-symmetric) Dirichlet PPE to tol 1e-10, and agrees with the direct solution to 1e-7
+  relative (far below that residual times the condition number);
+* with ``gs_fb`` a kept hierarchy (``reuse: same_shape``) still preconditions the matrix of a
+  moved particle set and the warm start needs fewer iterations than the cold solve.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from porescale.builtin import solvers as S
+from porescale.builtin.kernels import WendlandC2
+from porescale.correction import correct
+from porescale.geometry import jittered, square_lattice
+from porescale.neighbours import build_neighbours
+from porescale.pairs import PairCache
+from porescale.ppe import assemble_ppe
+
+KERNEL = WendlandC2()
+
+
+def _system(m=36, seed=0, move=0.0):
+    """m x m jittered block with 5 fixed layers at p = 0 around it; Bonet-Lok corrected matrix."""
+    layers = 5
+    side = m + 2 * layers
+    lattice = square_lattice((0.0, 0.0), (float(side), float(side)), 1.0)
+    pts = jittered(lattice, 1.0, 0.1, seed)
+    edge = np.min(np.minimum(lattice, side - lattice), axis=1)
+    unknown = edge > layers
+    if move:
+        rng = np.random.default_rng(seed + 7)
+        pts[unknown] += move * rng.normal(size=(int(unknown.sum()), 2))
+    h = 2.1
+    lo, hi = (-1.0, -1.0), (side + 1.0, side + 1.0)
+    nl = build_neighbours(pts, KERNEL.support_radius(h), lo, hi, (False, False))
+    pairs = PairCache.build(pts, nl, KERNEL, h, lo, hi, (False, False))
+    vol = np.ones(len(pts))
+    res = correct(pairs, vol, order=1)
+    pairs.w_corr, pairs.grad_corr = res.w, res.grad
+    system = assemble_ppe(pairs, vol, 1000.0, h, unknown=unknown, p_fixed=np.zeros(len(pts)), use_corrected=True)
+    rng = np.random.default_rng(seed)
+    return system.matrix, system.rhs(rng.uniform(-1, 1, size=len(pts)))
+
+
+@pytest.mark.parametrize("amg", ["sa", "rs"])
+@pytest.mark.parametrize("smoother", ["gs_fb", "symmetric_gs"])
+def test_numba_vcycle_equals_pyamg_cycle(amg, smoother):
+    A, b = _system()
+    setup = S.PyamgBicgstab({"backend": "numba", "amg": amg, "smoother": smoother})._build(A)
+    assert setup.nh is not None and len(setup.ml.levels) >= 2
+    z_ref = S._amg_preconditioner(setup.ml, "V").matvec(b)
+    dinv = np.empty(A.shape[0])
+    S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, True)
+    z = np.empty_like(b)
+    S._nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z)
+    assert np.abs(z - z_ref).max() < 1e-10 * np.abs(z_ref).max()
+
+
+def test_gs_fb_is_a_different_cycle():
+    """Guards the test above against comparing a cycle with itself."""
+    A, b = _system()
+    z = {}
+    for smoother in ("gs_fb", "symmetric_gs"):
+        setup = S.PyamgBicgstab({"backend": "numba", "smoother": smoother})._build(A)
+        dinv = np.empty(A.shape[0])
+        S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, True)
+        z[smoother] = np.empty_like(b)
+        S._nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z[smoother])
+    assert np.abs(z["gs_fb"] - z["symmetric_gs"]).max() > 1e-3 * np.abs(z["symmetric_gs"]).max()
+
+
+@pytest.mark.parametrize("backend", ["pyamg", "numba"])
+@pytest.mark.parametrize("amg", ["sa", "rs"])
+@pytest.mark.parametrize("smoother", ["gs_fb", "symmetric_gs"])
+def test_corrected_matrix_solves(backend, amg, smoother):
+    A, b = _system(seed=1)
+    ref = S.Direct({"tol": 1e-12}).solve(A, b)
+    res = S.PyamgBicgstab({"tol": 1e-10, "amg": amg, "smoother": smoother, "backend": backend}).solve(A, b)
+    assert res.converged and res.residual <= 1e-10
+    r = np.linalg.norm(b - A @ res.x) / np.linalg.norm(b)
+    assert res.residual == pytest.approx(r, rel=1e-6, abs=1e-16)
+    assert np.abs(res.x - ref.x).max() < 1e-7 * np.abs(ref.x).max()
+
+
+@pytest.mark.parametrize("amg", ["sa", "rs"])
+def test_gs_fb_kept_hierarchy_on_a_moved_particle_set(amg):
+    A, b = _system(seed=2)
+    A2, b2 = _system(seed=2, move=0.01)            # the same particles, moved: a new pattern
+    s = S.PyamgBicgstab({"tol": 1e-8, "amg": amg, "smoother": "gs_fb", "reuse": "same_shape", "backend": "numba"})
+    cold = s.solve(A, b)
+    warm = s.solve(A2, b2, x0=cold.x)
+    assert cold.converged and warm.converged and warm.reused_hierarchy
+    assert warm.iterations < cold.iterations
