@@ -157,24 +157,30 @@ def fit_exponent(ns, ts) -> float:
 # ---------------------------------------------------------------------------------------------
 # amortised in-simulation cost (module docstring)
 # ---------------------------------------------------------------------------------------------
-def amortised_configs(tol: float) -> list[tuple[str, str, dict, int]]:
-    """(label, solver, params, largest N it runs at) of the amortised comparison."""
+def amortised_configs(tols) -> list[tuple[str, str, dict, int]]:
+    """(label, solver, params, largest N it runs at) of the amortised comparison: the plugin defaults
+    at 1e-8; per tolerance in ``tols`` the kept-hierarchy settings (SA / Ruge-Stuben, symmetric or
+    forward/backward Gauss-Seidel); at the first tolerance also AMG alone, ILU and LU."""
     kept = {"reuse": "same_shape", "backend": "numba"}
-    return [
-        ("pyamg_bicgstab, tol 1e-8, plugin defaults (same_pattern, pyamg back end)", "pyamg_bicgstab",
-         {"tol": 1e-8}, 10**9),
-        ("pyamg_bicgstab, tol 1e-8, same_shape, numba", "pyamg_bicgstab", {"tol": 1e-8, **kept}, 10**9),
-        (f"pyamg_bicgstab, tol {tol:g}, same_shape, numba (SA)", "pyamg_bicgstab", {"tol": tol, **kept}, 10**9),
-        (f"pyamg_bicgstab, tol {tol:g}, same_shape, numba, Ruge-Stuben", "pyamg_bicgstab",
-         {"tol": tol, "amg": "rs", **kept}, 10**9),
-        (f"pyamg_bicgstab, tol {tol:g}, same_shape, numba, SA, smoother gs_fb", "pyamg_bicgstab",
-         {"tol": tol, "smoother": "gs_fb", **kept}, 10**9),
-        (f"pyamg_bicgstab, tol {tol:g}, same_shape, numba, RS, smoother gs_fb", "pyamg_bicgstab",
-         {"tol": tol, "amg": "rs", "smoother": "gs_fb", **kept}, 10**9),
-        (f"pyamg (AMG alone), tol {tol:g}, same_shape, numba", "pyamg", {"tol": tol, **kept}, 10**9),
+    out = [("pyamg_bicgstab, tol 1e-8, plugin defaults (same_pattern, pyamg back end)", "pyamg_bicgstab",
+            {"tol": 1e-8}, 10**9)]
+    for tol in tols:
+        out += [
+            (f"pyamg_bicgstab, tol {tol:g}, same_shape, numba, SA", "pyamg_bicgstab", {"tol": tol, **kept}, 10**9),
+            (f"pyamg_bicgstab, tol {tol:g}, same_shape, numba, RS", "pyamg_bicgstab",
+             {"tol": tol, "amg": "rs", **kept}, 10**9),
+            (f"pyamg_bicgstab, tol {tol:g}, same_shape, numba, SA, gs_fb", "pyamg_bicgstab",
+             {"tol": tol, "smoother": "gs_fb", **kept}, 10**9),
+            (f"pyamg_bicgstab, tol {tol:g}, same_shape, numba, RS, gs_fb", "pyamg_bicgstab",
+             {"tol": tol, "amg": "rs", "smoother": "gs_fb", **kept}, 10**9),
+        ]
+    tol = tols[0]
+    out += [
+        (f"pyamg (AMG alone), tol {tol:g}, same_shape, numba, SA", "pyamg", {"tol": tol, **kept}, 10**9),
         (f"ilu_bicgstab, tol {tol:g}, same_shape", "ilu_bicgstab", {"tol": tol, "reuse": "same_shape"}, 200_000),
         (f"direct (LU every step), tol {tol:g}", "direct", {"tol": tol}, 20_000),
     ]
+    return out
 
 
 class MovingBlock:
@@ -281,8 +287,8 @@ def run_amortised(n_req: int, matrix: str, configs, steps: int, args) -> tuple[d
                 row["iters"].append(res.iterations)
                 row["rebuilds"] += int(not res.reused_hierarchy)
                 row["unconverged"] += int(not res.converged)
-            if wall > args.amortised_budget and k < steps:
-                row["skipped"] = f"stopped after step {k}: one solve took {wall:.1f} s (> --amortised-budget)"
+            if cpu > args.amortised_budget and k < steps:
+                row["skipped"] = f"stopped after step {k}: one solve took {cpu:.1f} s CPU (> --amortised-budget)"
                 del row["solver_obj"]
         del A, b
         print(f"  {matrix} N={int(prob.unknown.sum())} step {k}: geometry+assembly {t_geom:.2f} s; " + ", ".join(
@@ -344,14 +350,16 @@ def main(argv=None) -> int:
     ap.add_argument("--markdown", type=Path, default=None, help="also write the tables to this file")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold/warm table")
     ap.add_argument("--amortised", action="store_true", help="run the amortised in-simulation measurement")
-    ap.add_argument("--amortised-tol", type=float, default=1e-4, help="tolerance of the tuned settings")
+    ap.add_argument("--amortised-tol", default="1e-4",
+                    help="comma-separated tolerances of the kept-hierarchy settings (the first also for AMG alone, "
+                         "ILU, LU)")
     ap.add_argument("--steps", type=int, default=10, help="moving steps after the cold first solve")
     ap.add_argument("--matrices", default="plain,corrected", help="plain and/or corrected (Bonet-Lok) gradient")
     ap.add_argument("--move", type=float, default=0.1, help="max smooth displacement per step (dx)")
     ap.add_argument("--move-noise", type=float, default=0.005, help="random displacement per step (dx rms)")
     ap.add_argument("--noise", type=float, default=0.02, help="fresh source noise per step (relative rms)")
     ap.add_argument("--amortised-budget", type=float, default=30.0,
-                    help="drop a solver setting once one of its solves took longer than this (s)")
+                    help="drop a solver setting once one of its solves took more CPU time than this (s)")
     ap.add_argument("--configs", default="", help="comma-separated indices into amortised_configs (default all)")
     args = ap.parse_args(argv)
     sizes = [int(float(s)) for s in args.sizes.split(",") if s.strip()]
@@ -363,9 +371,10 @@ def main(argv=None) -> int:
 
     lines = []
     if args.amortised:
-        configs = amortised_configs(args.amortised_tol)
+        configs = amortised_configs([float(t) for t in args.amortised_tol.split(",")])
         if args.configs:
             configs = [configs[int(i)] for i in args.configs.split(",")]
+        print("settings:", "; ".join(c[0] for c in configs), flush=True)
         run_amortised(400, "corrected", configs, 1, args)  # JIT warm-up (numba cache load, first calls)
         run_amortised(400, "plain", configs, 1, args)
         results = []

@@ -144,7 +144,19 @@ class Window:
             self.pairs_at_close = dict(sim.timers)
 
 
-def instrument(sim, timers: Timers, residuals: list) -> None:
+def _gauge_shift(matrix, rhs, x0):
+    """x0 minus its value at the gauge-pinned unknown (a row with only its diagonal and rhs 0), so
+    that the pinned row starts with zero residual (experiment ``--gauge-x0``; the scheme's warm start
+    is the zero-mean pressure, whose pinned entry is not 0)."""
+    A = matrix.tocsr()
+    cand = [k for k in np.flatnonzero(np.asarray(rhs) == 0.0)[:1000]
+            if np.count_nonzero(A.data[A.indptr[k]:A.indptr[k + 1]]) == 1]
+    if len(cand) != 1:
+        return x0
+    return np.asarray(x0, dtype=np.float64) - float(x0[cand[0]])
+
+
+def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False) -> None:
     import porescale.io as io
     import porescale.ppe as ppe
     import porescale.ppe_terms as ppe_terms
@@ -166,6 +178,8 @@ def instrument(sim, timers: Timers, residuals: list) -> None:
         def solve_with_r0(matrix, rhs, x0=None):
             # warm-start residual, outside every stage's time
             w0, c0 = time.perf_counter(), time.process_time()
+            if gauge_x0 and x0 is not None:
+                x0 = _gauge_shift(matrix, rhs, x0)
             if timers.on and x0 is not None:
                 b = np.asarray(rhs, dtype=np.float64)
                 nb = float(np.linalg.norm(b))
@@ -207,7 +221,7 @@ def run(args) -> dict:
                          observers=[window])
         build_s = time.perf_counter() - t0
         residuals: list[float] = []
-        instrument(sim, timers, residuals)
+        instrument(sim, timers, residuals, args.gauge_x0)
         iters: list[int] = []
         rebuilds = [0]
         solver = getattr(sim.scheme, "solver", None)
@@ -245,7 +259,7 @@ def run(args) -> dict:
     n = int(summary["particles"])
     ps = n * args.steps
     return {
-        "case": str(CONFIG.relative_to(ROOT)), "overrides": overrides, "particles": n, "steps": args.steps,
+        "case": str(CONFIG.relative_to(ROOT)), "overrides": overrides, "gauge_x0": args.gauge_x0, "particles": n, "steps": args.steps,
         "warmup": args.warmup, "status": summary["status"], "build_s": build_s,
         "wall_s": wall, "cpu_s": cpu, "us_per_particle_step_wall": 1e6 * wall / ps,
         "us_per_particle_step_cpu": 1e6 * cpu / ps,
@@ -263,7 +277,8 @@ def run(args) -> dict:
 def markdown(r: dict) -> str:
     ps = r["particles"] * r["steps"]
     lines = [f"{r['particles']} particles, {r['steps']} steps after {r['warmup']} warm-up steps, numba threads "
-             f"{r['threads']}; overrides: `{' '.join(r['overrides'])}`", "",
+             f"{r['threads']}; overrides: `{' '.join(r['overrides'])}`"
+             + ("; warm start shifted to the gauge (--gauge-x0)" if r["gauge_x0"] else ""), "",
              f"**{r['us_per_particle_step_cpu']:.2f} us per particle-step (CPU)**, "
              f"{r['us_per_particle_step_wall']:.2f} us (wall); {r['cpu_s'] / r['steps']:.3f} s CPU per step; "
              f"PPE: {r['ppe_iterations_mean']:.2f} iterations a step, {r['ppe_rebuilds']} hierarchy builds in the "
@@ -288,6 +303,8 @@ def main(argv=None) -> int:
     ap.add_argument("--warmup", type=int, default=5)
     ap.add_argument("--output-every", type=int, default=50)
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
+    ap.add_argument("--gauge-x0", action="store_true",
+                    help="experiment: shift the warm start so that the gauge-pinned unknown starts at 0")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--markdown", type=Path, default=None)
     args = ap.parse_args(argv)
