@@ -44,6 +44,18 @@ blocks and it needed 2x the iterations).  Measured on the Taylor–Green PPE (25
 matrix-vector product against 0.10 ms (numba: unsigned index casts and reassociated row sums);
 per warm-started solve see docs/performance.md ("Taylor–Green against PySPH").  Only CSR
 float64 matrices and V-cycles take the compiled path; anything else runs on pyamg.
+
+Smoother (``smoother``)
+-----------------------
+``"symmetric_gs"`` (default): one symmetric Gauss–Seidel sweep (forward + backward) before and
+after the coarse correction on every level, as pyamg's default.  ``"gs_fb"``: one forward sweep
+before and one backward sweep after — half the smoothing work, and the cycle stays symmetric for
+a symmetric matrix (a valid fixed preconditioner for BiCGStab either way).  Both back ends run the
+same cycle (pyamg is built with ``presmoother`` forward / ``postsmoother`` backward).  On the
+Kunz Eq. 18 matrix the fine-level sweeps are most of a V-cycle (one sweep ~2.7x a matrix-vector
+product: the row updates depend on each other), so gs_fb costs ~40 % less per cycle for about
+one more BiCGStab iteration with SA and none with Ruge–Stüben; measured amortised costs in
+docs/performance.md ("Amortised cost per PPE inside a running simulation").
 """
 
 from __future__ import annotations
