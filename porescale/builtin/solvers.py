@@ -52,9 +52,11 @@ after the coarse correction on every level, as pyamg's default.  ``"gs_fb"``: on
 before and one backward sweep after — half the smoothing work, and the cycle stays symmetric for
 a symmetric matrix (a valid fixed preconditioner for BiCGStab either way).  Both back ends run the
 same cycle (pyamg is built with ``presmoother`` forward / ``postsmoother`` backward).  On the
-Kunz Eq. 18 matrix the fine-level sweeps are most of a V-cycle (one sweep ~2.7x a matrix-vector
-product: the row updates depend on each other), so gs_fb costs ~40 % less per cycle for about
-one more BiCGStab iteration with SA and none with Ruge–Stüben; measured amortised costs in
+Kunz Eq. 18 matrix (1e5 unknowns, ~56 entries a row, Bonet–Lok corrected, one thread) the
+fine-level sweeps are most of a V-cycle (one directional sweep ~2.6x a matrix-vector product of
+4.2 ms: each row update waits for the previous one): V-cycle 41.6 -> 24.1 ms (SA) and 44.2 ->
+25.5 ms (RS) with gs_fb, for ~1.3 more BiCGStab iterations with SA and ~0.3 with RS at tol 1e-4;
+measured amortised costs in
 docs/performance.md ("Amortised cost per PPE inside a running simulation").
 """
 
