@@ -194,6 +194,8 @@ class MorrisWall(BoundaryBase):
             if gm is not None:
                 use = gm[0] >= 0
                 ga[use], gb[use], gth[use], gpw[use] = gm[0][use], gm[1][use], gm[2][use], gm[3][use]
+        if terms.auxiliary:  # homogeneous data: p_w = 0 at the open planes too
+            gpw[:] = 0.0
         m = _extrapolation_rows(pairs.ptr, pairs.idx, pairs.rij, pairs.w, p.density, solid, fluid, ga, gb, gth, gpw,
                                 float(g[0]), float(g[1]), extra, self._wall_normals(sim), rows, ptr, cols, coef, rhs)
         active = np.zeros(n, dtype=bool)
