@@ -192,6 +192,13 @@ def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False) -> 
     shifting = sim.models.get("shifting")
     if shifting is not None:
         timers.wrap(shifting, "shift", "shifting")
+    for kind, label in (("surface_tension", "surface tension"), ("contact_line", "contact line")):
+        model = sim.models.get(kind)
+        if model is not None:
+            timers.wrap(model, "add_acceleration", label)
+    for m, label in (("density_source", "number density (DI source)"), ("drift", "drift (dfdi / di)")):
+        if hasattr(sch, m):
+            timers.wrap(sch, m, label)
     for b in sim.model_lists.get("boundary", []):
         for m in ("before_pairs", "after_move", "ppe_terms", "add_viscous", "after_solve", "adjust_divergence",
                   "diagnostics"):
@@ -203,21 +210,24 @@ def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False) -> 
 
 
 def run(args) -> dict:
-    overrides = [f"scene.params.particles_per_side={args.per_side}", f"time.dt={args.dt}",
+    config = Path(args.config) if args.config else CONFIG
+    size = args.size_param
+    dt_set = [f"time.dt={args.dt}"] if args.dt > 0 else []
+    overrides = [f"{size}={args.per_side}"] + dt_set + [
                  f"time.max_steps={args.warmup + args.steps}", "time.t_end=1000.0",
                  f"output.every={args.output_every}", "output.progress='off'"] + list(args.set)
     reg = get_registry()
     with tempfile.TemporaryDirectory(prefix="bench_step_") as tmp:
         # numba cache load / first calls on a small copy of the case
-        small = [o for o in overrides if not o.startswith(("scene.params.particles_per_side", "time.max_steps"))]
-        warm = Simulation(load_config(CONFIG, small + ["scene.params.particles_per_side=40", "time.max_steps=3"],
+        small = [o for o in overrides if not o.startswith((size, "time.max_steps"))]
+        warm = Simulation(load_config(config, small + [f"{size}=40", "time.max_steps=3"],
                                       registry=reg), reg, out_dir=Path(tmp) / "warm")
         warm.run()
         del warm
         t0 = time.perf_counter()
         timers = Timers()
         window = Window(timers, args.warmup, args.steps)
-        sim = Simulation(load_config(CONFIG, overrides, registry=reg), reg, out_dir=Path(tmp) / "run",
+        sim = Simulation(load_config(config, overrides, registry=reg), reg, out_dir=Path(tmp) / "run",
                          observers=[window])
         build_s = time.perf_counter() - t0
         residuals: list[float] = []
@@ -259,7 +269,7 @@ def run(args) -> dict:
     n = int(summary["particles"])
     ps = n * args.steps
     return {
-        "case": str(CONFIG.relative_to(ROOT)), "overrides": overrides, "gauge_x0": args.gauge_x0, "particles": n, "steps": args.steps,
+        "case": str(config), "overrides": overrides, "gauge_x0": args.gauge_x0, "particles": n, "steps": args.steps,
         "warmup": args.warmup, "status": summary["status"], "build_s": build_s,
         "wall_s": wall, "cpu_s": cpu, "us_per_particle_step_wall": 1e6 * wall / ps,
         "us_per_particle_step_cpu": 1e6 * cpu / ps,
@@ -298,7 +308,10 @@ def markdown(r: dict) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--per-side", type=int, default=316)
-    ap.add_argument("--dt", type=float, default=5e-4)
+    ap.add_argument("--dt", type=float, default=5e-4, help="fixed time step (<= 0: the run's own limits)")
+    ap.add_argument("--config", default=None, help="run config (default: the Taylor-Green validation config)")
+    ap.add_argument("--size-param", default="scene.params.particles_per_side",
+                    help="config path of the resolution (e.g. scene.params.particles_across)")
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--warmup", type=int, default=5)
     ap.add_argument("--output-every", type=int, default=50)
