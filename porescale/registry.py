@@ -38,6 +38,8 @@ BUILTIN_MODULES = (
     "porescale.builtin.shifting",
     "porescale.builtin.surface_tension",
     "porescale.builtin.scenes_two_phase",
+    "porescale.builtin.contact_line",
+    "porescale.builtin.scenes_wetting",
 )
 
 

@@ -1,0 +1,291 @@
+"""Built-in contact-line force: ``clf`` (Huber et al. 2013; Kunz et al. 2015 Eq. 12;
+MODELS-REFERENCE 7.1-7.3).
+
+The force balance at the wns contact line, tangential to the wall, with Young's law
+sigma_ns - sigma_ws = sigma_wn cos(theta0) (theta0 = ``sim.setup.contact_angle``, through w):
+
+    F_wns,i = sigma_wn (cos theta0 - cos theta_i) delta_wns,i nu_ns,i          (acceleration F / rho_i)
+
+* cos theta_i = n^_wn . n^_s  (n^_wn: unit interface normal w -> n, n^_s: unit wall normal
+  solid -> fluid; MODELS-REFERENCE 7.2), so the dynamic angle is read off the interface, never
+  prescribed;
+* nu_ns = (n^_wn - cos theta n^_s) / sin theta: the wall-tangential direction towards the n side;
+* delta_wns = -2 sum_{b solid} V_b (n^_s . grad_i W_ib) (nu_ns . n_wn) >= 0 (MODELS-REFERENCE 7.3):
+  the wall delta (doubled: only the fluid half space is sampled) times the wall-tangential part
+  of the un-normalised interface normal; it integrates to one per contact point.
+
+Direction: theta > theta0 pushes along the wall towards n, so w advances and theta decreases.
+
+Angle estimate (``angle``), the point of MODELS-REFERENCE 7.5 (near-wall normal bias):
+
+``local``
+    Kunz / Huber as written: n^_wn is the field ``colour_normal`` (colour sum over fluid
+    neighbours with the Bonet-Lok gradient corrected over fluid neighbours).  Next to the wall
+    the support is cut and the normals are biased towards 90 deg, so the equilibrium angle comes
+    out more extreme than theta0 (measured in docs/validation/21-contact-line.md).
+``wall_colour`` (default)
+    the geometric wetting condition (Ding & Spelt 2007, PRE 75:046708, for diffuse-interface
+    methods), written for wall particles: each wall particle b near the fluid gets the colour
+    that a straight interface meeting the wall at theta0 would give it, i.e. the colour
+    of the nearest fluid particle at the fluid point reached from b along the
+    direction of such an interface, (delta_b + e) / sin(theta0) from b, e = ``sample_height`` dx
+    above the wall surface (default: the first fluid row):
+
+        r_src = r_b + (delta_b + e) n^_s - (delta_b + e) cot(theta0) nu_b
+
+    (delta_b = depth of b below the wall surface, nu_b = wall-tangential direction of increasing
+    colour at b).  The contact-line normals are then the colour sum over **all** neighbours
+    (fluid and wall) with the full Bonet-Lok gradient.  At theta = theta0 the colour field seen
+    by a contact-line particle is that of an unbroken straight interface, so its normal is
+    unbiased and the force vanishes exactly at Young's angle; for theta != theta0 the estimate
+    lies between theta and theta0 (the force keeps its sign, it is only weaker).  Only the
+    angle (and nu, delta_wns) of the contact line use these normals; ``colour_normal`` (CSF) is
+    unchanged.  It needs the scene's ``wall_distance``; without it ``local`` is used (noted).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numba as nb
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from porescale.hooks import hookimpl
+from porescale.interfaces import ContactLineBase
+from porescale.particles import Phase
+
+
+@nb.njit(cache=True)
+def clf_acceleration(ptr, idx, grad_w, volume, density, is_solid, rows, normal, wall_n, eps, sigma, cos0,
+                     acc, cos_out, delta_out):
+    """Add sigma (cos0 - cos theta_i) delta_wns,i nu_ns,i / rho_i to ``acc`` for ``rows`` with a wall
+    normal and a valid interface normal; write cos theta_i and delta_wns,i (0 elsewhere)."""
+    n = ptr.shape[0] - 1
+    for i in range(n):
+        cos_out[i] = 0.0
+        delta_out[i] = 0.0
+        if not rows[i]:
+            continue
+        sx = wall_n[i, 0]
+        sy = wall_n[i, 1]
+        if sx * sx + sy * sy < 0.25:
+            continue
+        nx = normal[i, 0]
+        ny = normal[i, 1]
+        m = math.sqrt(nx * nx + ny * ny)
+        if m <= eps:
+            continue
+        c = (nx * sx + ny * sy) / m
+        s2 = 1.0 - c * c
+        if s2 < 1e-8:
+            continue  # interface parallel to the wall: no contact line here
+        s = math.sqrt(s2)
+        vx = (nx / m - c * sx) / s
+        vy = (ny / m - c * sy) / s
+        ds = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            if is_solid[idx[k]]:
+                ds -= volume[idx[k]] * (sx * grad_w[k, 0] + sy * grad_w[k, 1])
+        delta = 2.0 * ds * (vx * nx + vy * ny)
+        if delta <= 0.0:
+            continue
+        f = sigma * (cos0 - c) * delta / density[i]
+        acc[i, 0] += f * vx
+        acc[i, 1] += f * vy
+        cos_out[i] = c
+        delta_out[i] = delta
+
+
+@nb.njit(cache=True)
+def colour_sum_all(ptr, idx, grad, volume, colour, has_colour, rows, out):
+    """out_i = sum_{j with a colour} V_j (c_j - c_i) grad_ij for ``rows`` (fluid and coloured walls)."""
+    n = ptr.shape[0] - 1
+    for i in range(n):
+        gx = 0.0
+        gy = 0.0
+        if rows[i]:
+            ci = colour[i]
+            for k in range(ptr[i], ptr[i + 1]):
+                j = idx[k]
+                if has_colour[j]:
+                    d = volume[j] * (colour[j] - ci)
+                    gx += d * grad[k, 0]
+                    gy += d * grad[k, 1]
+        out[i, 0] = gx
+        out[i, 1] = gy
+
+
+@nb.njit(cache=True)
+def wall_colour_direction(ptr, idx, grad_w, volume, colour, is_fluid, rows, wall_n, out):
+    """Per wall row b: the unit wall-tangential direction in which the fluid colour increases
+    (from sum_f V_f c_f grad_b W_bf, tangential part); 0 when the fluid colour around b is uniform."""
+    n = ptr.shape[0] - 1
+    for b in range(n):
+        out[b, 0] = 0.0
+        out[b, 1] = 0.0
+        if not rows[b]:
+            continue
+        gx = 0.0
+        gy = 0.0
+        cmin = 2.0
+        cmax = -1.0
+        for k in range(ptr[b], ptr[b + 1]):
+            j = idx[k]
+            if is_fluid[j]:
+                c = colour[j]
+                cmin = min(cmin, c)
+                cmax = max(cmax, c)
+                gx += volume[j] * c * grad_w[k, 0]  # grad_b W_bf points from b towards f
+                gy += volume[j] * c * grad_w[k, 1]
+        if cmax - cmin < 0.5:
+            continue
+        sx = wall_n[b, 0]
+        sy = wall_n[b, 1]
+        g_n = gx * sx + gy * sy
+        tx = gx - g_n * sx
+        ty = gy - g_n * sy
+        m = math.sqrt(tx * tx + ty * ty)
+        if m > 0.0:
+            out[b, 0] = tx / m
+            out[b, 1] = ty / m
+
+
+class CLFParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    angle: Literal["wall_colour", "local"] = Field(
+        "wall_colour", description="estimate of cos(theta) at the contact line: 'local' colour-normal (Kunz; "
+                                   "biased near walls), or 'wall_colour' (Young-consistent wall colours)")
+    normal_threshold: float = Field(0.01, gt=0.0, lt=1.0, description="valid normal where |n_wn| > threshold / h")
+    sample_height: float = Field(0.5, gt=0.0, le=4.0,
+                                 description="wall_colour: height of the sampled fluid point above the wall, in dx")
+
+
+class CLF(ContactLineBase):
+    """Contact-line force sigma (cos theta0 - cos theta) delta_wns nu_ns (Huber et al. 2013; Kunz Eq. 12)."""
+
+    name = "clf"
+    Params = CLFParams
+    requires = ("colour_normal", "wall_normal")
+
+    # ---- the normals the contact line uses ---------------------------------------------
+    def _wall_colours(self, sim, theta0: float):
+        """Colour of every wall particle near the fluid under the geometric wetting condition.
+
+        The direction nu_b (along the wall, towards n) is that of the nearest contact-line
+        particle (fluid particle next to the wall with a valid interface normal that is not
+        parallel to the wall), nu = (n^_wn - (n^_wn.n^_s) n^_s) / |...| from the fluid-only normals:
+        the sign of the colour change along the wall is robust even where the angle is biased.
+        Wall particles farther than 2 support radii from every contact-line particle keep the
+        colour of the fluid straight above them.  The colour at the sampled point is that of the
+        nearest fluid particle (sharp, like the fluid colours: a Shepard average there would be
+        centred above the point, where the support is cut by the wall, and shift the step)."""
+        from scipy.spatial import cKDTree
+
+        from porescale.interface import colour
+
+        p = sim.particles
+        pairs = sim.pairs
+        c = colour(p).astype(np.float64)
+        fluid = p.fluid_mask
+        solid = p.phase == Phase.SOLID
+        has = fluid.copy()
+        rows_all = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
+        near_fluid = np.zeros(p.count, dtype=np.bool_)
+        near_fluid[rows_all[fluid[pairs.idx]]] = True
+        walls = np.flatnonzero(solid & near_fluid)
+        if walls.size == 0:
+            return c, has
+        d, n_s = sim.scene.wall_distance(p.position[walls])
+        n_s = np.asarray(n_s, dtype=float)
+        depth = np.maximum(-np.asarray(d, dtype=float), 0.0)
+        # contact-line particles and their wall-tangential direction towards n
+        nwn = sim.fields["colour_normal"]
+        ws = sim.fields["wall_normal"]
+        mag = np.hypot(nwn[:, 0], nwn[:, 1])
+        cl = p.real_fluid_mask & (np.hypot(ws[:, 0], ws[:, 1]) > 0.5) & (mag > self.params.normal_threshold / sim.h)
+        nu = np.zeros((walls.size, 2))
+        if cl.any():
+            u = nwn[cl] / mag[cl, None]
+            t = u - np.sum(u * ws[cl], axis=1)[:, None] * ws[cl]
+            tm = np.hypot(t[:, 0], t[:, 1])
+            ok = tm > 1e-3
+            if ok.any():
+                cl_pos = p.position[cl][ok]
+                cl_nu = t[ok] / tm[ok, None]
+                dist, k = cKDTree(cl_pos).query(p.position[walls])
+                close = dist < 2.0 * sim.support_radius
+                nu[close] = cl_nu[k[close]]
+                # project on the local wall tangent (the nearest contact point may sit on another face)
+                nu -= np.sum(nu * n_s, axis=1)[:, None] * n_s
+                nm = np.hypot(nu[:, 0], nu[:, 1])
+                nu = np.where(nm[:, None] > 1e-6, nu / np.maximum(nm, 1e-12)[:, None], 0.0)
+        e = self.params.sample_height * sim.dx
+        cot = math.cos(theta0) / max(math.sin(theta0), 1e-3)
+        lift = (depth + e)[:, None]
+        src = p.position[walls] + lift * n_s - lift * cot * nu
+        fidx = np.flatnonzero(fluid)
+        dist, k = cKDTree(p.position[fidx]).query(src)
+        good = np.isfinite(dist)
+        c[walls[good]] = c[fidx[k[good]]]
+        has[walls[good]] = True
+        return c, has
+
+    def contact_normals(self, sim) -> np.ndarray:
+        """The un-normalised interface normals the contact line uses (see the module docstring)."""
+        p = sim.particles
+        if self._mode(sim) == "local":
+            return sim.fields["colour_normal"]
+        theta0 = math.radians(float(sim.setup.contact_angle))
+        c, has = self._wall_colours(sim, theta0)
+        rows = p.real_fluid_mask & (np.hypot(*sim.fields["wall_normal"].T) > 0.0)
+        out = np.array(sim.fields["colour_normal"], copy=True)
+        tmp = np.zeros((p.count, 2))
+        colour_sum_all(sim.pairs.ptr, sim.pairs.idx, sim.pairs.grad_corr, p.volume, c, has, rows, tmp)
+        out[rows] = tmp[rows]
+        return out
+
+    def _mode(self, sim) -> str:
+        if self.params.angle == "wall_colour" and not hasattr(sim.scene, "wall_distance"):
+            if not getattr(self, "_noted", False):
+                sim.setup.notes.append("clf: the scene has no wall_distance; angle estimate 'local'")
+                self._noted = True
+            return "local"
+        return self.params.angle
+
+    # ---- the force -----------------------------------------------------------------------
+    def add_acceleration(self, sim, acc: np.ndarray) -> None:
+        p = sim.particles
+        if sim.setup.contact_angle is None:
+            return
+        theta0 = math.radians(float(sim.setup.contact_angle))
+        normal = np.ascontiguousarray(self.contact_normals(sim))
+        wall_n = np.ascontiguousarray(sim.fields["wall_normal"])
+        cos_i = np.empty(p.count)
+        delta = np.empty(p.count)
+        clf_acceleration(sim.pairs.ptr, sim.pairs.idx, sim.pairs.grad_w, p.volume, p.density,
+                         p.phase == Phase.SOLID, p.real_fluid_mask, normal, wall_n,
+                         self.params.normal_threshold / sim.h, float(sim.setup.sigma), math.cos(theta0),
+                         acc, cos_i, delta)
+        self._last = (cos_i, delta)
+
+    def contact_state(self, sim):
+        """(cos theta_i, delta_wns,i) of the last force evaluation."""
+        return getattr(self, "_last", (np.zeros(0), np.zeros(0)))
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        cos_i, delta = self.contact_state(sim)
+        m = delta > 0.0
+        if not m.any():
+            return {"clf_particles": 0.0, "clf_angle_deg": 0.0, "clf_delta_sum": 0.0}
+        wsum = float(np.sum(delta[m]))
+        cbar = float(np.sum(delta[m] * cos_i[m]) / wsum)
+        v0 = float(sim.dx ** 2)
+        return {"clf_particles": float(m.sum()), "clf_angle_deg": math.degrees(math.acos(max(-1.0, min(1.0, cbar)))),
+                "clf_delta_sum": wsum * v0}
+
+
+@hookimpl
+def porescale_contact_line_models():
+    return [CLF]
