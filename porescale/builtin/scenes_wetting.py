@@ -64,19 +64,56 @@ def fit_circle(points: np.ndarray, geometric: bool = True) -> tuple[float, float
     return float(xc), float(yc), float(abs(r))
 
 
-def interface_points(sim, max_dist: float = 1.01) -> np.ndarray:
-    """Midpoints of the fluid pairs of different phase closer than ``max_dist`` dx (default: the
-    axis neighbours of the lattice) -- the points where the colour changes.  On lattice caps
-    (R / dx = 10, points more than h above the wall) the geometric fit of these points recovers
-    the cap angle within 2 deg (30 ... 150 deg; within 0.7 deg at R / dx = 15)."""
+def smoothed_colour(sim) -> np.ndarray:
+    """Shepard-smoothed colour sum_j V_j c_j W_ij / sum_j V_j W_ij over fluid j (c = 1 for n)."""
     p = sim.particles
     pairs = sim.pairs
     rows = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
     j = pairs.idx
+    m = p.fluid_mask[j]
+    a = p.volume[j] * pairs.w
+    c = (p.phase == Phase.NONWETTING).astype(np.float64)
+    num = np.bincount(rows[m], weights=(a * c[j])[m], minlength=p.count)
+    den = np.bincount(rows[m], weights=a[m], minlength=p.count)
+    return np.where(den > 0.0, num / np.maximum(den, 1e-300), 0.0)
+
+
+def interface_points(sim, max_dist: float = 1.01) -> np.ndarray:
+    """The points where the colour changes: on every pair of fluid neighbours closer than
+    ``max_dist`` dx (default: the axis neighbours of the lattice) whose Shepard-smoothed colours
+    straddle 1/2, the linearly interpolated 1/2 crossing.  On the initial lattice caps (which are
+    themselves staircases) the geometric circle fit of these points, more than h above the wall,
+    recovers the cap angle within 2.7 deg at 2R/dx = 20 and 2.2 deg at 30 (30 ... 150 deg)."""
+    p = sim.particles
+    pairs = sim.pairs
+    cs = smoothed_colour(sim)
+    rows = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
+    j = pairs.idx
     real = p.real_fluid_mask
-    sel = (real[rows] & real[j] & (p.phase[rows] == Phase.WETTING) & (p.phase[j] == Phase.NONWETTING)
-           & (pairs.r < max_dist * sim.dx))
-    return 0.5 * (p.position[rows[sel]] + p.position[j[sel]])
+    sel = real[rows] & real[j] & (pairs.r < max_dist * sim.dx) & (cs[rows] < 0.5) & (cs[j] >= 0.5)
+    i, k = rows[sel], j[sel]
+    t = (0.5 - cs[i]) / (cs[k] - cs[i])
+    return p.position[i] + t[:, None] * (p.position[k] - p.position[i])
+
+
+def meniscus_angle(points: np.ndarray, gap: float) -> float:
+    """Apparent contact angle [deg, through the phase below] of a meniscus between walls at x = 0
+    and x = gap: a circle centred on the mid-plane x = gap / 2 is fitted (orthogonal distances;
+    start from a parabola), cos(theta) = (gap / 2) / r, positive when the centre lies above the
+    meniscus (concave towards the phase above, i.e. the phase below wets)."""
+    from scipy.optimize import least_squares
+
+    x = points[:, 0] - 0.5 * gap
+    y = points[:, 1]
+    b, a = np.polyfit(x * x, y, 1)  # y = a + b x^2: apex curvature 2 b
+    if abs(b) < 1e-9 / gap:
+        return 90.0
+    r0 = 1.0 / (2.0 * b)  # signed: > 0 for a centre above
+    res = least_squares(lambda q: np.hypot(x, y - q[0]) - abs(q[1]), [a + r0, abs(r0)])
+    yc, r = res.x[0], abs(res.x[1])
+    apex = float(np.mean(y[np.argsort(np.abs(x))[:2]]))
+    c = (0.5 * gap / r) * (1.0 if yc > apex else -1.0)
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
 
 def _materials(P, phases=(Phase.WETTING, Phase.NONWETTING, Phase.SOLID)):
@@ -266,7 +303,7 @@ class CapillaryRise(SceneBase):
                 sag = abs(R) - np.sqrt(np.maximum(R * R - x * x, 0.0))  # depth of the arc below its rim
                 sag_mean = float(np.mean(np.unique(sag)))  # lattice columns are equally spaced
                 # same wetting area as the flat level h_w0: the rim sits sag_mean above h_w0
-                y_if = P.h_w0 + np.sign(c) * (sag_mean - sag)
+                y_if = P.h_w0 + np.sign(c) * (sag - sag_mean)  # wetting: higher at the walls
         phase = np.where(fluid[:, 1] < y_if, int(Phase.WETTING), int(Phase.NONWETTING)).astype(np.int8)
         ext = int(np.ceil(sim.support_radius / dx)) + 1
         t = P.wall_layers * dx
@@ -319,14 +356,11 @@ class CapillaryRise(SceneBase):
             ys.append(float(np.max(p.position[sel, 1]) + 0.5 * sim.dx) if sel.any() else 0.0)
         out["contact_line_height"] = 0.5 * (ys[0] + ys[1])
         pts = interface_points(sim)
-        away = (pts[:, 0] > sim.h) & (pts[:, 0] < P.gap - sim.h) if pts.size else np.zeros(0, dtype=bool)
+        away = (pts[:, 0] > sim.dx) & (pts[:, 0] < P.gap - sim.dx) if pts.size else np.zeros(0, dtype=bool)
         pts = pts[away] if pts.size else pts
         theta = -1.0
-        if pts.shape[0] >= 5:
-            xc, yc, r = fit_circle(pts)
-            mid = pts[np.argmin(np.abs(pts[:, 0] - 0.5 * P.gap)), 1]
-            sign = 1.0 if yc > mid else -1.0  # centre above the meniscus: concave towards n, w wets
-            theta = math.degrees(math.acos(max(-1.0, min(1.0, sign * 0.5 * P.gap / r))))
+        if pts.shape[0] >= 4:
+            theta = meniscus_angle(pts, P.gap)
         out["contact_angle_fit_deg"] = theta
         return out
 

@@ -1,0 +1,201 @@
+"""Contact line (clf, Kunz Eq. 12), wetting scenes, the vertical curvature and the reduced
+capillary-rise model.  Tolerances are justified per test; the measured values are quoted."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from porescale.config import load_config
+from porescale.engine import Simulation
+from porescale.particles import Phase
+
+ROOT = Path(__file__).resolve().parents[1]
+DROP = ROOT / "configs" / "two_phase" / "static_drop.yaml"
+WALL_DROP = ROOT / "configs" / "two_phase" / "wall_drop.yaml"
+RISE = ROOT / "configs" / "two_phase" / "capillary_rise.yaml"
+
+
+# ---------------------------------------------------------------------------------------------
+# plan: no contact line without walls (item 4)
+# ---------------------------------------------------------------------------------------------
+def test_plan_without_walls_has_no_contact_line_stage(tmp_path):
+    """A two-phase run without walls (periodic static drop) with ``contact_line: clf`` selected: the
+    engine leaves the model out with a note, and no stage of the plan (or field it alone needs,
+    ``wall_normal``) refers to it.  With walls (wall_drop) the same selection is in the plan."""
+    sim = Simulation(load_config(DROP, ["models.contact_line=clf", "scene.params.particles_across=16"]),
+                     out_dir=tmp_path)
+    assert "contact_line" not in sim.models
+    assert not any(s.name == "contact_line" or s.provider == "clf" for s in sim.plan)
+    assert not any(s.name == "field:wall_normal" for s in sim.plan)
+    assert any("contact_line 'clf' left out: the scene has no walls" in n for n in sim.setup.notes)
+    assert "surface_tension" in sim.models  # only the contact line goes
+    walls = Simulation(load_config(WALL_DROP, ["scene.params.particles_across=10"]), out_dir=tmp_path / "w")
+    assert any(s.name == "contact_line" and s.provider == "clf" for s in walls.plan)
+    assert any(s.name == "field:wall_normal" for s in walls.plan)
+
+
+# ---------------------------------------------------------------------------------------------
+# clf on a straight interface meeting a flat wall (MODELS-REFERENCE 7.3, 7.5)
+# ---------------------------------------------------------------------------------------------
+def _straight(theta_deg, mode, offsets=4, theta0=None, n=20):
+    """Straight interface through (x0, 0) at angle theta (through w, w on the left) in the wall_drop
+    box; returns the delta-weighted angle [deg] near the bottom wall, the delta integral and the
+    net force along +x (towards n) per offset."""
+    theta0 = theta_deg if theta0 is None else theta0
+    sim = Simulation(load_config(WALL_DROP, [f"scene.params.theta0={theta0}", f"models.params.clf.angle={mode}",
+                                             f"scene.params.particles_across={n}", "scene.params.box=[1.5,0.8]"]),
+                     out_dir=None)
+    p = sim.particles
+    f = p.phase != Phase.SOLID
+    a = math.radians(theta_deg)
+    nw = np.array([math.sin(a), math.cos(a)])
+    clf = sim.models["contact_line"]
+    out = []
+    for k in range(offsets):
+        x0 = np.array([0.75 + k * sim.dx / offsets, 0.0])
+        p.phase[f] = np.where((p.position[f] - x0) @ nw < 0.0, Phase.WETTING, Phase.NONWETTING)
+        sim.update_pairs()
+        acc = np.zeros((p.count, 2))
+        clf.add_acceleration(sim, acc)
+        c, d = clf.contact_state(sim)
+        m = (d > 0) & (p.position[:, 1] < 0.3)
+        cbar = np.sum(c[m] * d[m]) / np.sum(d[m])
+        fx = float(np.sum(acc[m, 0] * p.density[m] * p.volume[m]))
+        out.append((math.degrees(math.acos(cbar)), float(np.sum(d[m]) * sim.dx ** 2), fx))
+    return np.array(out)
+
+
+def test_clf_delta_integrates_to_one_and_angle_bias():
+    """delta_wns integrates to one per contact point (MODELS-REFERENCE 7.3: 0.999 measured there;
+    here 0.994-0.999, bound 2 %).  The angle the force sees, averaged over four sub-spacing
+    positions of the contact point (the lattice aliasing is +-3 deg per position): with the
+    Young-consistent wall colours it is within 1.5 deg of the true angle (measured 30.5 and
+    149.5 deg at R/dx = 10 resolution, h = 2.1 dx), while the local fluid-only normals are biased
+    towards 90 deg by more than 3 deg (measured 34.7 and 145.3) -- the pitfall of 7.5, so the test
+    can fail on either side."""
+    for theta, sign in ((30.0, 1.0), (150.0, -1.0)):
+        wc = _straight(theta, "wall_colour")
+        loc = _straight(theta, "local")
+        assert np.all(np.abs(wc[:, 1] - 1.0) < 0.02)
+        assert np.all(np.abs(loc[:, 1] - 1.0) < 0.02)
+        assert abs(wc[:, 0].mean() - theta) < 1.5
+        assert sign * (loc[:, 0].mean() - theta) > 3.0
+
+
+def test_clf_force_direction_and_magnitude():
+    """Interface at 60 deg, theta0 = 45 deg: the force points along the wall towards n (w advances,
+    MODELS-REFERENCE 7.1).  Its size is sigma (cos theta0 - cos theta_est) per contact point with the
+    estimated angle between theta and theta0 (wall colours pull the estimate towards theta0), so
+    0 < F < sigma (cos 45 - cos 60) = 0.207 N/m.  At theta = theta0 the mean force is < 5 % of that
+    (lattice aliasing; measured 0 on the 45-deg diagonal)."""
+    r = _straight(60.0, "wall_colour", theta0=45.0)
+    bound = math.cos(math.radians(45.0)) - math.cos(math.radians(60.0))
+    assert np.all(r[:, 2] > 0.0) and np.all(r[:, 2] < 1.05 * bound)
+    r0 = _straight(45.0, "wall_colour", theta0=45.0)
+    assert abs(r0[:, 2].mean()) < 0.05 * bound
+
+
+# ---------------------------------------------------------------------------------------------
+# wall_drop: the equilibrium angle (item 2)
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("theta0,theta_init", [(45.0, 60.0)])
+def test_wall_drop_relaxes_to_young_angle(tmp_path, theta0, theta_init):
+    """A drop of w starting at 60 deg relaxes towards theta0 = 45 deg (coarse: 16 across 2R, 120
+    steps, t = 0.15 = 3 mu R / sigma).  Bound: 3 deg on the circle-fit angle (the issue's bound;
+    the fit alone recovers lattice caps within 2 deg at this resolution); and it must have moved
+    (the initial fit is 60 deg), so a model without wetting force cannot pass by standing still."""
+    ov = [f"scene.params.theta0={theta0}", f"scene.params.theta_init={theta_init}",
+          "scene.params.particles_across=16", "time.t_end=0.15"]
+    sim = Simulation(load_config(WALL_DROP, ov), out_dir=tmp_path)
+    s = sim.run()
+    assert s["status"] == "finished"
+    assert s["reference_errors"]["contact_angle_error_deg"] < 3.0
+
+
+def test_circle_fit_recovers_lattice_caps():
+    """The geometric circle fit of the colour-change points (1/2 crossings of the smoothed colour,
+    more than h above the wall) recovers the angle of the initial lattice caps at 2R/dx = 20 within
+    3 deg (measured max 2.7 deg at 90 deg: the lattice cap itself is a staircase of that size).
+    This is the resolution floor of the angle measurement; the validation table uses 2R/dx = 30."""
+    for theta in (30.0, 45.0, 90.0, 120.0, 150.0):
+        sim = Simulation(load_config(WALL_DROP, [f"scene.params.theta0={theta}", "scene.params.particles_across=20"]),
+                         out_dir=None)
+        sim.update_pairs()
+        got = sim.scene.measure_angle(sim)["contact_angle_fit_deg"]
+        assert abs(got - theta) < 3.0, (theta, got)
+
+
+# ---------------------------------------------------------------------------------------------
+# vertical curvature (Kunz Eq. 29-30, MODELS-REFERENCE 11.2)
+# ---------------------------------------------------------------------------------------------
+def test_vertical_curvature_constant():
+    """2 cos(theta)/a = 1.4142e4 1/m and sigma 2 cos(theta)/a = 777.8 Pa (sigma 0.055, 45 deg, 100 um)."""
+    from porescale.builtin.dimension_reduction import VerticalCurvature
+
+    v = VerticalCurvature({"depth": 100e-6, "theta0_deg": 45.0})
+    assert v.curvature() == pytest.approx(2.0 * math.cos(math.pi / 4) / 100e-6, rel=1e-12)
+    assert v.pressure_jump(0.055) == pytest.approx(777.82, abs=0.01)
+
+
+def test_flat_interface_jump_is_vertical_capillary_pressure(tmp_path):
+    """Flat interface at rest (periodic box 1 mm, 20 across, sigma = 0.055 N/m, water-like) with
+    csf + vertical_curvature: the in-plane curvature is zero, so p_n - p_w = 2 sigma cos(theta)/a =
+    777.8 Pa (MODELS-REFERENCE 11.2 test).  Bound 2 %: the smeared force sigma kappa_v n_wn
+    integrates to sigma kappa_v times the integral of |n_wn| across the interface (1 to < 1 %), and
+    the cores are 2 h from the interface.  A sign error gives -778 Pa."""
+    import yaml
+
+    cfg = {
+        "scene": {"name": "flat_interface", "params": {"box": 1.0e-3, "particles_across": 20, "sigma": 0.055,
+                                                         "rho_w": 1800.0, "rho_n": 1000.0, "mu_w": 4.7e-3,
+                                                         "mu_n": 1.0e-3}},
+        "resolution": {"h_over_dx": 2.1},
+        "models": {"kernel": "wendland_c2", "correction": "bonet_lok", "scheme": "dfdi",
+                   "pressure_solver": "pyamg_bicgstab", "surface_tension": "csf",
+                   "dimension_reduction": ["vertical_curvature"],
+                   "params": {"vertical_curvature": {"depth": 100e-6, "theta0_deg": 45.0}}},
+        "time": {"t_end": 1.0, "max_steps": 5},
+        "output": {"dir": str(tmp_path), "every": 100},
+    }
+    path = tmp_path / "flat.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    sim = Simulation(load_config(path, []), out_dir=tmp_path)
+    sim.run()
+    jump = sim.scene._measure(sim)["pressure_jump"]
+    assert jump == pytest.approx(777.82, rel=0.02)
+
+
+# ---------------------------------------------------------------------------------------------
+# capillary rise: scene and reduced model (item 3)
+# ---------------------------------------------------------------------------------------------
+def test_reduced_model_static_limit_and_friction_fit():
+    """The reduced model (docs/models.md) at long times rests at h_eq = 2 sigma cos(theta0) /
+    (Delta rho g d) = 6.394 mm (Kunz's parameters; tolerance 1e-4 relative after 3 s, the decay
+    time is ~0.05 s); and fit_friction returns the xi of synthetic Blake-Haynes data exactly."""
+    from porescale.analysis.capillary_rise import RiseParams, dynamic_angle, fit_friction, solve
+
+    P = RiseParams()
+    assert P.h_eq == pytest.approx(6.394e-3, rel=1e-3)
+    t, h, U, th = solve(P, 3.1e-3, 3.0)
+    assert h[-1] == pytest.approx(P.h_eq, rel=1e-4)
+    assert abs(U[-1]) < 1e-6
+    u = np.linspace(-0.05, 0.08, 20)
+    assert fit_friction(u, dynamic_angle(u, P), 45.0, P.sigma) == pytest.approx(0.041, rel=1e-9)
+
+
+def test_capillary_rise_initial_state():
+    """The built scene: mean wetting level = h_w0 within one spacing; open planes at the bottom
+    (p = rho_n g H = 91.2 Pa, inflow) and top (p = 0); contact angle and sigma handed to the models."""
+    sim = Simulation(load_config(RISE, ["scene.params.particles_across=8"]), out_dir=None)
+    d = sim.scene.diagnostics(sim) if sim.pairs is not None else None
+    sim.update_pairs()
+    d = sim.scene.diagnostics(sim)
+    assert abs(d["h_w"] - 3.1e-3) < sim.dx
+    assert d["h_eq"] == pytest.approx(6.394e-3, rel=1e-3)
+    planes = sim.scene.open_boundaries(sim)
+    assert [b.name for b in planes] == ["bottom", "top"]
+    assert planes[0].pressure == pytest.approx(91.23, abs=0.01) and planes[0].inflow
+    assert sim.setup.contact_angle == 45.0 and sim.setup.sigma == 0.055
+    assert 35.0 < d["contact_angle_fit_deg"] < 55.0  # the static arc it starts from
