@@ -330,8 +330,9 @@ class CapillaryRise(SceneBase):
 
     def open_boundaries(self, sim):
         P = self.params
-        return [OpenBoundary("bottom", (0.0, 0.0), (0.0, -1.0), (-P.gap, 0.0), self.p_bottom(), inflow=True),
-                OpenBoundary("top", (0.0, P.height), (0.0, 1.0), (0.0, P.gap), P.p_top, inflow=False)]
+        # extent: the range of the lateral coordinate (r - point) . t, t = (-n_y, n_x)
+        return [OpenBoundary("bottom", (0.0, 0.0), (0.0, -1.0), (0.0, P.gap), self.p_bottom(), inflow=True),
+                OpenBoundary("top", (0.0, P.height), (0.0, 1.0), (-P.gap, 0.0), P.p_top, inflow=False)]
 
     def wall_distance(self, position: np.ndarray):
         d = self.params.gap
