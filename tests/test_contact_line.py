@@ -40,31 +40,9 @@ def test_plan_without_walls_has_no_contact_line_stage(tmp_path):
 # clf on a straight interface meeting a flat wall (MODELS-REFERENCE 7.3, 7.5)
 # ---------------------------------------------------------------------------------------------
 def _straight(theta_deg, mode, offsets=4, theta0=None, n=20):
-    """Straight interface through (x0, 0) at angle theta (through w, w on the left) in the wall_drop
-    box; returns the delta-weighted angle [deg] near the bottom wall, the delta integral and the
-    net force along +x (towards n) per offset."""
-    theta0 = theta_deg if theta0 is None else theta0
-    sim = Simulation(load_config(WALL_DROP, [f"scene.params.theta0={theta0}", f"models.params.clf.angle={mode}",
-                                             f"scene.params.particles_across={n}", "scene.params.box=[1.5,0.8]"]),
-                     out_dir=None)
-    p = sim.particles
-    f = p.phase != Phase.SOLID
-    a = math.radians(theta_deg)
-    nw = np.array([math.sin(a), math.cos(a)])
-    clf = sim.models["contact_line"]
-    out = []
-    for k in range(offsets):
-        x0 = np.array([0.75 + k * sim.dx / offsets, 0.0])
-        p.phase[f] = np.where((p.position[f] - x0) @ nw < 0.0, Phase.WETTING, Phase.NONWETTING)
-        sim.update_pairs()
-        acc = np.zeros((p.count, 2))
-        clf.add_acceleration(sim, acc)
-        c, d = clf.contact_state(sim)
-        m = (d > 0) & (p.position[:, 1] < 0.3)
-        cbar = np.sum(c[m] * d[m]) / np.sum(d[m])
-        fx = float(np.sum(acc[m, 0] * p.density[m] * p.volume[m]))
-        out.append((math.degrees(math.acos(cbar)), float(np.sum(d[m]) * sim.dx ** 2), fx))
-    return np.array(out)
+    from porescale.analysis.contact_line_bias import straight_interface
+
+    return straight_interface(theta_deg, mode, theta0=theta0, across=n, offsets=offsets)
 
 
 def test_clf_delta_integrates_to_one_and_angle_bias():

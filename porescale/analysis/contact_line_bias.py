@@ -1,0 +1,75 @@
+"""Near-wall bias of the contact angle the CLF sees (MODELS-REFERENCE 7.5), on a straight
+interface meeting the flat bottom wall of the ``wall_drop`` box at a known angle.
+
+    python -m porescale.analysis.contact_line_bias [--across 20] [--offsets 4]
+
+For each angle and each estimate (``local``: the fluid-only colour normals; ``wall_colour``: the
+Young-consistent wall colours of ``clf``) it prints the delta_wns-weighted angle of the
+contact-line particles next to the bottom wall, averaged over ``offsets`` sub-spacing positions of
+the contact point (the lattice aliasing of one position is a few degrees), its range, and the
+integral of delta_wns (one per contact point).  No time step is taken.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from porescale.particles import Phase
+
+WALL_DROP = Path(__file__).resolve().parents[2] / "configs" / "two_phase" / "wall_drop.yaml"
+
+
+def straight_interface(theta_deg: float, mode: str, theta0: float | None = None, across: int = 20,
+                       offsets: int = 4) -> np.ndarray:
+    """Rows (estimated angle [deg], integral of delta_wns, net CLF force along +x [N/m]) per offset
+    for a straight interface through (x0, 0) at ``theta_deg`` through w (w on the left)."""
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    theta0 = theta_deg if theta0 is None else theta0
+    sim = Simulation(load_config(WALL_DROP, [f"scene.params.theta0={theta0}", f"models.params.clf.angle={mode}",
+                                             f"scene.params.particles_across={across}", "scene.params.box=[1.5,0.8]"]),
+                     out_dir=None)
+    p = sim.particles
+    f = p.phase != Phase.SOLID
+    a = math.radians(theta_deg)
+    nw = np.array([math.sin(a), math.cos(a)])
+    clf = sim.models["contact_line"]
+    out = []
+    for k in range(offsets):
+        x0 = np.array([0.75 + k * sim.dx / offsets, 0.0])
+        p.phase[f] = np.where((p.position[f] - x0) @ nw < 0.0, Phase.WETTING, Phase.NONWETTING)
+        sim.update_pairs()
+        acc = np.zeros((p.count, 2))
+        clf.add_acceleration(sim, acc)
+        c, d = clf.contact_state(sim)
+        m = (d > 0) & (p.position[:, 1] < 0.3)
+        cbar = np.sum(c[m] * d[m]) / np.sum(d[m])
+        fx = float(np.sum(acc[m, 0] * p.density[m] * p.volume[m]))
+        out.append((math.degrees(math.acos(cbar)), float(np.sum(d[m]) * sim.dx ** 2), fx))
+    return np.array(out)
+
+
+def main(argv=None) -> None:  # pragma: no cover - CLI
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--across", type=int, default=20)
+    ap.add_argument("--offsets", type=int, default=4)
+    args = ap.parse_args(argv)
+    print("| true angle [deg] | local: mean (range) | wall_colour: mean (range) | integral of delta_wns |")
+    print("|---|---|---|---|")
+    for th in (30.0, 45.0, 60.0, 90.0, 120.0, 150.0):
+        cells = []
+        dsum = []
+        for mode in ("local", "wall_colour"):
+            r = straight_interface(th, mode, across=args.across, offsets=args.offsets)
+            cells.append(f"{r[:, 0].mean():.1f} ({r[:, 0].min():.1f} .. {r[:, 0].max():.1f})")
+            dsum += list(r[:, 1])
+        print(f"| {th:.0f} | {cells[0]} | {cells[1]} | {min(dsum):.3f} .. {max(dsum):.3f} |")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
