@@ -59,9 +59,10 @@ from porescale.particles import Phase
 
 @nb.njit(cache=True)
 def clf_acceleration(ptr, idx, grad_w, volume, density, is_solid, rows, normal, wall_n, eps, sigma, cos0,
-                     acc, cos_out, delta_out):
+                     dphi, acc, cos_out, delta_out):
     """Add sigma (cos0 - cos theta_i) delta_wns,i nu_ns,i / rho_i to ``acc`` for ``rows`` with a wall
-    normal and a valid interface normal; write cos theta_i and delta_wns,i (0 elsewhere)."""
+    normal and a valid interface normal, theta_i = acos(n^_wn . n^_s) - dphi_i; write cos theta_i
+    and delta_wns,i (0 elsewhere)."""
     n = ptr.shape[0] - 1
     for i in range(n):
         cos_out[i] = 0.0
@@ -91,6 +92,8 @@ def clf_acceleration(ptr, idx, grad_w, volume, density, is_solid, rows, normal, 
         delta = 2.0 * ds * (vx * nx + vy * ny)
         if delta <= 0.0:
             continue
+        if dphi[i] != 0.0:
+            c = math.cos(min(max(math.acos(max(-1.0, min(1.0, c))) - dphi[i], 0.0), math.pi))
         f = sigma * (cos0 - c) * delta / density[i]
         acc[i, 0] += f * vx
         acc[i, 1] += f * vy
@@ -158,6 +161,8 @@ class CLFParams(BaseModel):
         "wall_colour", description="estimate of cos(theta) at the contact line: 'local' colour-normal (Kunz; "
                                    "biased near walls), or 'wall_colour' (Young-consistent wall colours)")
     normal_threshold: float = Field(0.01, gt=0.0, lt=1.0, description="valid normal where |n_wn| > threshold / h")
+    curvature_correction: bool = Field(False, description="subtract kappa s, the turn of the interface normal between "
+                                                          "the contact point and the particle (curved interfaces)")
     sample_height: float = Field(0.5, gt=0.0, le=4.0,
                                  description="wall_colour: height of the sampled fluid point above the wall, in dx")
 
@@ -264,11 +269,37 @@ class CLF(ContactLineBase):
         wall_n = np.ascontiguousarray(sim.fields["wall_normal"])
         cos_i = np.empty(p.count)
         delta = np.empty(p.count)
+        dphi = self._curvature_shift(sim, normal, wall_n) if self.params.curvature_correction else np.zeros(p.count)
         clf_acceleration(sim.pairs.ptr, sim.pairs.idx, sim.pairs.grad_w, p.volume, p.density,
                          p.phase == Phase.SOLID, p.real_fluid_mask, normal, wall_n,
                          self.params.normal_threshold / sim.h, float(sim.setup.sigma), math.cos(theta0),
-                         acc, cos_i, delta)
+                         dphi, acc, cos_i, delta)
         self._last = (cos_i, delta)
+
+    def _curvature_shift(self, sim, normal, wall_n) -> np.ndarray:
+        """kappa_i s_i: how far the interface normal has turned between the contact point and the
+        particle.  Along the interface from the contact line the angle (through w) is
+        phi(s) = theta + kappa s, with kappa = -div n^ (n^: w -> n; Morris curvature over the valid
+        neighbours of these normals) and s = d_i / sin(phi_i) the arc length up to the particle's
+        height d_i above the wall (scene.wall_distance).  For a straight interface it is zero."""
+        from porescale.interface import curvature_morris, unit_normals
+
+        p = sim.particles
+        pairs = sim.pairs
+        valid = np.empty(p.count, dtype=np.bool_)
+        unit = np.empty((p.count, 2))
+        unit_normals(normal, self.params.normal_threshold / sim.h, valid, unit)
+        valid &= p.real_fluid_mask
+        kappa = np.empty(p.count)
+        curvature_morris(pairs.ptr, pairs.idx, pairs.grad_w, pairs.w, p.volume, valid, unit, kappa)
+        out = np.zeros(p.count)
+        rows = np.flatnonzero(valid & (np.hypot(wall_n[:, 0], wall_n[:, 1]) > 0.5))
+        if rows.size and hasattr(sim.scene, "wall_distance"):
+            d, _ = sim.scene.wall_distance(p.position[rows])
+            c = np.clip(np.sum(unit[rows] * wall_n[rows], axis=1), -1.0, 1.0)
+            s_arc = np.maximum(np.asarray(d, dtype=float), 0.0) / np.maximum(np.sqrt(1.0 - c * c), 0.2)
+            out[rows] = kappa[rows] * s_arc
+        return out
 
     def contact_state(self, sim):
         """(cos theta_i, delta_wns,i) of the last force evaluation."""
