@@ -18,12 +18,16 @@ Direction: theta > theta0 pushes along the wall towards n, so w advances and the
 
 Angle estimate (``angle``), the point of MODELS-REFERENCE 7.5 (near-wall normal bias):
 
-``local``
+``local`` (default)
     Kunz / Huber as written: n^_wn is the field ``colour_normal`` (colour sum over fluid
     neighbours with the Bonet-Lok gradient corrected over fluid neighbours).  Next to the wall
     the support is cut and the normals are biased towards 90 deg, so the equilibrium angle comes
-    out more extreme than theta0 (measured in docs/validation/21-contact-line.md).
-``wall_colour`` (default)
+    out more extreme than theta0: measured on straight interfaces (h = 2.1 dx) 4.7 deg at 30 and
+    150 deg, 2.8 deg at 60 and 120 deg, 1.5 deg at 45 deg (docs/validation/21-contact-line.md).
+    It is the default because it drives the contact line with the full force: the capillary rise
+    of Kunz Sect. 4.1.2 follows the reduced model with Kunz's xi = 0.041 Pa s with it, and is
+    several times too slow with ``wall_colour``.
+``wall_colour``
     the geometric wetting condition (Ding & Spelt 2007, PRE 75:046708, for diffuse-interface
     methods), written for wall particles: each wall particle b near the fluid gets the colour
     that a straight interface meeting the wall at theta0 would give it, i.e. the colour
@@ -41,6 +45,15 @@ Angle estimate (``angle``), the point of MODELS-REFERENCE 7.5 (near-wall normal 
     lies between theta and theta0 (the force keeps its sign, it is only weaker).  Only the
     angle (and nu, delta_wns) of the contact line use these normals; ``colour_normal`` (CSF) is
     unchanged.  It needs the scene's ``wall_distance``; without it ``local`` is used (noted).
+    Measured cost: away from theta0 the force is about half of sigma (cos theta0 - cos theta)
+    (docs/validation/21-contact-line.md, section 1).
+
+``curvature_correction`` (off by default)
+    on a curved interface the contact-line particles sit at an arc length s ~ d / sin(theta) from
+    the contact point, where the normal has turned by kappa s (phi(s) = theta + kappa s, kappa =
+    -div n^); the option subtracts it.  On relaxed drops it moves the estimate towards the fitted
+    angle at 30, 90 and 150 deg but not at 45 deg (docs/validation/21-contact-line.md), so it is
+    not the default.
 """
 
 from __future__ import annotations
@@ -158,7 +171,7 @@ def wall_colour_direction(ptr, idx, grad_w, volume, colour, is_fluid, rows, wall
 class CLFParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     angle: Literal["wall_colour", "local"] = Field(
-        "wall_colour", description="estimate of cos(theta) at the contact line: 'local' colour-normal (Kunz; "
+        "local", description="estimate of cos(theta) at the contact line: 'local' colour-normal (Kunz; "
                                    "biased near walls), or 'wall_colour' (Young-consistent wall colours)")
     normal_threshold: float = Field(0.01, gt=0.0, lt=1.0, description="valid normal where |n_wn| > threshold / h")
     curvature_correction: bool = Field(False, description="subtract kappa s, the turn of the interface normal between "

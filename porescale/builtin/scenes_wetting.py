@@ -5,17 +5,20 @@
     (wall particles on all four sides, ``morris_wall``), no gravity.  It starts as a circular cap
     of angle ``theta_init`` (default theta0) with the area of a half disk of radius ``radius``;
     area is conserved, so at equilibrium it is the circular cap with Young's angle theta0 (through
-    w).  The equilibrium angle is measured geometrically: a circle is fitted (algebraic least
-    squares, Kasa 1976) to the points where the colour changes (midpoints of nearest-neighbour
-    fluid pairs of different phase) more than ``fit_exclusion`` h above the wall, and
-    cos(theta_drop) = -y_c / r for a circle centred at height y_c above the wall surface.
+    w).  The equilibrium angle is measured geometrically: a circle is fitted (orthogonal least
+    squares, started from the algebraic fit of Kasa 1976) to the points where the colour changes
+    (1/2 crossings of the Shepard-smoothed colour between axis neighbours) more than
+    ``fit_exclusion`` h above the wall, and cos(theta_drop) = -y_c / r for a circle centred at
+    height y_c above the wall surface.  ``max_speed`` is over all fluid particles; it is dominated
+    by a spurious flow in the corners of the box (single phase, far from the drop).
 ``capillary_rise``
     Kunz Sect. 4.1.2 (Fig. 6-7): two vertical plates d = 1.55 mm apart, H = 9.3 mm, water
     (non-wetting, above) and Fluorinert FC-43 (wetting, 1800 kg/m^3, 4.7e-3 Pa s, below), theta0 =
     45 deg, sigma = 0.055 N/m, gravity, Dirichlet pressures p_bottom = 91.2 Pa (inflow, w) and
     p_top = 0 (outflow) through mirrored ghosts.  Diagnostics: the mean wetting level h_w = A_w / d,
-    the apparent dynamic angle of the meniscus (circle fit away from the walls, cos theta = (d/2)/r
-    with the sign of its concavity), the CLF's local angle, and the contact-line height (highest w
+    the apparent dynamic angle of the meniscus (circle centred on the mid-plane, fitted to the
+    colour-change points more than one spacing from the walls; cos theta = (d/2)/r with the sign of
+    its concavity), the CLF's local angle, and the contact-line height (highest w
     particle in the first layer next to each wall).  Reference: the reduced model of
     ``porescale.analysis.capillary_rise`` (docs/models.md), static height
     h_eq = 2 sigma cos(theta0) / (Delta rho g d).
