@@ -102,7 +102,8 @@ def test_wall_drop_stays_at_young_angle(tmp_path, theta0, phase):
 def test_wall_drop_moves_towards_young_angle(tmp_path, theta0, direction):
     """A drop of w started as a half disk (90 deg) with theta0 = 45 deg spreads (the fitted angle
     falls) and with theta0 = 135 deg retracts (it rises): MODELS-REFERENCE 7.1's direction check on
-    the whole model.  2R/dx = 16, 70 steps (t = 0.12): measured 90.3 -> 86.5 and 90.3 -> 95.4 deg;
+    the whole model.  2R/dx = 16, 70 steps (t = 0.12): measured 90.3 -> 84.6 deg (theta0 = 45, default
+    angle estimate 'local'; 86.4 with 'wall_colour') and 90.3 -> 95.4 deg (theta0 = 135, 'wall_colour');
     bound: at least 2 deg in the right direction (a wrong sign moves it the other way, no force
     leaves it within ~1 deg, the lattice noise of the fit)."""
     ov = [f"scene.params.theta0={theta0}", "scene.params.theta_init=90", "scene.params.particles_across=16",
