@@ -86,8 +86,9 @@ def test_wall_drop_stays_at_young_angle(tmp_path, theta0, phase):
     issue's bound; the fit alone is good to 2.7 deg on these lattice caps).  What this can catch:
     a wrong sign or a wrong reference angle in the CLF, a blow-up at the contact line, and any fast
     departure (a drop driven 45 deg off moves by 5 deg in 0.12, see the next test).  What it cannot
-    catch in 40 steps: a bias of a few degrees (the CLF drift it drives is < 1 deg/s here); that is
-    what test_clf_delta_integrates_to_one_and_angle_bias measures for straight interfaces.  Longer
+    catch in 40 steps: a bias of a few degrees (the drift it drives is ~3 deg per unit time here,
+    0.15 deg over the test); that is what test_clf_delta_integrates_to_one_and_angle_bias measures
+    for straight interfaces.  Longer
     runs drift (45 -> 49 deg by t = 0.86: the curvature bias of the near-wall normals, not
     corrected; docs/validation/21-contact-line.md)."""
     ov = [f"scene.params.theta0={theta0}", f"scene.params.drop_phase={phase}", "scene.params.particles_across=20",

@@ -37,8 +37,8 @@ Angle estimate (``angle``), the point of MODELS-REFERENCE 7.5 (near-wall normal 
 
         r_src = r_b + (delta_b + e) n^_s - (delta_b + e) cot(theta0) nu_b
 
-    (delta_b = depth of b below the wall surface, nu_b = wall-tangential direction of increasing
-    colour at b).  The contact-line normals are then the colour sum over **all** neighbours
+    (delta_b = depth of b below the wall surface, nu_b = the along-wall direction towards n of
+    the nearest contact-line particle).  The contact-line normals are then the colour sum over **all** neighbours
     (fluid and wall) with the full Bonet-Lok gradient.  At theta = theta0 the colour field seen
     by a contact-line particle is that of an unbroken straight interface, so its normal is
     unbiased and the force vanishes exactly at Young's angle; for theta != theta0 the estimate
@@ -52,8 +52,8 @@ Angle estimate (``angle``), the point of MODELS-REFERENCE 7.5 (near-wall normal 
     on a curved interface the contact-line particles sit at an arc length s ~ d / sin(theta) from
     the contact point, where the normal has turned by kappa s (phi(s) = theta + kappa s, kappa =
     -div n^); the option subtracts it.  On relaxed drops it moves the estimate towards the fitted
-    angle at 30, 90 and 150 deg but not at 45 deg (docs/validation/21-contact-line.md), so it is
-    not the default.
+    angle at 30, 90 and 150 deg but not at 45 deg, and it did not stop the long-time drift of the
+    150-deg ball (docs/models.md), so it is not the default.
 """
 
 from __future__ import annotations
@@ -131,41 +131,6 @@ def colour_sum_all(ptr, idx, grad, volume, colour, has_colour, rows, out):
                     gy += d * grad[k, 1]
         out[i, 0] = gx
         out[i, 1] = gy
-
-
-@nb.njit(cache=True)
-def wall_colour_direction(ptr, idx, grad_w, volume, colour, is_fluid, rows, wall_n, out):
-    """Per wall row b: the unit wall-tangential direction in which the fluid colour increases
-    (from sum_f V_f c_f grad_b W_bf, tangential part); 0 when the fluid colour around b is uniform."""
-    n = ptr.shape[0] - 1
-    for b in range(n):
-        out[b, 0] = 0.0
-        out[b, 1] = 0.0
-        if not rows[b]:
-            continue
-        gx = 0.0
-        gy = 0.0
-        cmin = 2.0
-        cmax = -1.0
-        for k in range(ptr[b], ptr[b + 1]):
-            j = idx[k]
-            if is_fluid[j]:
-                c = colour[j]
-                cmin = min(cmin, c)
-                cmax = max(cmax, c)
-                gx += volume[j] * c * grad_w[k, 0]  # grad_b W_bf points from b towards f
-                gy += volume[j] * c * grad_w[k, 1]
-        if cmax - cmin < 0.5:
-            continue
-        sx = wall_n[b, 0]
-        sy = wall_n[b, 1]
-        g_n = gx * sx + gy * sy
-        tx = gx - g_n * sx
-        ty = gy - g_n * sy
-        m = math.sqrt(tx * tx + ty * ty)
-        if m > 0.0:
-            out[b, 0] = tx / m
-            out[b, 1] = ty / m
 
 
 class CLFParams(BaseModel):
