@@ -20,7 +20,7 @@ models:
   params:
     pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
 time:
-  t_end: 1.0
+  t_end: 0.3   # 6 mu R / sigma: later the 45-deg drop drifts (docs/validation/21-contact-line.md)
 output:
   dir: out/wall_drop
   every: 100

@@ -271,6 +271,8 @@ class CapillaryRiseParams(BaseModel):
         "static", description="initial interface: flat, or the static arc of radius d / (2 cos theta0)")
     particles_across: int = Field(15, ge=6, description="particles across the gap when resolution.dx is not given")
     wall_layers: int = Field(5, ge=1, description="layers of wall particles")
+    xi_reference: float = Field(0.041, gt=0.0, description="contact-line friction of the reduced model the run is "
+                                                           "compared with [Pa s] (Kunz: 0.041)")
 
 
 class CapillaryRise(SceneBase):
@@ -369,11 +371,30 @@ class CapillaryRise(SceneBase):
         return out
 
     def diagnostics(self, sim) -> dict[str, float]:
-        return self._measure(sim)
+        d = self._measure(sim)
+        if not hasattr(self, "_h0"):
+            self._h0 = d["h_w"]
+        return d
+
+    def reduced_model_level(self, t: float) -> float:
+        """h_w(t) of the reduced model (porescale.analysis.capillary_rise) from the run's first level, at rest."""
+        from porescale.analysis.capillary_rise import RiseParams, solve
+
+        P = self.params
+        rp = RiseParams(height=P.height, gap=P.gap, sigma=P.sigma, theta0_deg=P.theta0, rho_w=P.rho_w,
+                        rho_n=P.rho_n, mu_w=P.mu_w, mu_n=P.mu_n, g=P.g, p_bottom=self.p_bottom(), p_top=P.p_top,
+                        xi=P.xi_reference)
+        if t <= 0.0:
+            return float(self._h0)
+        return float(solve(rp, float(self._h0), t, n_out=2)[1][-1])
 
     def reference_errors(self, sim) -> dict[str, float]:
         d = self._measure(sim)
+        h_ref = self.reduced_model_level(sim.time) if hasattr(self, "_h0") else float("nan")
         return {"h_w": d["h_w"], "h_w_over_h_eq": d["h_w"] / self.h_eq(),
+                "h_w_reduced_model": h_ref,
+                "h_w_error_over_rise": abs(d["h_w"] - h_ref) / max(abs(h_ref - self._h0), sim.dx)
+                if hasattr(self, "_h0") else float("nan"),
                 "contact_angle_fit_deg": d["contact_angle_fit_deg"]}
 
 
