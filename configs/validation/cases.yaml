@@ -56,3 +56,18 @@ cases:
     config: ../kunz2015/table1_b160_plates.yaml
     quick: [scene.params.particles_across=20]
     bounds: {kappa_rel_error: 0.02, profile_rel_l2_error: 0.03}
+  - name: wall_drop
+    title: "Sessile drop on a flat wall, theta0 = 45 deg (CSF + CLF, circle-fit angle)"
+    config: ../two_phase/wall_drop.yaml
+    quick: [time.t_end=0.05]
+    # issue 4: the fitted angle within 3 deg of theta0; measured 1.74 deg at t = 0.3 (20 across 2R).
+    # Later the angle drifts (5 deg at t = 1.5): docs/validation/21-contact-line.md
+    bounds: {contact_angle_error_deg: 3.0}
+  - name: capillary_rise
+    title: "Capillary rise between plates (Kunz Sect. 4.1.2) against the reduced model, xi = 0.041 Pa s"
+    config: ../two_phase/capillary_rise.yaml
+    quick: [scene.params.particles_across=10, time.t_end=0.03]
+    # |h_w - h_model| / (h_model - h_w0) at the end: measured 0.034 (12 across, t = 0.15 s, 2497
+    # steps) and 0.141 (10 across, t = 0.03 s: early in the rise the 0.01-s lag weighs more)
+    bounds: {h_w_error_over_rise: 0.1}
+    quick_bounds: {h_w_error_over_rise: 0.25}
