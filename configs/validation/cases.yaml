@@ -60,8 +60,9 @@ cases:
     title: "Static drop (PySPH's periodic rod): Laplace jump and spurious currents"
     config: ../two_phase/static_drop.yaml
     quick: [time.t_end=0.2]
-    # issue 4: the reference (csf + dfdi) keeps Ca = mu |v|max / sigma below 1e-3; jump within 2 %
-    # once settled.  Measured at 50 across: jump 1.5 % high, Ca 3.5e-3 at t = 0.5 (not met yet)
+    # issue 4: the reference (csf + dfdi, incremental projection) keeps Ca = mu |v|max / sigma below
+    # 1e-3; jump within 2 % once settled.  Measured at 50 across: jump +1.6 %, Ca 4.7e-4 at t = 0.5
+    # (over 1e4 steps Ca fluctuates up to 1.6e-3: docs/validation/20-two-phase.md)
     bounds: {laplace_error_mean_late: 0.02, capillary_number: 1.0e-3}
   - name: laplace
     title: "Laplace: a square drop relaxes to a circle, jump sigma / R"
@@ -76,3 +77,18 @@ cases:
     quick: [time.t_end=0.05]
     # |p_n - p_w| dx / sigma: zero curvature gives round-off; 1e-6 catches any spurious normal force
     bounds: {pressure_jump_over_sigma_per_dx: 1.0e-6}
+  - name: wall_drop
+    title: "Sessile drop on a flat wall, theta0 = 45 deg (CSF + CLF, circle-fit angle)"
+    config: ../two_phase/wall_drop.yaml
+    quick: [time.t_end=0.05]
+    # issue 4: the fitted angle within 3 deg of theta0; measured 1.74 deg at t = 0.3 (20 across 2R).
+    # Later the angle drifts (5 deg at t = 1.5): docs/validation/21-contact-line.md
+    bounds: {contact_angle_error_deg: 3.0}
+  - name: capillary_rise
+    title: "Capillary rise between plates (Kunz Sect. 4.1.2) against the reduced model, xi = 0.041 Pa s"
+    config: ../two_phase/capillary_rise.yaml
+    quick: [scene.params.particles_across=10, time.t_end=0.03]
+    # |h_w - h_model| / (h_model - h_w0) at the end: measured 0.034 (12 across, t = 0.15 s, 2497
+    # steps) and 0.141 (10 across, t = 0.03 s: early in the rise the 0.01-s lag weighs more)
+    bounds: {h_w_error_over_rise: 0.1}
+    quick_bounds: {h_w_error_over_rise: 0.25}
