@@ -272,14 +272,21 @@ class DivergenceFree(SchemeBase):
         if not terms.dirichlet:
             pinned = _pin_first(system, terms.source_mask)
             rhs[pinned] = 0.0
+        def _gauged(x0):
+            # the pinned row reads x_k = 0: shift the warm start to it, or the first iteration only
+            # removes the offset (measured: a start residual of 5.3 ||b|| on Taylor-Green)
+            if pinned >= 0:
+                x0 -= x0[pinned]
+            return x0
+
         if incremental:  # warm start: the last step's increment, kept per particle
             last = p.ensure_field("pressure_increment")
-            res = self.solver.solve(system.matrix, rhs, x0=last[system.rows].copy())
+            res = self.solver.solve(system.matrix, rhs, x0=_gauged(last[system.rows].copy()))
             last[:] = 0.0
             last[system.rows] = res.x
             res.x = res.x + x_old
         else:
-            res = self.solver.solve(system.matrix, rhs, x0=out[system.rows])
+            res = self.solver.solve(system.matrix, rhs, x0=_gauged(out[system.rows].copy()))
         self.last_solve = res
         if not res.converged:
             self.ppe_failures += 1
