@@ -1,23 +1,27 @@
-# Surface-tension models on the static-drop Laplace test: pressure jump error against run time.
+# Surface-tension models on the Laplace test (issue 4): a square drop (side 0.6) in a unit periodic
+# box relaxes to a circle, R = side / sqrt(pi) = 0.3385; the jump is compared with sigma / R = 2.954.
 #   porescale compare configs/compare/laplace_surface_tension.yaml
-# NOT RUNNABLE YET: the two-phase scene `laplace` and the surface-tension plugins csf, hu_adams and
-# pairwise are being built (issue: two-phase).  Until then `porescale compare` stops with
-# "scene.name: unknown scene 'laplace'".  When they land, check the scene's parameter names and
-# its reference error names against this file (metrics: below lists every reference error with
-# "error" in its name when it is left out).
-title: Surface tension on a static drop (Laplace pressure)
+# Needs the plugin packages porescale-hu-adams and porescale-pairwise installed (`make install`).
+# 3 models x 3 resolutions (30, 45, 60 across: R/dx = 10.2, 15.2, 20.3), reference setup (dfdi,
+# bonet_lok, xu2009 shifting), to t = 0.3 s (about 1.3 periods of the n = 4 capillary mode, past its
+# viscous decay time ~0.15 s).  The error of the table is laplace_error_mean_late (mean jump over
+# t in [0.15, 0.3]).  About 15 min on 2 shared cores.
+title: Surface tension on the Laplace test (square drop relaxing to a circle)
 base_config:
-  scene: {name: laplace}
+  scene: {name: laplace, params: {side: 0.6}}
   resolution: {h_over_dx: 2.1}
   models:
     kernel: wendland_c2
     correction: bonet_lok
-    scheme: df
+    scheme: dfdi
     pressure_solver: pyamg_bicgstab
     shifting: xu2009
-  time: {t_end: 1.0e-3}
+    params:
+      pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
+  time: {t_end: 0.3}
   output: {every: 100000}
 axes:
   models.surface_tension: [csf, hu_adams, pairwise]
-  resolution.dx: [1.0e-5, 6.67e-6, 5.0e-6]
-resolution: resolution.dx
+  scene.params.particles_across: [30, 45, 60]
+resolution: scene.params.particles_across
+metrics: [laplace_error_mean_late, laplace_error, capillary_number]

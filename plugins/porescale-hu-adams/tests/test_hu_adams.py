@@ -76,14 +76,16 @@ def test_traceless_stress_is_a_pure_gradient_on_a_flat_interface():
 
 
 def test_laplace_jump_settled_static_drop():
-    """A short settled run of the static drop (dfdi, no shifting; 40 across, R/dx = 10, to t = 0.05):
-    the pressure jump against sigma / R = 4.  Measured 1.0 % (the lattice drop's band-integrated
-    force is 0.99 of 2 pi sigma, see above); bound 4 %: the discretisation error at R/dx = 10 is
-    a few per cent for CSF-type models (csf: 2.3 % at R/dx = 12.5 early in the run)."""
+    """A short run of the static drop past the start-up transient (dfdi + xu2009 shifting; 40 across,
+    R/dx = 10, to t = 0.05): the mean jump over the second half against sigma / R = 4.  Bound 3 %:
+    the lattice drop's band-integrated force is 0.99 of 2 pi sigma (test above) and the settled
+    jump at 50 across is within 0.1 % (docs/validation/22-surface-tension-models.md); at R/dx = 10
+    the start-up transient is still in the mean: measured 1.2 % (final value 0.5 %)."""
     reg = _runs.registry_with(HuAdams)
     cfg = _config("static_drop", HuAdams, reg)
     cfg["scene"]["params"] = {"particles_across": 40}
+    cfg["models"]["shifting"] = "xu2009"
     cfg["time"] = {"t_end": 0.05, "max_steps": 400}
     s = _runs.run(cfg, reg)
     err = s["reference_errors"]["laplace_error_mean_late"]
-    assert err < 0.04, f"late-mean Laplace error {err:.3g}"
+    assert err < 0.03, f"late-mean Laplace error {err:.3g}"
