@@ -2,10 +2,10 @@
 # box relaxes to a circle, R = side / sqrt(pi) = 0.3385; the jump is compared with sigma / R = 2.954.
 #   porescale compare configs/compare/laplace_surface_tension.yaml
 # Needs the plugin packages porescale-hu-adams and porescale-pairwise installed (`make install`).
-# 3 models x 3 resolutions (30, 45, 60 across: R/dx = 10.2, 15.2, 20.3), reference setup (dfdi,
-# bonet_lok, xu2009 shifting), to t = 0.3 s (about 1.3 periods of the n = 4 capillary mode, past its
-# viscous decay time ~0.15 s).  The error of the table is laplace_error_mean_late (mean jump over
-# t in [0.15, 0.3]).  About 15 min on 2 shared cores.
+# 3 models (hu_adams with both isotropic parts) x 3 resolutions (30, 45, 60 across: R/dx = 10.2, 15.2, 20.3), reference setup (dfdi,
+# bonet_lok, xu2009 shifting), to t = 0.6 s: the jump oscillates with the n = 4 capillary mode (period
+# ~0.23 s, still +-3 % at t = 0.3); laplace_error_mean_late is the mean jump over t in [0.3, 0.6],
+# about 1.3 periods.  About 35 min on 2 shared cores.
 title: Surface tension on the Laplace test (square drop relaxing to a circle)
 base_config:
   scene: {name: laplace, params: {side: 0.6}}
@@ -18,10 +18,14 @@ base_config:
     shifting: xu2009
     params:
       pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
-  time: {t_end: 0.3}
+  time: {t_end: 0.6}
   output: {every: 100000}
 axes:
-  models.surface_tension: [csf, hu_adams, pairwise]
+  models.surface_tension:
+    - csf
+    - hu_adams
+    - {value: hu_adams, label: hu_adams_traceless, set: {models.params.hu_adams.isotropic: traceless}}
+    - pairwise
   scene.params.particles_across: [30, 45, 60]
 resolution: scene.params.particles_across
 metrics: [laplace_error_mean_late, laplace_error, capillary_number]

@@ -25,6 +25,16 @@ drop and the projection builds the Laplace jump p_in - p_out = sigma / R.  The i
 only shifts the pressure.  A flat interface has n n constant along it and |grad C| a function of
 the normal coordinate only; on a lattice-aligned interface the tangential stress is uniform in
 the tangential direction and the normal stress is zero, so div Pi vanishes to round-off.
+
+Isotropic part (``isotropic``).  Default ``traceless`` (I / d, the paper's form).  ``full`` (I,
+Lafaurie et al. 1994) gives exactly no force on a flat interface but doubles the tangential tension
+in the band, and in the SPH pair sum a tensile stress attracts particles (the tensile instability):
+on the static drop (static_drop.yaml, dfdi + xu2009) its spurious currents grow from Ca = 6e-3 to
+5e-2 by t = 0.3 and the jump degrades to 3.9 +- 0.07, while ``traceless`` holds Ca ~ 7e-3 and the
+jump at 3.98 (measured, docs/validation/22-surface-tension-models.md).  Without shifting
+``full`` blows up before t = 0.2.  ``traceless`` pays with a normal band force on a flat interface,
+d/dy (sigma |grad C| / 2): a gradient that sums to zero across the interface, absorbed by the
+projection into a band-local pressure (the bulk pressures do not jump).
 """
 
 from __future__ import annotations
@@ -108,7 +118,7 @@ class HuAdamsParams(BaseModel):
         "hu_adams", description="colour gradient: the paper's other-phase sum (uncorrected) or porescale's "
                                 "shared colour_normal field (Kunz Eq. 9, corrected gradient)")
     isotropic: Literal["full", "traceless"] = Field(
-        "full", description="isotropic part of Pi: sigma |grad C| I (Lafaurie et al. 1994; zero force on a flat "
+        "traceless", description="isotropic part of Pi: sigma |grad C| I (Lafaurie et al. 1994; zero force on a flat "
                             "interface) or the paper's traceless sigma |grad C| I / d (a pure gradient there)")
     normal_threshold: float = Field(0.01, gt=0.0, lt=1.0,
                                     description="Pi = 0 where |grad C| <= normal_threshold / h")
@@ -120,11 +130,18 @@ class HuAdams(SurfaceTensionBase):
     name = "hu_adams"
     Params = HuAdamsParams
     requires = ("colour_normal",)
-    #: the kit's static drop (50 across, R/dx = 12.5, two steps of dfdi without shifting, still in
-    #: the start-up transient): measured 3.14 % (csf: 2.3 %); settled (t = 0.1-0.2, with shifting)
-    #: 0.05 % (docs/validation/22-surface-tension-models.md).  4 % fails a wrong sign, a missing
-    #: factor or a stress from the wrong phase
-    laplace_tolerance = 0.04
+    #: the kit's static drop (50 across, R/dx = 12.5) is two steps of dfdi without shifting, inside
+    #: the start-up transient of the band pressure the traceless stress builds: measured 14.6 %
+    #: there (isotropic: full 3.1 %); settled (t = 0.05-0.4, static_drop.yaml) the jump is 3.98 vs
+    #: 4.0, 0.5 % (docs/validation/22-surface-tension-models.md).  The bound is what the kit's run
+    #: gives, not the model's accuracy; the package's own tests check the settled jump
+    laplace_tolerance = 0.16
+    #: the default traceless stress exerts the normal band force d/dy (sigma |grad C| / 2) on a flat
+    #: interface: 0.216 of sigma / (rho h^2) on the kit's lattice (measured; it depends on h / dx
+    #: only), declared 0.25.  The check then proves no force beyond that gradient; the package's
+    #: tests prove it is exactly normal and sums to zero across the interface, and that
+    #: isotropic: full gives zero (1e-15) on the same scene
+    flat_interface_tolerance = 0.25
     conserves_momentum = True
 
     def stress(self, sim) -> np.ndarray:

@@ -37,13 +37,13 @@ def _drop_forces(params=None, **scene):
 
 
 @pytest.mark.parametrize("gradient", ["hu_adams", "colour_normal"])
-def test_drop_force_integrates_to_two_pi_sigma(gradient):
+def test_full_stress_drop_force_integrates_to_two_pi_sigma(gradient):
     """With Pi = sigma |grad C| (I - n n), div Pi integrated over a circular drop's interface band gives
     the inward radial force 2 pi sigma (per unit depth; the radial component of div Pi integrates to
     -sigma / R across the interface, times the perimeter 2 pi R).  On the 50-across lattice drop
     (R/dx = 12.5) the measured ratio is 0.989 (hu_adams) / 0.99 (colour_normal); 3 % fails a
     missing factor, a wrong sign or a stress built from the wrong phase's gradient."""
-    sim, acc = _drop_forces({"gradient": gradient})
+    sim, acc = _drop_forces({"gradient": gradient, "isotropic": "full"})
     p = sim.particles
     d = p.position - 0.5
     r = np.hypot(d[:, 0], d[:, 1])
@@ -51,6 +51,20 @@ def test_drop_force_integrates_to_two_pi_sigma(gradient):
     fr = np.sum(np.sum(f * d, axis=1) / np.maximum(r, 1e-12))
     ratio = -fr / (2.0 * np.pi * sim.setup.sigma)
     assert abs(ratio - 1.0) < 0.03, f"integrated inward force {ratio:.4f} of 2 pi sigma"
+
+
+def test_full_stress_exerts_no_force_on_a_flat_interface():
+    """Pi = sigma |grad C| (I - n n) on the lattice-aligned flat interface: Pi_yy = Pi_xy = 0 and
+    Pi_xx depends on y only, so the pair sum vanishes to round-off (measured 3e-15 of
+    sigma / (rho h^2); the kit's default bound is 1e-6)."""
+    reg = _runs.registry_with(HuAdams)
+    cfg = _config("flat_interface", HuAdams, reg)
+    cfg["models"]["params"] = {"hu_adams": {"isotropic": "full"}}
+    sim = _runs.simulation(cfg, reg)
+    sim.update_pairs()
+    acc = np.zeros((sim.particles.count, 2))
+    sim.models["surface_tension"].add_acceleration(sim, acc)
+    assert np.max(np.abs(acc)) < 1e-12 * sim.setup.sigma / sim.h ** 2
 
 
 def test_traceless_stress_is_a_pure_gradient_on_a_flat_interface():
@@ -76,16 +90,14 @@ def test_traceless_stress_is_a_pure_gradient_on_a_flat_interface():
 
 
 def test_laplace_jump_settled_static_drop():
-    """A short run of the static drop past the start-up transient (dfdi + xu2009 shifting; 40 across,
-    R/dx = 10, to t = 0.05): the mean jump over the second half against sigma / R = 4.  Bound 3 %:
-    the lattice drop's band-integrated force is 0.99 of 2 pi sigma (test above) and the settled
-    jump at 50 across is within 0.1 % (docs/validation/22-surface-tension-models.md); at R/dx = 10
-    the start-up transient is still in the mean: measured 1.2 % (final value 0.5 %)."""
+    """The static drop of configs/two_phase/static_drop.yaml (50 across, R/dx = 12.5; dfdi + xu2009
+    shifting) to t = 0.1: the mean jump over t >= 0.05 against sigma / R = 4.  Measured 3.983
+    (0.4 %; it stays at 3.98 to t = 0.4).  Bound 2 %, the issue's Laplace accuracy: it fails a
+    missing factor or a wrong sign, and the full-stress variant's later degradation (3.9, -2.5 %)."""
     reg = _runs.registry_with(HuAdams)
     cfg = _config("static_drop", HuAdams, reg)
-    cfg["scene"]["params"] = {"particles_across": 40}
     cfg["models"]["shifting"] = "xu2009"
-    cfg["time"] = {"t_end": 0.05, "max_steps": 400}
+    cfg["time"] = {"t_end": 0.1, "max_steps": 400}
     s = _runs.run(cfg, reg)
     err = s["reference_errors"]["laplace_error_mean_late"]
-    assert err < 0.03, f"late-mean Laplace error {err:.3g}"
+    assert err < 0.02, f"late-mean Laplace error {err:.3g}"

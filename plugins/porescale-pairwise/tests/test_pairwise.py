@@ -131,3 +131,16 @@ def test_laplace_jump_after_the_transient():
     s = _runs.run(cfg, reg)
     err = s["reference_errors"]["laplace_error"]
     assert err < 0.05, f"Laplace error {err:.3g} at t = 0.1"
+
+
+def test_flat_interface_projected_pressure_has_no_jump():
+    """Five steps of the flat interface (dfdi): the band force is absorbed as a band-local pressure;
+    bulk to bulk the projected pressure does not jump.  The scene reports |p_n - p_w| dx / sigma;
+    measured 7e-10 after one step (the solver tolerance); bound 1e-6, while the band force itself
+    is 0.34 sigma / (rho h^2), i.e. a pressure scale of order sigma / h (a wrong, unbalanced model
+    gives O(1) here)."""
+    reg = _runs.registry_with(Pairwise)
+    cfg = _config("flat_interface", Pairwise, reg)
+    cfg["time"] = {"t_end": 1.0, "max_steps": 5}
+    s = _runs.run(cfg, reg)
+    assert s["reference_errors"]["pressure_jump_over_sigma_per_dx"] < 1e-6
