@@ -42,7 +42,10 @@ mechanical pressure there; across the whole band (bulk to bulk) its jump is the 
 zero on a flat interface and sigma / R on a drop (for k != 0 or unequal strengths the bulk
 virial pressures of the two phases would differ too; with s_ww = s_nn they are equal).  Pressures
 read *inside* the band (or next to a wall, where the wall-fluid forces act the same way) are not
-capillary pressures.
+capillary pressures.  The band is wide: H = 2h plus the smoothing below, and its pressure dip
+(about -4 sigma / R on the static drop) reaches R - 5 dx; the two-phase scenes average the drop's
+pressure over r < R - 2h, which then includes part of the dip and reads the jump 15 % low on the
+static drop at R/dx = 12.5 (the centre-to-outside jump is 4.7 % high there).
 
 Smoothing (``smoothing``, a porescale deviation from the paper, default 4 passes): the plain
 pair force of a flat interface is a step in the normal coordinate (each phase pushed away from the
