@@ -177,9 +177,10 @@ class Pairwise(SurfaceTensionBase):
     Params = PairwiseParams
     requires = ()
     #: the kit's static drop (50 across, R/dx = 12.5) is two steps long, inside the start-up
-    #: transient of the band pressure: measured 49 % there (jump 5.97 vs 4.0), 1.1 % at t = 0.1
-    #: (docs/validation/22-surface-tension-models.md; the package's own test checks the settled
-    #: jump).  The declared bound is what the kit's run gives, not an accuracy claim
+    #: transient of the band pressure: measured 49 % there (jump 5.97 vs 4.0).  Settled, the
+    #: scene's window reads 3.39 (-15 %, the window lies in the band's pressure dip) and the
+    #: centre-to-outside jump is 4.19 (+4.7 %; docs/validation/22-surface-tension-models.md; the
+    #: package's own test checks that).  The bound is what the kit's run gives, not an accuracy claim
     laplace_tolerance = 0.55
     #: the exact (smoothed) band force of the lattice-aligned flat interface, module docstring
     flat_interface_tolerance = 0.36
