@@ -56,6 +56,21 @@ class DFParams(BaseModel):
     position_update: Literal["end_velocity", "trapezoidal"] = Field(
         "trapezoidal", description="r += dt v^{n+1}, or r += dt (v^n + v^{n+1}) / 2 (Cummins & Rudman)")
     max_ppe_failures: int = Field(0, ge=0, description="non-converged PPE solves tolerated before the run stops")
+    projection: Literal["standard", "incremental"] = Field(
+        "standard", description="'standard': solve for p^{n+1} (Eq. 17-21 as printed); 'incremental': the "
+                                "predictor carries -grad p^n / rho and the PPE solves for the increment, so a steady "
+                                "state satisfies the consistent balance div(v* - dt grad p / rho) = 0 "
+                                "(see DivergenceFree.project)")
+    increment_weight: float = Field(
+        1.0, ge=0.0, le=1.0,
+        description="lambda of the incremental projection: L p^{n+1} = lambda L p^n + div(v* - lambda dt grad p^n / rho) "
+                    "/ dt; 1 is the pure pressure-increment scheme (modes with div grad p = 0 are then never damped; "
+                    "measured: 30 % pressure noise at a Poiseuille inlet), lambda < 1 damps them by (1 - lambda) a step "
+                    "and leaves (1 - lambda) / lambda of the standard scheme's Eq. 18 / Eq. 19 mismatch")
+    pressure_force: Literal["auto", "eq6", "pair_density"] = Field(
+        "auto", description="pressure acceleration: Kunz Eq. 6, or with the Eq. 18 pair density 2/(rho_i + rho_j) "
+                            "(consistent with the PPE across a density jump); 'auto': Eq. 6 when all fluid particles "
+                            "have one density, else pair_density (porescale.ppe.pressure_gradient_force)")
     viscous_eta2: float = Field(1e-4, gt=0.0, le=0.1,
                                 description="regulariser eta^2 / h^2 of the Morris viscous term (Morris: 0.01, which "
                                             "weakens the operator by ~1.5 % at h/dx = 2.1; PySPH: 1e-4)")
@@ -87,6 +102,12 @@ class DivergenceFree(SchemeBase):
                                f"boundary (available: {', '.join(walls) or 'none'})"])
         for b in self.boundaries:
             b.setup(sim)
+        form = self.params.pressure_force
+        if form == "auto":
+            f = sim.particles.fluid_mask
+            rho = sim.particles.density[f]
+            form = "eq6" if rho.size == 0 or np.ptp(rho) == 0.0 else "pair_density"
+        self.pressure_form = form
         self.last_solve = None
         self.ppe_failures = 0
         for b in self.boundaries:
@@ -153,12 +174,25 @@ class DivergenceFree(SchemeBase):
 
         p = sim.particles
         sim.fields["v_star"] = v_star
-        div = divergence(sim.pairs, p.volume, v_star, use_corrected=self.params.corrected)
+        incremental = self.params.projection == "incremental"
+        v_src = v_star
+        if incremental:
+            from porescale.ppe import pressure_gradient_force
+
+            acc = pressure_gradient_force(sim.pairs, p.volume, p.density, p.pressure,
+                                          use_corrected=self.params.corrected, form=self.pressure_form)
+            fluid = p.real_fluid_mask
+            v_src = v_star.copy()
+            v_src[fluid] += self.params.increment_weight * dt * acc[fluid]
+            ghost = p.is_ghost
+            if ghost.any():
+                v_src[ghost] = v_src[p.ghost_of[ghost]]
+        div = divergence(sim.pairs, p.volume, v_src, use_corrected=self.params.corrected)
         for b in self.boundaries:
             adjust = getattr(b, "adjust_divergence", None)
             if adjust is not None:
-                adjust(sim, v_star, div, self.params.corrected)
-        self.solve_pressure(sim, div / dt, dt, out=p.pressure)
+                adjust(sim, v_src, div, self.params.corrected)
+        self.solve_pressure(sim, div / dt, dt, out=p.pressure, incremental=incremental)
         self.correct_velocity(sim, v_star, p.pressure, dt)
 
     def correct_velocity(self, sim, v_star: np.ndarray, pressure: np.ndarray, dt: float) -> None:
@@ -166,16 +200,27 @@ class DivergenceFree(SchemeBase):
         from porescale.ppe import pressure_gradient_force
 
         p = sim.particles
-        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, pressure, use_corrected=self.params.corrected)
+        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, pressure, use_corrected=self.params.corrected,
+                                      form=self.pressure_form)
         fluid = p.real_fluid_mask
         p.velocity[fluid] = v_star[fluid] + dt * acc[fluid]
 
-    def solve_pressure(self, sim, source: np.ndarray, dt: float, out: np.ndarray, auxiliary: bool = False) -> None:
+    def solve_pressure(self, sim, source: np.ndarray, dt: float, out: np.ndarray, auxiliary: bool = False,
+                       incremental: bool = False) -> None:
         """Assemble Eq. 18 with the boundaries' terms, solve it for ``source`` (per particle: the
         right-hand side of Eq. 17, zeroed off the fluid rows) and write the result to ``out``
         (unknowns; fixed particles and ghosts follow).  ``auxiliary``: the unknown is a Lagrange
         multiplier (the density-invariance correction of ``dfdi``), not the pressure, so the
-        boundaries give homogeneous data (p_w = 0 at open planes, no body force or v* at walls)."""
+        boundaries give homogeneous data (p_w = 0 at open planes, no body force or v* at walls).
+
+        ``incremental``: ``source`` is div(v* - lambda dt grad p^n / rho) / dt and the fluid rows solve
+        L p^{n+1} = lambda L p^n + source (lambda = ``increment_weight``; 1: the pressure-increment
+        projection L (p^{n+1} - p^n) = source): with A = -L and the known ghost / fixed
+        contributions c of the assembled rows (A x = c - b), L p^n = c - A p^n.  The solve is for
+        the increment p^{n+1} - p^n.
+        Boundary rows (walls, pinned gauge) keep their own equations for the full pressure.  For lambda = 1 a
+        fixed point p^{n+1} = p^n has zero source: the corrected velocity is divergence-free in the
+        discrete divergence of Eq. 19, not only up to the mismatch of Eq. 18 with it."""
         from porescale.errors import SimulationError
         from porescale.ppe import assemble_ppe
         from porescale.ppe_terms import PPETerms, apply_row_replacements
@@ -186,10 +231,24 @@ class DivergenceFree(SchemeBase):
         terms.auxiliary = auxiliary
         for b in self.boundaries:
             b.ppe_terms(sim, terms)
-        system = assemble_ppe(pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
-                              p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(),
-                              use_corrected=self.params.corrected, gauge="none")
-        apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
+        # a second solve on the same pairs (dfdi: the density-invariance multiplier, then the
+        # pressure) reuses the assembled matrix; only the boundary data are new
+        key = (sim.counters["pair_updates"], p.count)
+        cached = getattr(self, "_system_cache", None)
+        offset = None
+        if cached is not None and cached[0] == key:
+            from porescale.ppe_terms import boundary_offset
+
+            offset = boundary_offset(cached[1], terms)
+        if offset is not None:
+            system = cached[1]
+            system.rhs_offset = offset
+        else:
+            system = assemble_ppe(pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
+                                  p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(),
+                                  use_corrected=self.params.corrected, gauge="none")
+            apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
+            self._system_cache = (key, system)
         source = np.array(source, dtype=float, copy=True)
         source[~terms.source_mask] = 0.0
         if not terms.dirichlet:
@@ -198,11 +257,29 @@ class DivergenceFree(SchemeBase):
             f = terms.source_mask
             source[f] -= np.average(source[f], weights=p.volume[f])
         rhs = system.rhs(source)
+        x_old = None
+        if incremental:
+            # solve for the increment d = p^{n+1} - p^n: fluid rows A d = -source, the other rows
+            # (walls, ...) A d = their residual at p^n; the relative tolerance then applies to the
+            # size of the update, not to the large known boundary terms
+            x_old = out[system.rows].copy()
+            f_rows = terms.source_mask[system.rows]
+            ap = system.matrix @ x_old
+            lam = float(getattr(self.params, "increment_weight", 1.0))
+            rhs[f_rows] += lam * (ap[f_rows] - system.rhs_offset[f_rows])
+            rhs -= ap
         pinned = -1
         if not terms.dirichlet:
             pinned = _pin_first(system, terms.source_mask)
             rhs[pinned] = 0.0
-        res = self.solver.solve(system.matrix, rhs, x0=out[system.rows])
+        if incremental:  # warm start: the last step's increment, kept per particle
+            last = p.ensure_field("pressure_increment")
+            res = self.solver.solve(system.matrix, rhs, x0=last[system.rows].copy())
+            last[:] = 0.0
+            last[system.rows] = res.x
+            res.x = res.x + x_old
+        else:
+            res = self.solver.solve(system.matrix, rhs, x0=out[system.rows])
         self.last_solve = res
         if not res.converged:
             self.ppe_failures += 1
@@ -222,6 +299,10 @@ class DivergenceFree(SchemeBase):
             ghost = np.flatnonzero(p.is_ghost)
             if ghost.size:  # homogeneous mirror: Eq. 22 with p_w = 0
                 out[ghost] = -out[p.ghost_of[ghost]]
+                for b in self.boundaries:
+                    fill = getattr(b, "fill_ghosts_homogeneous", None)
+                    if fill is not None:
+                        fill(sim, out)
 
     def advance(self, sim, dt: float) -> None:
         p = sim.particles

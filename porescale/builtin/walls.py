@@ -47,10 +47,17 @@ class MorrisWallParams(BaseModel):
 
 
 @nb.njit(cache=True)
-def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, gx, gy, extra_acc, wall_normal,
-                        rows_out, ptr_out, cols_out, coef_out, rhs_out):
+def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, ghost_a, ghost_b, ghost_theta, ghost_pw,
+                        gx, gy, extra_acc, wall_normal, rows_out, ptr_out, cols_out, coef_out, rhs_out):
     """Rows p_b - sum_f p_f W_bf / S_b = sum_f rho_f [g . r_bf + (a_f . n_b)(n_b . r_bf)] W_bf / S_b
-    for solid b with fluid neighbours (a_f = v*_f / dt - g); returns the number of rows written."""
+    for solid b with real fluid neighbours (a_f = v*_f / dt - g); returns the number of rows written.
+
+    The sums run over the real fluid neighbours *and* the Dirichlet ghosts g of the open boundaries
+    (ghost_a[g] >= 0) with their eliminated pressure p_g = 2 p_w - (1 - theta) p_a - theta p_b
+    (Eq. 22; a = b, theta = 0 for a mirror image): coefficients +(1 - theta) W/S on p_a, +theta W/S
+    on p_b, 2 p_w W / S on the right-hand side.  Without the ghosts a wall particle next to an open plane
+    averages the fluid on one side only and its pressure is biased (by ~8 % of dp at the Poiseuille
+    corners, 16 across), which bends the whole pressure profile."""
     n = ptr.shape[0] - 1
     m = 0
     nnz = 0
@@ -59,26 +66,47 @@ def _extrapolation_rows(ptr, idx, rij, w, density, is_solid, is_fluid, gx, gy, e
         if not is_solid[b]:
             continue
         s = 0.0
+        s_real = 0.0
         for k in range(ptr[b], ptr[b + 1]):
-            if is_fluid[idx[k]]:
+            f = idx[k]
+            if is_fluid[f]:
                 s += w[k]
-        if s <= 0.0:
+                s_real += w[k]
+            elif ghost_a[f] >= 0:
+                s += w[k]
+        if s_real <= 0.0:
             continue
         rows_out[m] = b
         cols_out[nnz] = b
         coef_out[nnz] = 1.0
         nnz += 1
         acc = 0.0
+        pw = 0.0
         for k in range(ptr[b], ptr[b + 1]):
             f = idx[k]
-            if is_fluid[f] and w[k] > 0.0:
+            if w[k] <= 0.0:
+                continue
+            gh = ghost_a[f] >= 0
+            if not (is_fluid[f] or gh):
+                continue
+            if gh:
+                th = ghost_theta[f]
+                cols_out[nnz] = ghost_a[f]
+                coef_out[nnz] = (1.0 - th) * w[k] / s
+                nnz += 1
+                if th != 0.0:
+                    cols_out[nnz] = ghost_b[f]
+                    coef_out[nnz] = th * w[k] / s
+                    nnz += 1
+                pw += 2.0 * ghost_pw[f] * w[k]
+            else:
                 cols_out[nnz] = f
                 coef_out[nnz] = -w[k] / s
                 nnz += 1
-                an = extra_acc[f, 0] * wall_normal[b, 0] + extra_acc[f, 1] * wall_normal[b, 1]
-                rn = rij[k, 0] * wall_normal[b, 0] + rij[k, 1] * wall_normal[b, 1]
-                acc += density[f] * (gx * rij[k, 0] + gy * rij[k, 1] + an * rn) * w[k]
-        rhs_out[m] = acc / s
+            an = extra_acc[f, 0] * wall_normal[b, 0] + extra_acc[f, 1] * wall_normal[b, 1]
+            rn = rij[k, 0] * wall_normal[b, 0] + rij[k, 1] * wall_normal[b, 1]
+            acc += density[f] * (gx * rij[k, 0] + gy * rij[k, 1] + an * rn) * w[k]
+        rhs_out[m] = (acc + pw) / s
         m += 1
         ptr_out[m] = nnz
     return m
@@ -146,15 +174,29 @@ class MorrisWall(BoundaryBase):
         nsolid = int(solid.sum())
         rows = np.empty(nsolid, dtype=np.int64)
         ptr = np.empty(nsolid + 1, dtype=np.int64)
-        cap = pairs.idx.shape[0] + nsolid
+        cap = 2 * pairs.idx.shape[0] + nsolid  # a ghost neighbour may take two columns
         cols = np.empty(cap, dtype=np.int64)
         coef = np.empty(cap)
         rhs = np.empty(nsolid)
         g = (0.0, 0.0) if terms.auxiliary else sim.setup.gravity
         v_star = None if terms.auxiliary else sim.fields.get("v_star")
         extra = np.zeros((n, 2)) if v_star is None else v_star / sim.dt - np.asarray(g)
-        extra[~fluid] = 0.0
-        m = _extrapolation_rows(pairs.ptr, pairs.idx, pairs.rij, pairs.w, p.density, solid, fluid,
+        ghost = p.is_ghost
+        extra[~(fluid | ghost)] = 0.0
+        # pressures of the open-boundary ghosts in terms of the unknowns (mirrored_dirichlet)
+        ga = np.full(n, -1, dtype=np.int64)
+        gb = np.full(n, -1, dtype=np.int64)
+        gth = np.zeros(n)
+        gpw = np.zeros(n)
+        for b in getattr(sim.scheme, "boundaries", []):
+            fn = getattr(b, "ghost_pressure_map", None)
+            gm = fn(n) if fn is not None else None
+            if gm is not None:
+                use = gm[0] >= 0
+                ga[use], gb[use], gth[use], gpw[use] = gm[0][use], gm[1][use], gm[2][use], gm[3][use]
+        if terms.auxiliary:  # homogeneous data: p_w = 0 at the open planes too
+            gpw[:] = 0.0
+        m = _extrapolation_rows(pairs.ptr, pairs.idx, pairs.rij, pairs.w, p.density, solid, fluid, ga, gb, gth, gpw,
                                 float(g[0]), float(g[1]), extra, self._wall_normals(sim), rows, ptr, cols, coef, rhs)
         active = np.zeros(n, dtype=bool)
         active[rows[:m]] = True
