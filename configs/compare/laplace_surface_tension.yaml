@@ -3,7 +3,7 @@
 #   porescale compare configs/compare/laplace_surface_tension.yaml
 # Needs the plugin packages porescale-hu-adams and porescale-pairwise installed (`make install`).
 # 3 models (hu_adams: default traceless stress and isotropic: full) x 3 resolutions (30, 45, 60 across: R/dx = 10.2, 15.2, 20.3), reference setup (dfdi,
-# bonet_lok, xu2009 shifting), to t = 0.6 s: the jump oscillates with the n = 4 capillary mode (period
+# bonet_lok, xu2009 shifting; incremental projection as in configs/two_phase/static_drop.yaml), to t = 0.6 s: the jump oscillates with the n = 4 capillary mode (period
 # ~0.23 s, still +-3 % at t = 0.3); laplace_error_mean_late is the mean jump over t in [0.3, 0.6],
 # about 1.3 periods.  About 35 min on 2 shared cores.
 title: Surface tension on the Laplace test (square drop relaxing to a circle)
@@ -17,7 +17,8 @@ base_config:
     pressure_solver: pyamg_bicgstab
     shifting: xu2009
     params:
-      pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
+      dfdi: {projection: incremental}
+      pyamg_bicgstab: {tol: 1.0e-2, reuse: same_shape, backend: numba}
   time: {t_end: 0.6}
   output: {every: 100000}
 axes:

@@ -130,12 +130,10 @@ class HuAdams(SurfaceTensionBase):
     name = "hu_adams"
     Params = HuAdamsParams
     requires = ("colour_normal",)
-    #: the kit's static drop (50 across, R/dx = 12.5) is two steps of dfdi without shifting, inside
-    #: the start-up transient of the band pressure the traceless stress builds: measured 14.6 %
-    #: there (isotropic: full 3.1 %); settled (t = 0.05-0.4, static_drop.yaml) the jump is 3.98 vs
-    #: 4.0, 0.5 % (docs/validation/22-surface-tension-models.md).  The bound is what the kit's run
-    #: gives, not the model's accuracy; the package's own tests check the settled jump
-    laplace_tolerance = 0.16
+    #: the kit's static drop (50 across, R/dx = 12.5; dfdi with the incremental projection + xu2009
+    #: to t = 0.1): measured 1.45 % (jump 4.058; csf 1.53 % on the same run).  3 % as csf declares:
+    #: it fails a missing factor, a wrong sign or the full form's drift
+    laplace_tolerance = 0.03
     #: the default traceless stress exerts the normal band force d/dy (sigma |grad C| / 2) on a flat
     #: interface: 0.216 of sigma / (rho h^2) on the kit's lattice (measured; it depends on h / dx
     #: only), declared 0.25.  The check then proves no force beyond that gradient; the package's

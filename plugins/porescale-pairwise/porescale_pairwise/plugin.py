@@ -176,12 +176,12 @@ class Pairwise(SurfaceTensionBase):
     name = "pairwise"
     Params = PairwiseParams
     requires = ()
-    #: the kit's static drop (50 across, R/dx = 12.5) is two steps long, inside the start-up
-    #: transient of the band pressure: measured 49 % there (jump 5.97 vs 4.0).  Settled, the
-    #: scene's window reads 3.39 (-15 %, the window lies in the band's pressure dip) and the
-    #: centre-to-outside jump is 4.19 (+4.7 %; docs/validation/22-surface-tension-models.md; the
-    #: package's own test checks that).  The bound is what the kit's run gives, not an accuracy claim
-    laplace_tolerance = 0.55
+    #: the kit's static drop (50 across, R/dx = 12.5; dfdi incremental + xu2009 to t = 0.1):
+    #: measured 16.0 % (jump 3.36 vs 4.0).  That is the scene's measurement window, not the model:
+    #: the window r < R - 2h lies in the band's pressure dip, while the centre-to-outside jump is
+    #: +3 ... +5 % (docs/validation/22-surface-tension-models.md; the package's own test checks
+    #: it).  The bound is what the kit's run gives plus the run-to-run scatter, not an accuracy claim
+    laplace_tolerance = 0.2
     #: the exact (smoothed) band force of the lattice-aligned flat interface, module docstring
     flat_interface_tolerance = 0.36
     #: exact only with smoothing: 0 (the default smooths the force, see the module docstring)

@@ -120,18 +120,18 @@ def test_young_law_strengths():
 
 
 def test_laplace_jump_centre_to_outside():
-    """Static drop (50 across, R/dx = 12.5; dfdi, no shifting) to t = 0.1: the jump between the
-    drop's centre (r < R / 2) and the far outside (r > 0.4) against sigma / R = 4.
+    """Static drop with the kit's reference set (50 across, R/dx = 12.5; dfdi with the incremental
+    projection + xu2009) to t = 0.1: the jump between the drop's centre (r < R / 2) and the far
+    outside (r > 0.4) against sigma / R = 4.
 
     The pressure is read there, not in the scene's windows (r < R - 2h, r > R + 2h): the pairwise
     band pressure (the virial dip of about -4 sigma / R at the interface) is spread by the smoothing
-    to roughly R - 5 dx ... R + 8 dx, inside the scene's inner window, whose mean it pulls to 3.39
-    (-15 %).  Measured the same way 4.19 (+4.7 %) at t = 0.2 (static_drop.yaml without shifting)
-    and 4.12 with shifting at t = 0.5; at the first step the jump is 4.109, the same as csf's
-    (4.109, the scene's start-up value), so the lattice-energy calibration is right there.  Bound
-    8 %: the measured bias plus the step-to-step scatter (std 0.02-0.07 of the jump); it fails a
-    calibration off by the factor 2 of sigma = Delta E vs 2 Delta E or a wrong sign (the
-    mean-field instead of the lattice energy, 3 %, it cannot resolve)."""
+    to roughly R - 5 dx ... R + 8 dx, inside the scene's inner window, whose mean it pulls to 3.36
+    (-16 %).  Measured here 3.998 (-0.06 %); with the earlier plain projection and no shifting 4.19
+    (+4.7 %).  At the first step the jump is 4.109, the same as csf's (the scene's start-up value),
+    so the lattice-energy calibration needs no factor.  Bound 5 %: a few times the step-to-step
+    scatter of the jump (std 0.02-0.07, 0.5-2 %); it fails the factor 2 of sigma = Delta E vs
+    2 Delta E or a wrong sign (the mean-field instead of the lattice energy, 3 %, it cannot resolve)."""
     reg = _runs.registry_with(Pairwise)
     cfg = _config("static_drop", Pairwise, reg)
     cfg["time"] = {"t_end": 0.1, "max_steps": 400}
@@ -140,18 +140,19 @@ def test_laplace_jump_centre_to_outside():
     p = sim.particles
     r = np.hypot(*(p.position[: p.count] - 0.5).T)
     jump = np.mean(p.pressure[r < 0.125]) - np.mean(p.pressure[r > 0.4])
-    assert abs(jump / 4.0 - 1.0) < 0.08, f"centre-to-outside jump {jump:.4g}, sigma / R = 4"
+    assert abs(jump / 4.0 - 1.0) < 0.05, f"centre-to-outside jump {jump:.4g}, sigma / R = 4"
 
 
 def test_flat_interface_projected_pressure_has_no_jump():
     """Five steps of the flat interface (dfdi): the band force is absorbed as a band-local pressure;
     bulk to bulk the projected pressure does not jump.  The scene reports |p_n - p_w| dx / sigma;
-    measured 7e-10 after one step, 7e-6 after five (pressure noise from the projection residual);
-    bound 1e-4, four orders below the band pressure ~ sigma / h, while the band force itself
+    measured 2.5e-4 after five steps of the reference set (incremental projection solved to a
+    relative 1e-2; 7e-6 with the earlier plain projection solved to 1e-6).  Bound 2e-3: the band
+    pressure is ~ sigma / h = 0.5 sigma / dx and the solve is accurate to ~1e-2 of it, while the band force itself
     is 0.34 sigma / (rho h^2), i.e. a pressure scale of order sigma / h (a wrong, unbalanced model
     gives O(1) here)."""
     reg = _runs.registry_with(Pairwise)
     cfg = _config("flat_interface", Pairwise, reg)
     cfg["time"] = {"t_end": 1.0, "max_steps": 5}
     s = _runs.run(cfg, reg)
-    assert s["reference_errors"]["pressure_jump_over_sigma_per_dx"] < 1e-4
+    assert s["reference_errors"]["pressure_jump_over_sigma_per_dx"] < 2e-3
