@@ -29,10 +29,10 @@ the tangential direction and the normal stress is zero, so div Pi vanishes to ro
 Isotropic part (``isotropic``).  Default ``traceless`` (I / d, the paper's form).  ``full`` (I,
 Lafaurie et al. 1994) gives exactly no force on a flat interface but doubles the tangential tension
 in the band, and in the SPH pair sum a tensile stress attracts particles (the tensile instability):
-on the static drop (static_drop.yaml, dfdi + xu2009) its spurious currents grow from Ca = 6e-3 to
-5e-2 by t = 0.3 and the jump degrades to 3.9 +- 0.07, while ``traceless`` holds Ca ~ 7e-3 and the
-jump at 3.98 (measured, docs/validation/22-surface-tension-models.md).  Without shifting
-``full`` blows up before t = 0.2.  ``traceless`` pays with a normal band force on a flat interface,
+on the static drop (static_drop.yaml) its spurious currents reach Ca = 1e-2 by t = 1 (traceless
+4.6e-3, csf 9e-4); with the earlier plain projection they reached 5e-2 by t = 0.3 with the jump
+degrading to 3.9, and without shifting ``full`` blew up before t = 0.2
+(docs/validation/22-surface-tension-models.md).  ``traceless`` pays with a normal band force on a flat interface,
 d/dy (sigma |grad C| / 2): a gradient that sums to zero across the interface, absorbed by the
 projection into a band-local pressure (the bulk pressures do not jump).
 """

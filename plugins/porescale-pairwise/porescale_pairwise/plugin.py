@@ -51,7 +51,8 @@ Smoothing (``smoothing``, a porescale deviation from the paper, default 4 passes
 pair force of a flat interface is a step in the normal coordinate (each phase pushed away from the
 other, |a| = 1.41 sigma / (rho h^2) in the first row at H = 2h, changing sign across the interface).
 The SPH projection removes only the part it resolves: one step of the flat interface leaves
-|v| = 0.55 (hu_adams: 0.05) and the static drop blows up within 0.02 s.  ``smoothing`` passes of a
+|v| = 0.55 (hu_adams: 0.05) and the static drop blows up within 0.02 s (measured with dfdi's plain
+projection, before the incremental projection became the reference; not re-measured since).  ``smoothing`` passes of a
 Shepard kernel average a_i <- sum_j V_j W_ij a_j / sum_j V_j W_ij mollify the band force over the
 kernel (it keeps its integral across the interface on a uniform arrangement, hence the Laplace
 jump; 2 passes are not enough, 4 keep the drop stable, measured).  The smoothed force is no longer
