@@ -51,18 +51,19 @@ def test_poiseuille_plan_has_no_two_phase_stages():
 def test_poiseuille_coarse_against_series(tmp_path):
     """16 particles across D, t* = 1.66 (73 steps): a coarse check of walls + Dirichlet ghosts.
 
-    Measured at this resolution: mean velocity error 1.04 % of the centreline velocity (the first
-    row next to the wall is 5 % fast), pressure within 1.5 % of dp of the linear profile, and the
-    volume fluxes through inlet and outlet equal within 1 %.  Bounds: 2 %, 3 %, 5 %.  The paper's
-    0.5 % / 0.002 % at 7500 particles are not reached yet (see docs/validation.md).
+    Measured at this resolution: mean velocity error 1.09 % of the centreline velocity, pressure
+    within 0.074 % of dp of the linear profile pointwise (1.5 % with the mirror-image ghosts used
+    before), and the volume fluxes through inlet and outlet equal within 0.01 % (1 % before).
+    Bounds: 2 %, 0.5 %, 1 %.  The pressure linearity has its own test below; docs/validation.md
+    has the 7500-particle numbers.
     """
     sim, s = _run(POIS, ["scene.params.particles_across=16", "time.t_end=0.004",
                          ], tmp_path)
     err = s["reference_errors"]
     assert err["velocity_error_mean"] < 0.02
-    assert err["pressure_error_max"] < 0.03
+    assert err["pressure_error_max"] < 0.005
     d = s["final_diagnostics"]
-    assert abs(d["flux_outlet"] + d["flux_inlet"]) < 0.05 * abs(d["flux_outlet"])
+    assert abs(d["flux_outlet"] + d["flux_inlet"]) < 0.01 * abs(d["flux_outlet"])
 
 
 def test_ghosts_mirror_positions_velocities_and_pressures(tmp_path):
