@@ -30,7 +30,7 @@ import numpy as np
 from porescale.fields import FieldDef, register_field
 from porescale.particles import Phase
 
-__all__ = ["colour_normal", "curvature_reproducing", "curvature_morris", "curvature_plain",
+__all__ = ["colour_normal", "curvature", "REPRODUCING", "MORRIS", "PLAIN",
            "unit_normals", "mixing_index"]
 
 
@@ -69,11 +69,20 @@ def unit_normals(normal, eps, valid_out, unit_out):
             unit_out[i, 1] = 0.0
 
 
+#: curvature forms of :func:`curvature`
+REPRODUCING, MORRIS, PLAIN = 0, 1, 2
+
+
 @nb.njit(cache=True, parallel=True)
-def curvature_reproducing(ptr, idx, rij, grad, volume, valid, unit, out):
-    """kappa_i = -div n^ with the reproducing divergence over valid neighbours (Adami et al. 2010b;
-    MODELS-REFERENCE 10): ``2 sum_j N_j V_j (n^_j - n^_i).g_ij / sum_j N_j V_j r_ij.g_ij``
-    (exact for a linear n^ field on any neighbour set; the denominator is -2 on a full support)."""
+def curvature(ptr, idx, rij, grad, w, volume, valid, unit, form, out):
+    """kappa_i = -div n^ over the valid neighbours (N_j = 1), for valid rows (0 elsewhere):
+
+    * ``REPRODUCING``: 2 sum_j N_j V_j (n^_j - n^_i).g_ij / sum_j N_j V_j r_ij.g_ij (Adami et al.
+      2010b, MODELS-REFERENCE 10: exact for a linear n^ field on any neighbour set; the
+      denominator is -2 on a full support);
+    * ``MORRIS``: -sum_j N_j V_j (n^_j - n^_i).g_ij / sum_j N_j V_j W_ij (Morris 2000 Eq. 22-24);
+    * ``PLAIN``: Kunz Eq. 11 as printed, -sum_j N_j V_j (n^_j - n^_i).g_ij.
+    """
     n = ptr.shape[0] - 1
     for i in nb.prange(n):
         out[i] = 0.0
@@ -86,45 +95,18 @@ def curvature_reproducing(ptr, idx, rij, grad, volume, valid, unit, out):
             if valid[j]:
                 v = volume[j]
                 num += v * ((unit[j, 0] - unit[i, 0]) * grad[k, 0] + (unit[j, 1] - unit[i, 1]) * grad[k, 1])
-                den += v * (rij[k, 0] * grad[k, 0] + rij[k, 1] * grad[k, 1])
-        if den < 0.0:
-            out[i] = 2.0 * num / den
-
-
-@nb.njit(cache=True, parallel=True)
-def curvature_morris(ptr, idx, grad, w, volume, valid, unit, out):
-    """kappa_i = -sum_j N_j V_j (n^_j - n^_i).g_ij / sum_j N_j V_j W_ij (Morris 2000 Eq. 22-24)."""
-    n = ptr.shape[0] - 1
-    for i in nb.prange(n):
-        out[i] = 0.0
-        if not valid[i]:
-            continue
-        num = 0.0
-        den = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            if valid[j]:
-                v = volume[j]
-                num += v * ((unit[j, 0] - unit[i, 0]) * grad[k, 0] + (unit[j, 1] - unit[i, 1]) * grad[k, 1])
-                den += v * w[k]
-        if den > 0.0:
-            out[i] = -num / den
-
-
-@nb.njit(cache=True, parallel=True)
-def curvature_plain(ptr, idx, grad, volume, valid, unit, out):
-    """Kunz Eq. 11 as printed: kappa_i = -sum_j N_j V_j (n^_j - n^_i).g_ij (no normalisation)."""
-    n = ptr.shape[0] - 1
-    for i in nb.prange(n):
-        out[i] = 0.0
-        if not valid[i]:
-            continue
-        num = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            if valid[j]:
-                num += volume[j] * ((unit[j, 0] - unit[i, 0]) * grad[k, 0] + (unit[j, 1] - unit[i, 1]) * grad[k, 1])
-        out[i] = -num
+                if form == REPRODUCING:
+                    den += v * (rij[k, 0] * grad[k, 0] + rij[k, 1] * grad[k, 1])
+                elif form == MORRIS:
+                    den += v * w[k]
+        if form == REPRODUCING:
+            if den < 0.0:
+                out[i] = 2.0 * num / den
+        elif form == MORRIS:
+            if den > 0.0:
+                out[i] = -num / den
+        else:
+            out[i] = -num
 
 
 @nb.njit(cache=True, parallel=True)

@@ -66,6 +66,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
+from porescale.interface import MORRIS, colour_normal, curvature, unit_normals
 from porescale.interfaces import ContactLineBase
 from porescale.particles import Phase
 
@@ -114,23 +115,10 @@ def clf_acceleration(ptr, idx, grad_w, volume, density, is_solid, rows, normal, 
         delta_out[i] = delta
 
 
-@nb.njit(cache=True)
 def colour_sum_all(ptr, idx, grad, volume, colour, has_colour, rows, out):
-    """out_i = sum_{j with a colour} V_j (c_j - c_i) grad_ij for ``rows`` (fluid and coloured walls)."""
-    n = ptr.shape[0] - 1
-    for i in range(n):
-        gx = 0.0
-        gy = 0.0
-        if rows[i]:
-            ci = colour[i]
-            for k in range(ptr[i], ptr[i + 1]):
-                j = idx[k]
-                if has_colour[j]:
-                    d = volume[j] * (colour[j] - ci)
-                    gx += d * grad[k, 0]
-                    gy += d * grad[k, 1]
-        out[i, 0] = gx
-        out[i, 1] = gy
+    """out_i = sum_{j with a colour} V_j (c_j - c_i) grad_ij for ``rows`` (fluid and coloured walls):
+    Eq. 9 over the particles that carry a colour (``porescale.interface.colour_normal``)."""
+    colour_normal(ptr, idx, grad, volume, colour, has_colour, rows, out)
 
 
 class CLFParams(BaseModel):
@@ -260,7 +248,6 @@ class CLF(ContactLineBase):
         phi(s) = theta + kappa s, with kappa = -div n^ (n^: w -> n; Morris curvature over the valid
         neighbours of these normals) and s = d_i / sin(phi_i) the arc length up to the particle's
         height d_i above the wall (scene.wall_distance).  For a straight interface it is zero."""
-        from porescale.interface import curvature_morris, unit_normals
 
         p = sim.particles
         pairs = sim.pairs
@@ -269,7 +256,7 @@ class CLF(ContactLineBase):
         unit_normals(normal, self.params.normal_threshold / sim.h, valid, unit)
         valid &= p.real_fluid_mask
         kappa = np.empty(p.count)
-        curvature_morris(pairs.ptr, pairs.idx, pairs.grad_w, pairs.w, p.volume, valid, unit, kappa)
+        curvature(pairs.ptr, pairs.idx, pairs.rij, pairs.grad_w, pairs.w, p.volume, valid, unit, MORRIS, kappa)
         out = np.zeros(p.count)
         rows = np.flatnonzero(valid & (np.hypot(wall_n[:, 0], wall_n[:, 1]) > 0.5))
         if rows.size and hasattr(sim.scene, "wall_distance"):

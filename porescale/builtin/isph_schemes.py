@@ -69,18 +69,6 @@ class _DensityInvariantMixin:
         self.density_error = float(np.max(np.abs(rel[f]))) if f.any() else 0.0
         return rel / (dt * dt)
 
-    def drift(self, sim, displacement: np.ndarray) -> None:
-        """Move the real fluid particles by ``displacement`` (rows of the real fluid mask), then
-        boundaries (outflow, inflow, ghosts) and new pairs."""
-        p = sim.particles
-        p.position[p.real_fluid_mask] += displacement
-        sim._wrap_periodic()
-        for b in self.boundaries:
-            b.after_move(sim)
-        for b in self.boundaries:
-            b.before_pairs(sim)
-        sim.update_pairs()
-
     def diagnostics(self, sim) -> dict[str, float]:
         out = super().diagnostics(sim)
         out["density_error_max"] = float(self.density_error)

@@ -327,9 +327,15 @@ class DivergenceFree(SchemeBase):
         p = sim.particles
         fluid = p.real_fluid_mask
         if self.params.position_update == "trapezoidal":
-            p.position[fluid] += 0.5 * dt * (v_old + p.velocity[fluid])
+            self.drift(sim, 0.5 * dt * (v_old + p.velocity[fluid]))
         else:
-            p.position[fluid] += dt * p.velocity[fluid]
+            self.drift(sim, dt * p.velocity[fluid])
+
+    def drift(self, sim, displacement: np.ndarray) -> None:
+        """Move the real fluid particles by ``displacement`` (rows of the real fluid mask), then
+        boundaries (outflow, inflow, ghosts) and new pairs."""
+        p = sim.particles
+        p.position[p.real_fluid_mask] += displacement
         sim._wrap_periodic()
         for b in self.boundaries:
             b.after_move(sim)

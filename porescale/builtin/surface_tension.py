@@ -31,8 +31,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
-from porescale.interface import (curvature_morris, shepard_average, curvature_plain, curvature_reproducing, mixing_index,
-                                 unit_normals)
+from porescale.interface import MORRIS, PLAIN, REPRODUCING, curvature, mixing_index, shepard_average, unit_normals
 from porescale.interfaces import SurfaceTensionBase
 
 
@@ -73,12 +72,10 @@ class CSF(SurfaceTensionBase):
         unit_normals(normal, self.params.normal_threshold / sim.h, valid, unit)
         kappa = np.empty(p.count)
         grad = sim.fields["colour_gradient"]
-        if self.params.curvature == "reproducing":
-            curvature_reproducing(pairs.ptr, pairs.idx, pairs.rij, pairs.grad_w, p.volume, valid, unit, kappa)
-        elif self.params.curvature == "morris":
-            curvature_morris(pairs.ptr, pairs.idx, pairs.grad_w, pairs.w, p.volume, valid, unit, kappa)
-        else:
-            curvature_plain(pairs.ptr, pairs.idx, grad, p.volume, valid, unit, kappa)
+        form = {"reproducing": REPRODUCING, "morris": MORRIS, "kunz": PLAIN}[self.params.curvature]
+        # Eq. 11 as printed uses the configured (corrected) gradient, the normalised forms the kernel's
+        g = grad if form == PLAIN else pairs.grad_w
+        curvature(pairs.ptr, pairs.idx, pairs.rij, g, pairs.w, p.volume, valid, unit, form, kappa)
         for _ in range(self.params.curvature_smoothing):
             smoothed = np.empty_like(kappa)
             shepard_average(pairs.ptr, pairs.idx, pairs.w, p.volume, valid, kappa, smoothed)
