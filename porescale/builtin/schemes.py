@@ -65,7 +65,7 @@ class DFParams(BaseModel):
         1.0, ge=0.0, le=1.0,
         description="lambda of the incremental projection: L p^{n+1} = lambda L p^n + div(v* - lambda dt grad p^n / rho) "
                     "/ dt; 1 is the pure pressure-increment scheme (modes with div grad p = 0 are then never damped; "
-                    "measured: 30 % pressure noise at a Poiseuille inlet), lambda < 1 damps them by (1 - lambda) a step "
+                    "measured: 22 % pointwise pressure error near a Poiseuille inlet, 16 across), lambda < 1 damps them by (1 - lambda) a step "
                     "and leaves (1 - lambda) / lambda of the standard scheme's Eq. 18 / Eq. 19 mismatch")
     pressure_force: Literal["auto", "eq6", "pair_density"] = Field(
         "auto", description="pressure acceleration: Kunz Eq. 6, or with the Eq. 18 pair density 2/(rho_i + rho_j) "
