@@ -544,25 +544,9 @@ def _divergence(ptr, idx, grad, volume, vel, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def _pressure_force(ptr, idx, grad, volume, density, p, out):
-    n = ptr.shape[0] - 1
-    for i in nb.prange(n):
-        ax = 0.0
-        ay = 0.0
-        pi = p[i]
-        for q in range(_u(ptr[i]), _u(ptr[i + 1])):
-            j = _u(idx[q])
-            s = volume[j] * (pi + p[j])
-            ax += s * grad[q, 0]
-            ay += s * grad[q, 1]
-        inv = 1.0 / density[i]
-        out[i, 0] = -ax * inv
-        out[i, 1] = -ay * inv
-
-
-@nb.njit(cache=True, parallel=True)
-def _pressure_force_pair(ptr, idx, grad, volume, density, p, out):
-    """-sum_j V_j (p_j - p_i) (2 / (rho_i + rho_j)) g_ij: the pair coefficient of Eq. 18."""
+def _pressure_force(ptr, idx, grad, volume, density, p, pair_density, out):
+    """Eq. 6, -(1/rho_i) sum_j V_j (p_i + p_j) g_ij, or with ``pair_density``
+    -sum_j V_j (p_j - p_i) (2 / (rho_i + rho_j)) g_ij (the pair coefficient of Eq. 18)."""
     n = ptr.shape[0] - 1
     for i in nb.prange(n):
         ax = 0.0
@@ -571,11 +555,15 @@ def _pressure_force_pair(ptr, idx, grad, volume, density, p, out):
         ri = density[i]
         for q in range(_u(ptr[i]), _u(ptr[i + 1])):
             j = _u(idx[q])
-            s = volume[j] * (p[j] - pi) * 2.0 / (ri + density[j])
+            if pair_density:
+                s = volume[j] * (p[j] - pi) * 2.0 / (ri + density[j])
+            else:
+                s = volume[j] * (pi + p[j])
             ax += s * grad[q, 0]
             ay += s * grad[q, 1]
-        out[i, 0] = -ax
-        out[i, 1] = -ay
+        scale = 1.0 if pair_density else 1.0 / ri
+        out[i, 0] = -ax * scale
+        out[i, 1] = -ay * scale
 
 
 # ---------------------------------------------------------------------------------------------
@@ -846,10 +834,9 @@ def pressure_gradient_force(pairs, volume, density, pressure, use_corrected: boo
     """
     n = pairs.n
     out = np.empty((n, 2)) if out is None else out
-    kernel = {"eq6": _pressure_force, "pair_density": _pressure_force_pair}.get(form)
-    if kernel is None:
+    if form not in ("eq6", "pair_density"):
         raise ValueError(f"form must be 'eq6' or 'pair_density', got {form!r}")
-    kernel(pairs.ptr, pairs.idx, np.ascontiguousarray(_gradient(pairs, use_corrected)),
-           _per_particle(volume, n, "volume"), _per_particle(density, n, "density"),
-           _per_particle(pressure, n, "pressure"), out)
+    _pressure_force(pairs.ptr, pairs.idx, np.ascontiguousarray(_gradient(pairs, use_corrected)),
+                    _per_particle(volume, n, "volume"), _per_particle(density, n, "density"),
+                    _per_particle(pressure, n, "pressure"), form == "pair_density", out)
     return out

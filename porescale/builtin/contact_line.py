@@ -115,12 +115,6 @@ def clf_acceleration(ptr, idx, grad_w, volume, density, is_solid, rows, normal, 
         delta_out[i] = delta
 
 
-def colour_sum_all(ptr, idx, grad, volume, colour, has_colour, rows, out):
-    """out_i = sum_{j with a colour} V_j (c_j - c_i) grad_ij for ``rows`` (fluid and coloured walls):
-    Eq. 9 over the particles that carry a colour (``porescale.interface.colour_normal``)."""
-    colour_normal(ptr, idx, grad, volume, colour, has_colour, rows, out)
-
-
 class CLFParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     angle: Literal["wall_colour", "local"] = Field(
@@ -213,7 +207,8 @@ class CLF(ContactLineBase):
         rows = p.real_fluid_mask & (np.hypot(*sim.fields["wall_normal"].T) > 0.0)
         out = np.array(sim.fields["colour_normal"], copy=True)
         tmp = np.zeros((p.count, 2))
-        colour_sum_all(sim.pairs.ptr, sim.pairs.idx, sim.pairs.grad_corr, p.volume, c, has, rows, tmp)
+        # Eq. 9 over every particle that carries a colour (fluid and coloured walls)
+        colour_normal(sim.pairs.ptr, sim.pairs.idx, sim.pairs.grad_corr, p.volume, c, has, rows, tmp)
         out[rows] = tmp[rows]
         return out
 

@@ -171,6 +171,7 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         p.position[fluid] += 0.5 * dt * p.velocity[fluid]
         sim._wrap_periodic()
 
+
 @hookimpl
 def porescale_schemes():
     return [DensityInvariant, DFDI]

@@ -57,8 +57,8 @@ class CSF(SurfaceTensionBase):
     name = "csf"
     Params = CSFParams
     requires = ("colour_normal",)
-    #: the kit's short static-drop run (50 across, R/dx = 12.5) measured 2.3 % during the start-up
-    #: transient; 1.5 % once settled (t >= 0.1, docs/validation)
+    #: the kit's static-drop run (50 across, R/dx = 12.5, t = 0.1) measured 1.53 %; the settled
+    #: jump drifts to +2.0 % over 1e4 steps (docs/validation/20-two-phase.md)
     laplace_tolerance = 0.03
     conserves_momentum = False
 
