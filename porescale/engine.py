@@ -208,24 +208,34 @@ class Simulation:
         cfg = self.config.time
         limits = dict(self.scheme.max_dt(self))
         self.dt_limits = limits
+        # the advective limit h / |v|max is scaled by the CFL number; every other limit comes
+        # with its own coefficient from the scheme (viscous 0.125 h^2/nu, body 0.25 sqrt(h/g), ...)
+        scaled = {k: (cfg.cfl * v if k == "cfl" else v) for k, v in limits.items()}
+        dt_limit = min(scaled.values()) if scaled else np.inf
         if cfg.dt is not None:
             dt = cfg.dt
         elif limits:
-            # the advective limit h / |v|max is scaled by the CFL number; every other limit comes
-            # with its own coefficient from the scheme (viscous 0.125 h^2/nu, body 0.25 sqrt(h/g), ...)
-            scaled = {k: (cfg.cfl * v if k == "cfl" else v) for k, v in limits.items()}
             self.dt_limits = scaled
-            dt = min(scaled.values())
+            dt = dt_limit
         else:
             raise SimulationError("no time-step limit is known: set time.dt", self.step, self.time, "no dt")
         if self.step == 0 or not hasattr(self, "_dt_first"):
             self._dt_first = dt
+            self._dt_limit_first = dt_limit
+        which = min(scaled, key=scaled.get) if scaled else "fixed"
         if np.isfinite(dt) and dt < cfg.min_dt_ratio * self._dt_first:
-            which = min(self.dt_limits, key=self.dt_limits.get) if self.dt_limits else "fixed"
             raise SimulationError(
                 f"step {self.step}, t = {self.time:.6g} s: time step collapsed to {dt:.3g} s "
                 f"({cfg.min_dt_ratio:g} of the first, {self._dt_first:.3g} s; limiting: {which}) - "
                 f"a CFL breach: the velocities have blown up", self.step, self.time, "CFL breach")
+        if cfg.dt is not None and np.isfinite(self._dt_limit_first) and (
+                np.isnan(dt_limit) or dt_limit < cfg.min_dt_ratio * self._dt_limit_first):
+            # a fixed time.dt hides the collapse of the limits: check the limits themselves
+            raise SimulationError(
+                f"step {self.step}, t = {self.time:.6g} s: the stable time step ({which}) collapsed to "
+                f"{dt_limit:.3g} s, {cfg.min_dt_ratio:g} of its first value {self._dt_limit_first:.3g} s, "
+                f"under the fixed time.dt = {dt:.3g} s - a CFL breach: the velocities have blown up",
+                self.step, self.time, "CFL breach")
         if not (np.isfinite(dt) and dt > 0.0):
             lim = ", ".join(f"{k} = {v:.3g} s" for k, v in limits.items())
             raise SimulationError(f"step {self.step}, t = {self.time:.6g} s: time step {dt} is not a positive "
@@ -313,7 +323,8 @@ class Simulation:
         wall0 = _time.perf_counter()
         status, failure = "finished", None
         last_diag: dict[str, float] = {}
-        with RunWriter(h5_path, self.resolved.to_dict(), self.metadata()) as writer:
+        with RunWriter(h5_path, self.resolved.to_dict(), self.metadata(),
+                       diagnostics_buffer=cfg.output.diagnostics_buffer) as writer:
             self.update_pairs()
             last_diag = self.compute_diagnostics()
             writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())

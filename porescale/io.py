@@ -293,11 +293,20 @@ class RunWriter:
         Chunk length (rows) of the particle datasets.
     xdmf:
         Write the XDMF index next to the HDF5 file.
+    diagnostics_buffer:
+        Diagnostics rows kept in memory before they are written as one block (1: every row is
+        written and committed at once).  The buffer is also written before every snapshot, by
+        :meth:`flush_diagnostics` and on :meth:`close`, so a run that stops with an error keeps
+        every row; only a killed process loses the rows since the last write.  Writing a row
+        at a time costs ~1 ms (HDF5 resize + two flushes), a tenth of a Taylor-Green step.
     """
 
     def __init__(self, path: str | os.PathLike, config: Any, metadata: Any | None = None, *,
-                 chunk_rows: int = 8192, xdmf: bool = True, overwrite: bool = True):
+                 chunk_rows: int = 8192, xdmf: bool = True, overwrite: bool = True,
+                 diagnostics_buffer: int = 1):
         self.path = Path(path)
+        self._diag_buffer: list[tuple[float, int, dict]] = []
+        self._diag_buffer_rows = max(1, int(diagnostics_buffer))
         self.xdmf_path = self.path.with_suffix(".xdmf") if xdmf else None
         config = _as_plain_dict(config, "config")
         metadata = _as_plain_dict(metadata, "metadata")
@@ -405,6 +414,7 @@ class RunWriter:
         and dtype are fixed by its first appearance (later values are cast to that dtype).
         """
         self._check_open()
+        self._write_diagnostics_block()
         core = {}
         for name, (trailing, dtype) in CORE_FIELDS.items():
             core[name] = np.asarray(getattr(particles, name))
@@ -498,25 +508,42 @@ class RunWriter:
             if arr.size != 1 or arr.dtype.kind not in "biuf":
                 raise ValueError(f"diagnostic {name!r} must be a real scalar, got {value!r}")
             row[name] = float(arr.reshape(()))
-        for name in row:
-            if name not in self._diag_columns:
-                self._diag_columns[name] = len(self._diag_columns)
-                self._append_schema({"kind": "diagnostic", "name": name,
-                                     "column": self._diag_columns[name]})
-        t = self._n_diag
-        line = np.full(len(self._diag_columns), np.nan)
-        for name, value in row.items():
-            line[self._diag_columns[name]] = value
-        self._diag_values.resize((t + 1, len(self._diag_columns)))
-        if line.size:
-            self._diag_values[t, :] = line
-        self._diag_time.resize((t + 1,))
-        self._diag_time[t] = float(time)
-        self._diag_step.resize((t + 1,))
-        self._diag_step[t] = int(step)
-        self._n_diag += 1
-        self._write_commit()
+        self._diag_buffer.append((float(time), int(step), row))
+        t = self._n_diag + len(self._diag_buffer) - 1
+        if len(self._diag_buffer) >= self._diag_buffer_rows:
+            self.flush_diagnostics()
         return t
+
+    def flush_diagnostics(self) -> None:
+        """Write the buffered diagnostics rows and commit them (no-op when none are waiting)."""
+        if self._diag_buffer and not self._closed:
+            self._write_diagnostics_block()
+            self._write_commit()
+
+    def _write_diagnostics_block(self) -> None:
+        rows = self._diag_buffer
+        if not rows:
+            return
+        for _, _, row in rows:
+            for name in row:
+                if name not in self._diag_columns:
+                    self._diag_columns[name] = len(self._diag_columns)
+                    self._append_schema({"kind": "diagnostic", "name": name,
+                                         "column": self._diag_columns[name]})
+        t0, k = self._n_diag, len(rows)
+        block = np.full((k, len(self._diag_columns)), np.nan)
+        for r, (_, _, row) in enumerate(rows):
+            for name, value in row.items():
+                block[r, self._diag_columns[name]] = value
+        self._diag_values.resize((t0 + k, len(self._diag_columns)))
+        if block.size:
+            self._diag_values[t0:t0 + k, :] = block
+        self._diag_time.resize((t0 + k,))
+        self._diag_time[t0:t0 + k] = np.array([r[0] for r in rows])
+        self._diag_step.resize((t0 + k,))
+        self._diag_step[t0:t0 + k] = np.array([r[1] for r in rows], dtype=np.int64)
+        self._n_diag += k
+        self._diag_buffer = []
 
     # ---- XDMF --------------------------------------------------------------------------
     def _write_xdmf(self) -> None:
@@ -541,6 +568,7 @@ class RunWriter:
         if self._closed:
             return
         try:
+            self._write_diagnostics_block()
             self._write_commit(closed=1)
         finally:
             self._closed = True

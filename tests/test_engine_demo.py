@@ -102,3 +102,19 @@ def test_cfl_breach_stops_the_run(demo_config, tmp_path):
         sim.run()
     assert "CFL breach" in str(exc.value) and "step " in str(exc.value)
     assert [s.step for s in open_run(tmp_path / "out" / "run.h5").snapshots] == [0, 2, 4]
+
+
+def test_cfl_breach_stops_a_run_with_fixed_dt(demo_config, tmp_path):
+    """With ``time.dt`` fixed the time step cannot collapse, so the stable limits themselves are
+    watched: speeds 1e5 times larger shrink the advective limit h/|v| by 1e5 < min_dt_ratio = 1e-3
+    (seen before this check: an unshifted Taylor-Green run reached |v| ~ 1e12 and 'finished')."""
+    r = load_config(demo_config, ["output.every=2", "time.dt=1.0e-3"])
+    sim = Simulation(r, out_dir=tmp_path / "out", observers=[_Kick()])
+    with pytest.raises(SimulationError) as exc:
+        sim.run()
+    msg = str(exc.value)
+    assert "CFL breach" in msg and "fixed time.dt" in msg and "step 5" in msg
+    run = open_run(tmp_path / "out" / "run.h5")
+    assert [s.step for s in run.snapshots] == [0, 2, 4]
+    # the buffered diagnostics rows (output.diagnostics_buffer = 50) are all on disk: steps 0..5
+    assert list(run.diagnostics["step"]) == [0, 1, 2, 3, 4, 5]

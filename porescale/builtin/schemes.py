@@ -71,6 +71,11 @@ class DFParams(BaseModel):
         "auto", description="pressure acceleration: Kunz Eq. 6, or with the Eq. 18 pair density 2/(rho_i + rho_j) "
                             "(consistent with the PPE across a density jump); 'auto': Eq. 6 when all fluid particles "
                             "have one density, else pair_density (porescale.ppe.pressure_gradient_force)")
+    viscous_time: Literal["euler", "ab2"] = Field(
+        "euler", description="time integration of the viscous acceleration in the predictor: 'euler' (Eq. 20 as "
+                             "printed, first order: a decaying mode loses (nu k^2 dt)^2 / 2 a step) or 'ab2' "
+                             "(second-order Adams-Bashforth with the particle's previous viscous acceleration; its "
+                             "real-axis stability interval is half of Euler's, so the viscous limit is halved)")
     viscous_eta2: float = Field(1e-4, gt=0.0, le=0.1,
                                 description="regulariser eta^2 / h^2 of the Morris viscous term (Morris: 0.01, which "
                                             "weakens the operator by ~1.5 % at h/dx = 2.1; PySPH: 1e-4)")
@@ -124,7 +129,7 @@ class DivergenceFree(SchemeBase):
         fluid = p.real_fluid_mask
         vmax = float(np.max(np.linalg.norm(p.velocity[fluid], axis=1))) if fluid.any() else 0.0
         nu = float(np.max(p.viscosity[fluid] / p.density[fluid]))
-        out = {"viscous": 0.125 * sim.h ** 2 / nu}
+        out = {"viscous": (0.0625 if self.params.viscous_time == "ab2" else 0.125) * sim.h ** 2 / nu}
         if vmax > 0:
             out["cfl"] = sim.h / vmax
         g = float(np.hypot(*sim.setup.gravity))
@@ -145,11 +150,13 @@ class DivergenceFree(SchemeBase):
         fluid = p.real_fluid_mask
         grad = pairs.grad_corr if self.params.corrected else pairs.grad_w
         acc = np.zeros((p.count, 2))
-        acc[fluid] += np.asarray(sim.setup.gravity)
         morris_viscous_masked(pairs.ptr, pairs.idx, pairs.rij, grad, p.volume, p.density, p.viscosity,
                               p.velocity, self.params.viscous_eta2 * sim.h ** 2, fluid, p.phase != Phase.SOLID, acc)
         for b in self.boundaries:
             b.add_viscous(sim, acc)
+        if self.params.viscous_time == "ab2":
+            self._adams_bashforth_viscous(p, fluid, acc, dt)
+        acc[fluid] += np.asarray(sim.setup.gravity)
         for m in self.interface_forces:  # surface tension (Eq. 7), contact line (Eq. 12)
             m.add_acceleration(sim, acc)
         for d in self.dim_red:
@@ -194,6 +201,22 @@ class DivergenceFree(SchemeBase):
                 adjust(sim, v_src, div, self.params.corrected)
         self.solve_pressure(sim, div / dt, dt, out=p.pressure, incremental=incremental)
         self.correct_velocity(sim, v_star, p.pressure, dt)
+
+    def _adams_bashforth_viscous(self, p, fluid, acc, dt: float) -> None:
+        """Replace the viscous acceleration ``acc`` (n, 2) of v^n by its second-order Adams-Bashforth
+        value over the step, a^n + dt / (2 dt_prev) (a^n - a^{n-1}) (variable step), with each
+        particle's own previous value (Lagrangian history, ``viscous_acc_prev``).  Particles with no
+        history yet (the first step, inserted particles) keep the Euler value a^n."""
+        prev = p.ensure_field("viscous_acc_prev", (2,))
+        have = p.ensure_field("viscous_acc_valid")
+        dt_prev = getattr(self, "_viscous_dt_prev", None)
+        a_n = acc.copy()
+        if dt_prev:
+            use = fluid & (have > 0.0)
+            acc[use] += (0.5 * dt / dt_prev) * (a_n[use] - prev[use])
+        prev[:] = a_n
+        have[:] = np.where(fluid, 1.0, 0.0)
+        self._viscous_dt_prev = float(dt)
 
     def correct_velocity(self, sim, v_star: np.ndarray, pressure: np.ndarray, dt: float) -> None:
         """v^{n+1} = v* - dt (grad p / rho) (Eq. 21 with the force form of Eq. 6) on real fluid particles."""
