@@ -28,6 +28,8 @@ class Phase(IntEnum):
     SOLID = 2
 
 
+_SOLID = np.int8(Phase.SOLID)  # compared with the int8 phase array without the enum's overhead
+
 #: name -> (trailing shape, dtype) of every per-particle array
 FIELDS: dict[str, tuple[tuple[int, ...], type]] = {
     "position": ((2,), np.float64),
@@ -187,11 +189,12 @@ class ParticleSet:
     @property
     def real_fluid_mask(self) -> np.ndarray:
         """Fluid particles that are not ghosts: the ones that are integrated in time."""
-        return (self.phase != Phase.SOLID) & (self.ghost_of < 0)
+        n = self._count
+        return (self._data["phase"][:n] != _SOLID) & (self._data["ghost_of"][:n] < 0)
 
     @property
     def fluid_mask(self) -> np.ndarray:
-        return self.phase != Phase.SOLID
+        return self._data["phase"][: self._count] != _SOLID
 
     def phases_present(self) -> set[Phase]:
         return {Phase(int(p)) for p in np.unique(self.phase)}

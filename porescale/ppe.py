@@ -176,7 +176,8 @@ class PPESystem:
     Attributes
     ----------
     matrix : scipy.sparse.csr_matrix, (nrows, nrows)
-        The sign-flipped Eq. 18 operator ``A`` (see the module docstring), canonical CSR.
+        The sign-flipped Eq. 18 operator ``A`` (see the module docstring); canonical CSR, or
+        diagonal-first unsorted rows with ``column_order="pairs"``.
     rhs_offset : (nrows,) float64
         Known contributions (fixed particles, ghosts); the system RHS is ``rhs_offset - b[rows]``.
     rows : (nrows,) int64
@@ -407,12 +408,14 @@ def _row_sort_order(ptr, idx, ncols, order, cnt, trow, tpair):
 @nb.njit(cache=True, parallel=True)
 def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fixed,
                gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset, isolated,
-               counts, dirichlet, overflow):
+               counts, dirichlet, overflow, sort_rows):
     """Write every row into its slot ``out_ptr[k]:out_ptr[k+1]`` (diagonal first), visiting its
     pairs in ``order`` (column-sorted, see :func:`_row_sort_order`), then insertion-sort the row:
     linear for the already sorted rows, it only moves the diagonal and the entries ghosts
     appended.  ``counts[k]`` receives the entries written (diagonal included), ``dirichlet[k]``
-    whether the row has a fixed neighbour, a ghost or the pinned unknown as a neighbour.  A slot
+    whether the row has a fixed neighbour, a ghost or the pinned unknown as a neighbour.  With
+    ``sort_rows`` False the row is left in visiting order (diagonal first: ``order`` is then the
+    identity and no sort is done).  A slot
     may be longer than its row (an upper bound: the entries left out are not written); a row that
     does not fit sets ``overflow[k]`` (its slot content is then invalid)."""
     nrows = rows.shape[0]
@@ -492,7 +495,7 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
         out_idx[s] = k
         out_val[s] = diag
         rhs_offset[k] = rhs if keep else 0.0
-        if over:
+        if over or not sort_rows:
             continue
         # insertion sort of the row by column
         for q in range(s + 1, e):
@@ -621,9 +624,19 @@ def ghost_coefficients(rij, grad, volume_ghost, density_row, density_ghost, h: f
     return np.asarray(volume_ghost) * 4.0 / (np.asarray(density_row) + np.asarray(density_ghost)) * dot / (r2 + eta2)
 
 
+_IDENTITY = [np.zeros(0, dtype=np.int64)]
+
+
+def _identity(n: int) -> np.ndarray:
+    """0, 1, ..., n-1 (a kept array, grown when needed; read-only use)."""
+    if _IDENTITY[0].shape[0] < n:
+        _IDENTITY[0] = np.arange(max(n, int(1.25 * _IDENTITY[0].shape[0])), dtype=np.int64)
+    return _IDENTITY[0][:n]
+
+
 def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p_fixed=None,
                  ghosts: GhostPairs | None = None, use_corrected: bool = False,
-                 gauge: str = "auto") -> PPESystem:
+                 gauge: str = "auto", column_order: str = "sorted") -> PPESystem:
     """Assemble the sign-flipped PPE matrix of Kunz Eq. 17-18 (with Eq. 22 ghosts) as scipy CSR.
 
     Parameters
@@ -647,6 +660,12 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
     gauge : "auto" | "none"
         Null-space handling (module docstring): "auto" gauge-fixes a system without Dirichlet
         contribution (projection + pin + zero mean), "none" never does.
+    column_order : "sorted" | "pairs"
+        "sorted": canonical CSR (columns ascending; two counting-sort transposes of the pair
+        lists, about a third of the assembly time).  "pairs": each row holds its diagonal first,
+        then its neighbours in the pair-cache order and the ghost entries; no sort, no
+        duplicates, ``has_sorted_indices`` False.  Every solver here, scipy's products and
+        :func:`matrix_diagonal` accept it; the time-stepping schemes use it.
 
     Returns
     -------
@@ -694,8 +713,11 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
         gpw = np.zeros(0)
         gptr = np.zeros(nrows + 1, dtype=np.int64)
 
+    if column_order not in ("sorted", "pairs"):
+        raise ValueError(f"column_order must be 'sorted' or 'pairs', got {column_order!r}")
+    sort_rows = column_order == "sorted"
     args = (rows, row_of, pairs.ptr, pairs.idx, pairs.rij, pairs.r, grad, vol, rho, eta2)
-    order = getattr(pairs, "column_order", None)
+    order = getattr(pairs, "column_order", None) if sort_rows else _identity(pairs.idx.shape[0])
     if order is None or order.shape[0] != pairs.idx.shape[0]:
         # depends on the neighbour lists only: kept on the pair cache until its next fill
         order, cnt, trow, tpair = _scratch(pairs.idx.shape[0], n)
@@ -721,7 +743,7 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
         out_idx = np.empty(int(out_ptr[-1]), dtype=itype)
         out_val = np.empty(int(out_ptr[-1]), dtype=np.float64)
         _fill_rows(*args, pf, gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset,
-                   isolated, counts, dirichlet, overflow)
+                   isolated, counts, dirichlet, overflow, sort_rows)
         return out_ptr, out_idx, out_val
 
     # one pass into slots of the row's pair count (+ its ghosts): the self pair's slot holds the
@@ -747,8 +769,9 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
 
     indptr = out_ptr.astype(itype, copy=False)
     matrix = sp.csr_matrix((out_val, out_idx, indptr), shape=(nrows, nrows))
-    matrix.has_sorted_indices = True
-    matrix.has_canonical_format = True
+    matrix.has_sorted_indices = sort_rows
+    matrix.has_canonical_format = sort_rows
+    matrix.porescale_diagonal_first = not sort_rows  # unique columns, the diagonal first in every row
     return PPESystem(
         matrix=matrix, rhs_offset=rhs_offset, rows=rows, has_dirichlet=has_dirichlet,
         dirichlet_rows=dirichlet, pinned=pin, weights=vol[rows].copy(),
@@ -773,12 +796,29 @@ def _csr_diagonal(indptr, indices, data, out):
         out[i] = data[lo] if lo < end and indices[lo] == i else 0.0
 
 
+@nb.njit(cache=True)
+def _csr_diagonal_scan(indptr, indices, data, out):
+    """Diagonal of any CSR matrix (unsorted columns, duplicates summed) by a scan of each row."""
+    for i in range(out.shape[0]):
+        d = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            if indices[k] == i:
+                d += data[k]
+        out[i] = d
+
+
 def matrix_diagonal(matrix) -> np.ndarray:
     """``matrix.diagonal()`` of a square CSR matrix; compiled binary search when it is canonical
     (as :func:`assemble_ppe` returns it: 0.025 ms against 0.13 ms for the Taylor-Green PPE)."""
     if sp.isspmatrix_csr(matrix) and matrix.has_canonical_format and matrix.shape[0] == matrix.shape[1]:
         out = np.empty(matrix.shape[0])
         _csr_diagonal(matrix.indptr, matrix.indices, matrix.data, out)
+        return out
+    if getattr(matrix, "porescale_diagonal_first", False) and sp.isspmatrix_csr(matrix):
+        return matrix.data[matrix.indptr[:-1]].copy()
+    if sp.isspmatrix_csr(matrix) and matrix.shape[0] == matrix.shape[1] and matrix.dtype == np.float64:
+        out = np.empty(matrix.shape[0])
+        _csr_diagonal_scan(matrix.indptr, matrix.indices, matrix.data, out)
         return out
     return np.asarray(matrix.diagonal())
 

@@ -39,7 +39,7 @@ from porescale.geometry import jittered, square_lattice
 from porescale.neighbours import build_neighbours
 from porescale.pairs import PairCache
 from porescale.ppe import (GhostPairs, SingularMatrixError, apply_laplacian, assemble_ppe, divergence,
-                           ghost_coefficients, pressure_gradient_force)
+                           ghost_coefficients, matrix_diagonal, pressure_gradient_force)
 from porescale.registry import get_registry
 
 RHO = 1000.0
@@ -198,6 +198,28 @@ def test_ghost_elimination_matches_explicit_ghost_particles():
     coef_uniform = ghost_coefficients(pairs_all.rij[sel], pairs_all.grad_w[sel], dx * dx, RHO, RHO, h)
     sym = assemble_ppe(pairs, dx * dx, RHO, h, ghosts=GhostPairs(gi, near[gj - n], coef_uniform, p_w)).matrix
     assert abs(sym - sym.T).max() <= 1e-13 * abs(sym).max()
+    # the schemes' unsorted layout (column_order="pairs") is the same matrix with the same known
+    # part, its diagonal first in every row, and every solver accepts it
+    for use_corr in (False, True):
+        ref_sys = assemble_ppe(pairs, vol[:n], rho[:n], h, unknown=unknown, p_fixed=p, ghosts=gh,
+                               use_corrected=use_corr)
+        un = assemble_ppe(pairs, vol[:n], rho[:n], h, unknown=unknown, p_fixed=p, ghosts=gh,
+                          use_corrected=use_corr, column_order="pairs")
+        A = un.matrix
+        assert not A.has_sorted_indices
+        assert np.all(A.indices[A.indptr[:-1]] == np.arange(A.shape[0]))       # diagonal first
+        S = A.sorted_indices()
+        S.check_format(full_check=True)                                          # no duplicates
+        assert abs(S - ref_sys.matrix).max() <= 1e-12 * abs(S).max()
+        np.testing.assert_allclose(un.rhs_offset, ref_sys.rhs_offset, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(matrix_diagonal(A), ref_sys.matrix.diagonal(), rtol=1e-14)
+        b = un.rhs(np.random.default_rng(1).normal(size=n))
+        x_ref = Direct().solve(ref_sys.matrix, b).x
+        for cls in (Direct, PyamgBicgstab, IluBicgstab):
+            solver = cls(cls.Params(tol=1e-10))
+            res = solver.solve(A, b)
+            assert res.converged
+            np.testing.assert_allclose(res.x, x_ref, rtol=0, atol=1e-7 * np.abs(x_ref).max())
 
 
 # ---------------------------------------------------------------------------------------------

@@ -208,14 +208,13 @@ class DivergenceFree(SchemeBase):
         particle's own previous value (Lagrangian history, ``viscous_acc_prev``).  Particles with no
         history yet (the first step, inserted particles) keep the Euler value a^n."""
         prev = p.ensure_field("viscous_acc_prev", (2,))
-        have = p.ensure_field("viscous_acc_valid")
+        have = p.ensure_field("viscous_acc_valid")  # 1 where prev holds last step's value, else 0
         dt_prev = getattr(self, "_viscous_dt_prev", None)
         a_n = acc.copy()
         if dt_prev:
-            use = fluid & (have > 0.0)
-            acc[use] += (0.5 * dt / dt_prev) * (a_n[use] - prev[use])
+            acc += ((0.5 * dt / dt_prev) * have)[:, None] * (a_n - prev)
         prev[:] = a_n
-        have[:] = np.where(fluid, 1.0, 0.0)
+        np.copyto(have, fluid)
         self._viscous_dt_prev = float(dt)
 
     def correct_velocity(self, sim, v_star: np.ndarray, pressure: np.ndarray, dt: float) -> None:
@@ -269,7 +268,7 @@ class DivergenceFree(SchemeBase):
         else:
             system = assemble_ppe(pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
                                   p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(),
-                                  use_corrected=self.params.corrected, gauge="none")
+                                  use_corrected=self.params.corrected, gauge="none", column_order="pairs")
             apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
             self._system_cache = (key, system)
         source = np.array(source, dtype=float, copy=True)
@@ -388,9 +387,14 @@ def _pin_first(system, fluid_mask: np.ndarray) -> int:
     rows = system.rows
     cand = np.flatnonzero(fluid_mask[rows])
     k = int(cand[0]) if cand.size else 0
+    from porescale.ppe import matrix_diagonal
+
     A = system.matrix.tocsr()
-    d = np.abs(A.diagonal())
-    scale = float(np.median(d[d > 0])) if np.any(d > 0) else 1.0  # same size as the other rows
+    scale = getattr(system, "pin_scale", None)
+    if scale is None or getattr(system, "pin_row", None) != k:
+        d = np.abs(matrix_diagonal(A))
+        scale = float(np.median(d[d > 0])) if np.any(d > 0) else 1.0  # same size as the other rows
+    system.pin_scale, system.pin_row = scale, k
     s, e = int(A.indptr[k]), int(A.indptr[k + 1])
     hit = np.flatnonzero(A.indices[s:e] == k)
     if hit.size:  # edit the row in place: p_k = 0

@@ -160,6 +160,15 @@ def _rel_residual(A, b, x, normb) -> float:
     return r if math.isfinite(r) else math.inf
 
 
+def _layout(A) -> int:
+    """Row layout code of :func:`_nb_inv_diagonal`: 1 canonical, 2 diagonal-first unique columns
+    (the flag ``porescale_diagonal_first`` that ``assemble_ppe`` sets; in-place edits of the values
+    keep it, copies drop it), else 0."""
+    if A.has_canonical_format:
+        return 1
+    return 2 if getattr(A, "porescale_diagonal_first", False) else 0
+
+
 def _csr_f64(A) -> bool:
     return (sp.isspmatrix_csr(A) or isinstance(A, sp.csr_array)) and A.dtype == np.float64 \
         and A.indices.dtype in (np.int32, np.int64)
@@ -239,8 +248,9 @@ class _ReusingSolver(PressureSolverBase):
         iterations = 0
         res = r0
         if res > prm.tol:
+            self._known_residual = None
             x, iterations = self._iterate(self._setup, A, b, x, normb, prm.maxiter)
-            res = _rel_residual(A, b, x, normb)
+            res = self._explicit_residual(A, b, x, normb)
         if reused and res > prm.tol:
             # the kept setup no longer does the job: rebuild and go on from the current iterate
             ts = time.perf_counter()
@@ -252,9 +262,10 @@ class _ReusingSolver(PressureSolverBase):
             reused = False
             start = x if res < r0 else np.zeros_like(x)
             r0 = min(res, r0) if res < r0 else 1.0
+            self._known_residual = None
             x, extra = self._iterate(self._setup, A, b, start, normb, prm.maxiter)
             iterations += extra
-            res = _rel_residual(A, b, x, normb)
+            res = self._explicit_residual(A, b, x, normb)
             # rate of the fresh part only
             self._record_rate(extra, r0, res, fresh=True)
         else:
@@ -262,6 +273,15 @@ class _ReusingSolver(PressureSolverBase):
         total = time.perf_counter() - t0
         return SolveResult(x=x, iterations=int(iterations), residual=float(res), converged=bool(res <= prm.tol),
                            setup_time=setup_time, solve_time=max(total - setup_time, 0.0), reused_hierarchy=reused)
+
+    def _explicit_residual(self, A, b, x, normb) -> float:
+        """||b - A x|| / ||b||; an ``_iterate`` that has just computed it for this ``x`` leaves it in
+        ``self._known_residual`` (the numba loops do), which saves one product."""
+        known = getattr(self, "_known_residual", None)
+        self._known_residual = None
+        if known is not None and known[0] is x:
+            return known[1]
+        return _rel_residual(A, b, x, normb)
 
     def _record_rate(self, iterations, r0, res, fresh: bool) -> None:
         if iterations <= 0 or not (0.0 < res < r0):
@@ -350,12 +370,21 @@ def _nb_matvec_serial(ptr, idx, val, x, y, add):
 @nb.njit(cache=True)
 def _nb_inv_diagonal(ptr, idx, val, out, sorted_rows):
     """out[i] = 1 / A_ii (0 where the diagonal is missing or zero: the row is left alone).
-    ``sorted_rows``: the columns of every row are sorted and unique (binary search).  Serial:
-    ~20 us, less than a parallel region costs when another process holds a core."""
+    ``sorted_rows``: 1 = the columns of every row are sorted and unique (binary search); 2 = the
+    diagonal is the first entry of every row and the columns are unique (``assemble_ppe`` with
+    ``column_order="pairs"``, see :func:`_layout`); 0 = anything (scan, duplicates summed).
+    Serial: ~20 us, less than a parallel region costs when another process holds a core."""
     n = ptr.shape[0] - 1
     for i in range(n):
         d = 0.0
-        if sorted_rows:
+        if sorted_rows == 2:
+            if ptr[i + 1] > ptr[i] and idx[ptr[i]] == i:
+                d = val[ptr[i]]
+            else:
+                for k in range(ptr[i], ptr[i + 1]):
+                    if idx[k] == i:
+                        d += val[k]
+        elif sorted_rows == 1:
             lo = ptr[i]
             hi = ptr[i + 1]
             while lo < hi:
@@ -637,7 +666,7 @@ class _NumbaHierarchy:
         for lev in range(1, nlev):
             m = sp.csr_matrix(levels[lev].A)
             _nb_inv_diagonal(m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.astype(np.float64),
-                             adinv[voff[lev]:voff[lev + 1]], False)
+                             adinv[voff[lev]:voff[lev + 1]], 0)
         self.n = n0
         self.arrays = (np.int64(nlev), n_l, voff, A[0], A[1], A[2], A[3], A[4], adinv,
                        P[0], P[1], P[2], P[3], P[4], R[0], R[1], R[2], R[3], R[4], coarse_inv, np.int64(sweeps),
@@ -663,6 +692,8 @@ class _AmgBase(_ReusingSolver):
         import pyamg
 
         prm = self.params
+        if sp.isspmatrix_csr(A) and not A.has_sorted_indices:
+            A = A.sorted_indices()  # pyamg's setup expects canonical CSR; the cycles do not
         if prm.smoother == "gs_fb":
             pre, post, sweeps = ("gauss_seidel", {"sweep": "forward"}), ("gauss_seidel", {"sweep": "backward"}), -1
         else:
@@ -687,18 +718,23 @@ class _AmgBase(_ReusingSolver):
         """Run a compiled solve loop; restart (as ``_bicgstab``) until the explicit residual meets tol."""
         nh = setup.nh
         fptr, fidx, fval = _fine(A)
-        _nb_inv_diagonal(fptr, fidx, fval, nh.dinv, bool(A.has_canonical_format))
+        _nb_inv_diagonal(fptr, fidx, fval, nh.dinv, _layout(A))
         tol = self.params.tol
         total = 0
         for _restart in range(4):
             left = maxiter - total
             if left <= 0:
                 break
+            self._known_residual = None
             its, status = kernel(fptr, fidx, fval, nh.dinv, b, x, normb, tol, left, nh.arrays, nh.work)
             total += its
             if not np.all(np.isfinite(x)):
                 break
-            if status == 1 or _rel_residual(A, b, x, normb) <= tol:
+            if status == 1:
+                break
+            res = _rel_residual(A, b, x, normb)
+            self._known_residual = (x, res)
+            if res <= tol:
                 break
         return x, total
 
