@@ -123,6 +123,99 @@ def first_order_correction(ptr, idx, rij, volume, include, min_singular, grad, m
     return count
 
 
+@nb.njit(cache=True, parallel=True)
+def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, w_out, grad_out, shepard_out,
+                    matrix_out, fallback_out):
+    """:func:`shepard_kernel` followed by :func:`first_order_correction`, in one read of each row.
+
+    With S = sum V W, g = sum V grad W / S and the Shepard gradient (grad W - W g) / S, the
+    matrix of Eq. 15 is M = -(1/S) (sum V grad W (x) r_ij - g (x) sum V W r_ij), so one pass over
+    the row gives every sum, and a second pass (the row is then in cache) writes the corrected
+    values.  Same results as the two kernels to rounding (tests/test_correction.py); ~40 % less
+    memory traffic (the two kernels read each pair's data twice and write the gradient twice).
+    """
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        s = 0.0
+        gx = 0.0
+        gy = 0.0
+        a00 = 0.0
+        a01 = 0.0
+        a10 = 0.0
+        a11 = 0.0
+        bx = 0.0
+        by = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if include[j]:
+                v = volume[j]
+                vw = v * w[k]
+                vgx = v * grad_w[k, 0]
+                vgy = v * grad_w[k, 1]
+                rx = rij[k, 0]
+                ry = rij[k, 1]
+                s += vw
+                gx += vgx
+                gy += vgy
+                a00 += vgx * rx
+                a01 += vgx * ry
+                a10 += vgy * rx
+                a11 += vgy * ry
+                bx += vw * rx
+                by += vw * ry
+        shepard_out[i] = s
+        l00 = 1.0
+        l01 = 0.0
+        l10 = 0.0
+        l11 = 1.0
+        fallback = True
+        if s > 0.0:
+            inv = 1.0 / s
+            gx *= inv
+            gy *= inv
+            # M_ab = sum_j V_j G_a (r_j - r_i)_b with G the Shepard gradient, r_j - r_i = -r_ij
+            m00 = -(a00 - gx * bx) * inv
+            m01 = -(a01 - gx * by) * inv
+            m10 = -(a10 - gy * bx) * inv
+            m11 = -(a11 - gy * by) * inv
+            det = m00 * m11 - m01 * m10
+            fro2 = m00 * m00 + m01 * m01 + m10 * m10 + m11 * m11
+            disc = fro2 * fro2 - 4.0 * det * det
+            if disc < 0.0:
+                disc = 0.0
+            smin2 = 0.5 * (fro2 - math.sqrt(disc))
+            ok = math.isfinite(det) and math.isfinite(fro2) and smin2 >= min_singular * min_singular and det != 0.0
+            if ok:
+                di = 1.0 / det
+                l00 = m11 * di
+                l01 = -m01 * di
+                l10 = -m10 * di
+                l11 = m00 * di
+                fallback = False
+            for k in range(ptr[i], ptr[i + 1]):
+                if include[idx[k]]:
+                    wk = w[k]
+                    hx = (grad_w[k, 0] - wk * gx) * inv
+                    hy = (grad_w[k, 1] - wk * gy) * inv
+                    w_out[k] = wk * inv
+                    grad_out[k, 0] = l00 * hx + l01 * hy
+                    grad_out[k, 1] = l10 * hx + l11 * hy
+                else:
+                    w_out[k] = 0.0
+                    grad_out[k, 0] = 0.0
+                    grad_out[k, 1] = 0.0
+        else:
+            for k in range(ptr[i], ptr[i + 1]):
+                w_out[k] = 0.0
+                grad_out[k, 0] = 0.0
+                grad_out[k, 1] = 0.0
+        fallback_out[i] = fallback
+        matrix_out[i, 0, 0] = l00
+        matrix_out[i, 0, 1] = l01
+        matrix_out[i, 1, 0] = l10
+        matrix_out[i, 1, 1] = l11
+
+
 class CorrectionResult:
     """What a correction computed: corrected kernel and gradient per pair, plus per-particle data."""
 
@@ -153,13 +246,13 @@ def correct(pairs, volume: np.ndarray, order: int, include: np.ndarray | None = 
     w_out = np.empty_like(pairs.w)
     grad_out = np.empty_like(pairs.grad_w)
     shep = np.empty(n)
-    shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, volume, include, w_out, grad_out, shep)
     if order == 0:
+        shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, volume, include, w_out, grad_out, shep)
         return CorrectionResult(w_out, grad_out, shep)
     matrix = np.empty((n, 2, 2))
     fallback = np.empty(n, dtype=np.bool_)
-    first_order_correction(pairs.ptr, pairs.idx, pairs.rij, volume, include, float(min_singular),
-                           grad_out, matrix, fallback)
+    bonet_lok_fused(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, pairs.rij, volume, include, float(min_singular),
+                    w_out, grad_out, shep, matrix, fallback)
     return CorrectionResult(w_out, grad_out, shep, matrix, fallback)
 
 

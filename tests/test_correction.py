@@ -114,3 +114,30 @@ def test_include_mask_restricts_neighbour_set():
     ok = include & ~res.fallback
     assert ok.sum() > 0.4 * len(pts)
     assert np.max(np.abs(out[ok] - g)) < 1e-10
+
+
+def test_fused_bonet_lok_equals_the_two_passes():
+    """``correct(order=1)`` runs the fused kernel; it must give the Shepard pass followed by the
+    first-order pass (Eq. 13-16) to round-off (1e-12 relative: the fused form sums the matrix
+    from two sums instead of the Shepard gradients, a reassociation of O(60) terms), with a
+    partial ``include`` mask and rows that fall back."""
+    from porescale.correction import first_order_correction, shepard_kernel
+
+    pts, dx = _free_block(4, jitter=0.3)
+    pts = np.vstack([pts, [[60.0, 60.0], [60.4, 60.0]]])  # an isolated pair: singular M
+    pairs = _setup(pts, 2.1 * dx)
+    vol = np.linspace(0.8, 1.2, len(pts)) * dx * dx
+    include = pts[:, 1] > 2.5
+    res = correct(pairs, vol, order=1, include=include, min_singular=0.1)
+    n = len(pts)
+    w2, g2, s2 = np.empty_like(pairs.w), np.empty_like(pairs.grad_w), np.empty(n)
+    shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, vol, include, w2, g2, s2)
+    m2, fb2 = np.empty((n, 2, 2)), np.empty(n, dtype=np.bool_)
+    first_order_correction(pairs.ptr, pairs.idx, pairs.rij, vol, include, 0.1, g2, m2, fb2)
+    assert 0 < res.n_fallback < n
+    np.testing.assert_array_equal(res.fallback, fb2)
+    np.testing.assert_allclose(res.shepard, s2, rtol=1e-13, atol=0)
+    np.testing.assert_allclose(res.w, w2, rtol=1e-13, atol=0)
+    scale = np.abs(g2).max()
+    np.testing.assert_allclose(res.grad, g2, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(res.matrix, m2, rtol=0, atol=1e-12 * np.abs(m2).max())
