@@ -193,6 +193,13 @@ class ParticleSet:
         return (self._data["phase"][:n] != _SOLID) & (self._data["ghost_of"][:n] < 0)
 
     @property
+    def real_fluid_rows(self) -> np.ndarray | slice:
+        """``real_fluid_mask``, or ``slice(0, count)`` when every particle is real fluid: indexing
+        with it then gives views instead of copies (the same values)."""
+        mask = self.real_fluid_mask
+        return slice(0, self._count) if mask.all() else mask
+
+    @property
     def fluid_mask(self) -> np.ndarray:
         return self._data["phase"][: self._count] != _SOLID
 

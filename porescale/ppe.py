@@ -252,7 +252,10 @@ class PPESystem:
             x = x - self._weighted_mean(x)
         if out is None:
             out = np.zeros(self.n_particles) if self.p_fixed is None else self.p_fixed.astype(np.float64, copy=True)
-        out[self.rows] = x
+        if self.nrows == self.n_particles:  # rows are 0..n-1 (ascending unknowns, all particles)
+            out[:] = x
+        else:
+            out[self.rows] = x
         return out
 
     def floating_components(self) -> list[np.ndarray]:

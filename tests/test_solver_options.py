@@ -62,7 +62,7 @@ def test_numba_vcycle_equals_pyamg_cycle(amg, smoother):
     assert setup.nh is not None and len(setup.ml.levels) >= 2
     z_ref = S._amg_preconditioner(setup.ml, "V").matvec(b)
     dinv = np.empty(A.shape[0])
-    S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, True)
+    S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
     z = np.empty_like(b)
     S._nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z)
     assert np.abs(z - z_ref).max() < 1e-10 * np.abs(z_ref).max()
@@ -75,7 +75,7 @@ def test_gs_fb_is_a_different_cycle():
     for smoother in ("gs_fb", "symmetric_gs"):
         setup = S.PyamgBicgstab({"backend": "numba", "smoother": smoother})._build(A)
         dinv = np.empty(A.shape[0])
-        S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, True)
+        S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
         z[smoother] = np.empty_like(b)
         S._nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z[smoother])
     assert np.abs(z["gs_fb"] - z["symmetric_gs"]).max() > 1e-3 * np.abs(z["symmetric_gs"]).max()
@@ -103,3 +103,28 @@ def test_gs_fb_kept_hierarchy_on_a_moved_particle_set(amg):
     warm = s.solve(A2, b2, x0=cold.x)
     assert cold.converged and warm.converged and warm.reused_hierarchy
     assert warm.iterations < cold.iterations
+
+
+@pytest.mark.parametrize("name", ["pyamg_bicgstab", "pyamg"])
+def test_sparsified_smoother_keeps_the_solution(name):
+    """``smoother_drop``: the V-cycle smooths a sparsified, diagonal-compensated copy of A; the
+    Krylov products and the residual use A, so the solution must be A's to the tolerance
+    (direct solution, 1e-7 relative at tol 1e-10), with a bounded iteration cost (at most twice
+    the unsparsified count), on the Bonet-Lok corrected (non-symmetric) system; the sparsified
+    copy keeps the row sums and leaves out entries (a copy that dropped nothing would not test
+    anything)."""
+    A, b = _system(seed=3)
+    cls = S.PyamgBicgstab if name == "pyamg_bicgstab" else S.Pyamg
+    ref = S.Direct({"tol": 1e-12}).solve(A, b)
+    full = cls({"tol": 1e-10, "backend": "numba"}).solve(A, b)
+    solver = cls({"tol": 1e-10, "backend": "numba", "smoother_drop": 0.02})
+    res = solver.solve(A, b)
+    assert res.converged and res.residual <= 1e-10
+    assert np.abs(res.x - ref.x).max() < 1e-7 * np.abs(ref.x).max()
+    assert res.iterations <= 2 * full.iterations
+    sptr, sidx, sval = solver._setup.nh.sparse
+    nnz = int(sptr[A.shape[0]])
+    S_ = __import__("scipy.sparse", fromlist=["csr_matrix"]).csr_matrix((sval[:nnz], sidx[:nnz], sptr), shape=A.shape)
+    assert nnz < 0.6 * A.nnz
+    np.testing.assert_allclose(S_ @ np.ones(A.shape[0]), A @ np.ones(A.shape[0]), rtol=0,
+                               atol=1e-12 * np.abs(A.data).max())

@@ -57,3 +57,20 @@ def test_viscous_time_integration_orders(tmp_path):
     predicted = -(8 * 3.141592653589793 ** 2 / 10) ** 2 * 0.1 * (dt / 2) / 2
     assert predicted / 1.5 > d_euler > predicted * 1.5, (d_euler, predicted)
     assert abs(d_ab2) < 0.25 * abs(d_euler), (d_ab2, d_euler)
+
+
+def test_taylor_green_error_metrics_match_their_definition():
+    """The compiled one-pass metrics equal the numpy definitions (docstring of the scene)."""
+    import numpy as np
+
+    from porescale.builtin.scenes import _taylor_green_errors
+
+    rng = np.random.default_rng(5)
+    x = rng.uniform(0, 1, size=(300, 2))
+    v = rng.normal(size=(300, 2))
+    k, a = 2 * np.pi, 0.7
+    ve = np.column_stack([-a * np.cos(k * x[:, 0]) * np.sin(k * x[:, 1]), a * np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])])
+    vmax, num, den = _taylor_green_errors(x, v, k, a)
+    assert vmax == np.max(np.linalg.norm(v, axis=1))
+    np.testing.assert_allclose(num / den, np.sum(np.linalg.norm(v - ve, axis=1)) / np.sum(np.linalg.norm(ve, axis=1)),
+                               rtol=1e-13)

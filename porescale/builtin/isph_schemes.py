@@ -142,7 +142,7 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         p = sim.particles
         exact = self.params.pair_updates == "every_move"
         corrected_pairs = self.params.pair_updates in ("two", "every_move")
-        self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_mask])
+        self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_rows])
         # density-invariance correction of the half-step positions
         source = self.density_source(sim, dt)
         q = p.ensure_field("density_multiplier")  # kept per particle: the warm start of the next step
@@ -150,7 +150,7 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         self.di_solve = self.last_solve
         acc = pressure_gradient_force(sim.pairs, p.volume, p.density, q, use_corrected=self.params.corrected,
                                       form=self.pressure_form)
-        fluid = p.real_fluid_mask
+        fluid = p.real_fluid_rows
         if corrected_pairs:
             self.drift(sim, dt * dt * acc[fluid])
         else:
@@ -167,7 +167,7 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         # drift makes the new pairs
         if self.shifting is not None:
             self.shifting.shift(sim, dt)
-        fluid = p.real_fluid_mask
+        fluid = p.real_fluid_rows
         p.position[fluid] += 0.5 * dt * p.velocity[fluid]
         sim._wrap_periodic()
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -148,11 +149,9 @@ class TaylorGreen(SceneBase):
 
     def _errors(self, sim) -> dict[str, float]:
         p = sim.particles
-        vmax = float(np.max(np.linalg.norm(p.velocity, axis=1)))
         ref = self.params.U * self.decay(sim.time)
-        ve = self.exact_velocity(p.position, sim.time)
-        l1 = float(np.sum(np.linalg.norm(p.velocity - ve, axis=1)) / np.sum(np.linalg.norm(ve, axis=1)))
-        return {"decay_error": abs(vmax - ref) / ref, "velocity_l1_error": l1, "max_speed": vmax}
+        vmax, num, den = _taylor_green_errors(p.position, p.velocity, 2.0 * math.pi / self.params.length, ref)
+        return {"decay_error": abs(vmax - ref) / ref, "velocity_l1_error": num / den, "max_speed": vmax}
 
     def diagnostics(self, sim) -> dict[str, float]:
         return {**self._errors(sim), "kinetic_energy": kinetic_energy(sim.particles)}
@@ -160,6 +159,24 @@ class TaylorGreen(SceneBase):
     def reference_errors(self, sim) -> dict[str, float]:
         e = self._errors(sim)
         return {"decay_error": e["decay_error"], "velocity_l1_error": e["velocity_l1_error"]}
+
+
+@nb.njit(cache=True)
+def _taylor_green_errors(x, v, k, a):
+    """max_i |v_i|, sum_i |v_i - v_e(x_i)| and sum_i |v_e(x_i)| for the Taylor-Green field
+    v_e = a (-cos kx sin ky, sin kx cos ky) (one pass; :meth:`TaylorGreen.exact_velocity`)."""
+    vmax = 0.0
+    num = 0.0
+    den = 0.0
+    for i in range(x.shape[0]):
+        cx, sx = math.cos(k * x[i, 0]), math.sin(k * x[i, 0])
+        cy, sy = math.cos(k * x[i, 1]), math.sin(k * x[i, 1])
+        ex = -a * cx * sy
+        ey = a * sx * cy
+        vmax = max(vmax, math.hypot(v[i, 0], v[i, 1]))
+        num += math.hypot(v[i, 0] - ex, v[i, 1] - ey)
+        den += math.hypot(ex, ey)
+    return vmax, num, den
 
 
 def box_with_walls(width: float, height: float, dx: float, layers: int):

@@ -224,7 +224,7 @@ class DivergenceFree(SchemeBase):
         p = sim.particles
         acc = pressure_gradient_force(sim.pairs, p.volume, p.density, pressure, use_corrected=self.params.corrected,
                                       form=self.pressure_form)
-        fluid = p.real_fluid_mask
+        fluid = p.real_fluid_rows
         p.velocity[fluid] = v_star[fluid] + dt * acc[fluid]
 
     def solve_pressure(self, sim, source: np.ndarray, dt: float, out: np.ndarray, auxiliary: bool = False,
@@ -271,24 +271,36 @@ class DivergenceFree(SchemeBase):
                                   use_corrected=self.params.corrected, gauge="none", column_order="pairs")
             apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
             self._system_cache = (key, system)
+        # every particle a fluid unknown (periodic single- or two-phase boxes): whole-array
+        # operations instead of masked ones (same values; the masked gathers cost ~0.3 ms a solve)
+        f = terms.source_mask
+        every = system.nrows == p.count and bool(f.all())
         source = np.array(source, dtype=float, copy=True)
-        source[~terms.source_mask] = 0.0
+        if not every:
+            source[~f] = 0.0
         if not terms.dirichlet:
             # closed system: make the source compatible (left null vector ~ V on the fluid rows,
             # MODELS-REFERENCE 4.8); the small remainder lands in the pinned row
-            f = terms.source_mask
-            source[f] -= np.average(source[f], weights=p.volume[f])
+            if every:
+                source -= float(p.volume @ source) / float(p.volume.sum())
+            else:
+                source[f] -= np.average(source[f], weights=p.volume[f])
         rhs = system.rhs(source)
         x_old = None
         if incremental:
             # solve for the increment d = p^{n+1} - p^n: fluid rows A d = -source, the other rows
             # (walls, ...) A d = their residual at p^n; the relative tolerance then applies to the
             # size of the update, not to the large known boundary terms
-            x_old = out[system.rows].copy()
-            f_rows = terms.source_mask[system.rows]
-            ap = system.matrix @ x_old
             lam = float(getattr(self.params, "increment_weight", 1.0))
-            rhs[f_rows] += lam * (ap[f_rows] - system.rhs_offset[f_rows])
+            if every:
+                x_old = out.copy()
+                ap = system.matrix @ x_old
+                rhs += lam * (ap - system.rhs_offset)
+            else:
+                x_old = out[system.rows].copy()
+                f_rows = f[system.rows]
+                ap = system.matrix @ x_old
+                rhs[f_rows] += lam * (ap[f_rows] - system.rhs_offset[f_rows])
             rhs -= ap
         pinned = -1
         if not terms.dirichlet:
@@ -303,12 +315,15 @@ class DivergenceFree(SchemeBase):
 
         if incremental:  # warm start: the last step's increment, kept per particle
             last = p.ensure_field("pressure_increment")
-            res = self.solver.solve(system.matrix, rhs, x0=_gauged(last[system.rows].copy()))
-            last[:] = 0.0
-            last[system.rows] = res.x
+            res = self.solver.solve(system.matrix, rhs, x0=_gauged(last.copy() if every else last[system.rows].copy()))
+            if every:
+                last[:] = res.x
+            else:
+                last[:] = 0.0
+                last[system.rows] = res.x
             res.x = res.x + x_old
         else:
-            res = self.solver.solve(system.matrix, rhs, x0=_gauged(out[system.rows].copy()))
+            res = self.solver.solve(system.matrix, rhs, x0=_gauged(out.copy() if every else out[system.rows].copy()))
         self.last_solve = res
         if not res.converged:
             self.ppe_failures += 1
@@ -319,8 +334,10 @@ class DivergenceFree(SchemeBase):
                     sim.step + 1, sim.time + dt, "PPE not converged")
         system.pressure(res.x, out=out)
         if pinned >= 0:  # closed system: pressure defined up to a constant; zero fluid mean
-            f = terms.source_mask
-            out[terms.unknown] -= np.average(out[f], weights=p.volume[f])
+            if every:
+                out -= float(p.volume @ out) / float(p.volume.sum())
+            else:
+                out[terms.unknown] -= np.average(out[f], weights=p.volume[f])
         if not auxiliary:  # ``out`` is the pressure field: ghosts and boundaries follow
             for b in self.boundaries:
                 b.after_solve(sim)
@@ -357,7 +374,7 @@ class DivergenceFree(SchemeBase):
         """Move the real fluid particles by ``displacement`` (rows of the real fluid mask), then
         boundaries (outflow, inflow, ghosts) and new pairs."""
         p = sim.particles
-        p.position[p.real_fluid_mask] += displacement
+        p.position[p.real_fluid_rows] += displacement
         sim._wrap_periodic()
         for b in self.boundaries:
             b.after_move(sim)

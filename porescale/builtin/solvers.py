@@ -109,6 +109,12 @@ class AmgParams(ReuseParams):
                                     "and after the coarse correction (pyamg's default); gs_fb: one forward sweep "
                                     "before, one backward sweep after (half the smoothing work, still a "
                                     "symmetric cycle)")
+    smoother_drop: float = Field(
+        0.0, ge=0.0, lt=0.1, description="numba back end: Gauss-Seidel on a sparsified copy of the fine-level matrix, "
+                                         "off-diagonal entries below this fraction of the diagonal lumped into it "
+                                         "(0: off).  The Krylov products and the residual use the full matrix, so the "
+                                         "solution is unchanged; 0.02 keeps ~17 of 55 entries a row of the Eq. 18 "
+                                         "matrix at h = 2.1 dx and saves about a third of the V-cycle cost")
     backend: Literal["pyamg", "numba"] = Field(
         "pyamg", description="who runs the cycles on pyamg's hierarchy: pyamg (Python per level and per "
                              "Krylov step) or porescale's compiled V-cycle and Krylov loop (the same "
@@ -402,6 +408,48 @@ def _nb_inv_diagonal(ptr, idx, val, out, sorted_rows):
         out[i] = 1.0 / d if d != 0.0 else 0.0
 
 
+@nb.njit(cache=True)
+def _nb_sparsify(ptr, idx, val, drop, optr, oidx, oval):
+    """Copy of A for the smoother: off-diagonal entries with |a_ij| < drop |a_ii| are left out and
+    added to the diagonal (diagonal compensation: the row sums, hence the smooth modes' response,
+    are kept).  The output rows hold their diagonal first.  Returns the number of entries.
+
+    The Eq. 18 coefficients fall off as W'(r)/r: with Wendland C2 at h = 2.1 dx the nearest
+    neighbours carry ~0.1 of the diagonal, those beyond ~2.5 dx below 0.01, so drop = 0.02 keeps
+    ~17 of 55 entries a row.  Measured on recorded Taylor-Green systems (2500 unknowns, warm
+    start, SA hierarchy kept): BiCGStab iterations 1.58 -> 1.86 at tol 1e-2 and 3.9 -> 4.4 at
+    1e-4, time per solve -24 % and -36 % (docs/performance.md).  Without the compensation
+    (drop 0.05) the iterations double; drop >= 0.1 leaves hardly any coupling and diverges."""
+    n = ptr.shape[0] - 1
+    e = 0
+    optr[0] = 0
+    for i in range(n):
+        d = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            if idx[k] == i:
+                d += val[k]
+        thr = drop * abs(d)
+        dk = e
+        oidx[e] = i
+        oval[e] = d
+        e += 1
+        lumped = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if j == i:
+                continue
+            a = val[k]
+            if abs(a) >= thr:
+                oidx[e] = j
+                oval[e] = a
+                e += 1
+            else:
+                lumped += a
+        oval[dk] += lumped
+        optr[i + 1] = e
+    return e
+
+
 @nb.njit(cache=True, inline="always", fastmath=_FM)
 def _gs_row(ptr, idx, val, dinv, x, b, i):
     """Gauss-Seidel update of row i in residual form x_i += (b_i - sum_j a_ij x_j) / a_ii (the same
@@ -525,10 +573,13 @@ def _nb_dot(a, b):
 
 
 @nb.njit(cache=True)
-def _nb_bicgstab(ptr, idx, val, dinv, b, x, normb, tol, maxiter, h, work):
+def _nb_bicgstab(ptr, idx, val, sptr, sidx, sval, dinv, b, x, normb, tol, maxiter, h, work):
     """Right-preconditioned BiCGStab (the scipy algorithm) with the V-cycle ``h`` as M.
 
     ``h`` is the tuple of hierarchy arrays of :func:`_nb_vcycle` (after ``fptr, fidx, fval, fdinv``);
+    the V-cycle smooths with the fine-level matrix ``sptr, sidx, sval`` (``A`` itself, or its
+    sparsified copy of :func:`_nb_sparsify`; ``dinv`` is its inverse diagonal), the Krylov
+    products use ``A`` (``ptr, idx, val``), so the solution and the residual are those of ``A``;
     ``work`` (8, n).  Stops when the recursive residual is <= tol ||b||; returns the number of
     iterations (a half iteration that already converges counts as one) and a status
     (0 converged, 1 maxiter, -1 breakdown).
@@ -559,7 +610,7 @@ def _nb_bicgstab(ptr, idx, val, dinv, b, x, normb, tol, maxiter, h, work):
             return it, -1
         beta = (rho / rho_prev) * (alpha / omega)
         _nb_axpby_p(p, r, v, beta, omega)
-        _nb_vcycle(ptr, idx, val, dinv, *h, p, phat)
+        _nb_vcycle(sptr, sidx, sval, dinv, *h, p, phat)
         _nb_matvec(ptr, idx, val, phat, v)
         den = _nb_dot(rhat, v)
         if den == 0.0:
@@ -569,7 +620,7 @@ def _nb_bicgstab(ptr, idx, val, dinv, b, x, normb, tol, maxiter, h, work):
         if math.sqrt(ss) <= thresh:
             _nb_add_scaled(x, phat, alpha)
             return it + 1, 0
-        _nb_vcycle(ptr, idx, val, dinv, *h, s, shat)
+        _nb_vcycle(sptr, sidx, sval, dinv, *h, s, shat)
         _nb_matvec(ptr, idx, val, shat, t)
         tt = _nb_dot(t, t)
         omega = _nb_dot(t, s) / tt if tt != 0.0 else 0.0
@@ -614,7 +665,7 @@ def _nb_update(x, phat, shat, alpha, omega, r, s, t):
 
 
 @nb.njit(cache=True)
-def _nb_amg_iterate(ptr, idx, val, dinv, b, x, normb, tol, maxiter, h, work):
+def _nb_amg_iterate(ptr, idx, val, sptr, sidx, sval, dinv, b, x, normb, tol, maxiter, h, work):
     """Stationary AMG: x += M (b - A x) until ||b - A x|| <= tol ||b||; returns (cycles, status)."""
     r = work[0]
     z = work[1]
@@ -624,7 +675,7 @@ def _nb_amg_iterate(ptr, idx, val, dinv, b, x, normb, tol, maxiter, h, work):
             return it, 0
         if it == maxiter:
             break
-        _nb_vcycle(ptr, idx, val, dinv, *h, r, z)
+        _nb_vcycle(sptr, sidx, sval, dinv, *h, r, z)
         _nb_add_scaled(x, z, 1.0)
     return maxiter, 1
 
@@ -673,6 +724,7 @@ class _NumbaHierarchy:
                        np.zeros(total), np.zeros(total), np.zeros(total))
         self.work = np.zeros((8, n0))
         self.dinv = np.zeros(n0)
+        self.sparse = None  # buffers of the sparsified fine-level smoother matrix
 
 
 class _AmgSetup:
@@ -718,7 +770,17 @@ class _AmgBase(_ReusingSolver):
         """Run a compiled solve loop; restart (as ``_bicgstab``) until the explicit residual meets tol."""
         nh = setup.nh
         fptr, fidx, fval = _fine(A)
-        _nb_inv_diagonal(fptr, fidx, fval, nh.dinv, _layout(A))
+        drop = self.params.smoother_drop
+        if drop > 0.0:
+            if nh.sparse is None or nh.sparse[1].shape[0] < fidx.shape[0]:
+                nh.sparse = (np.empty_like(fptr), np.empty_like(fidx), np.empty_like(fval))
+            sptr, sidx, sval = nh.sparse
+            nnz = _nb_sparsify(fptr, fidx, fval, drop, sptr, sidx, sval)
+            sidx, sval = sidx[:nnz], sval[:nnz]
+            _nb_inv_diagonal(sptr, sidx, sval, nh.dinv, 2)
+        else:
+            sptr, sidx, sval = fptr, fidx, fval
+            _nb_inv_diagonal(fptr, fidx, fval, nh.dinv, _layout(A))
         tol = self.params.tol
         total = 0
         for _restart in range(4):
@@ -726,7 +788,8 @@ class _AmgBase(_ReusingSolver):
             if left <= 0:
                 break
             self._known_residual = None
-            its, status = kernel(fptr, fidx, fval, nh.dinv, b, x, normb, tol, left, nh.arrays, nh.work)
+            its, status = kernel(fptr, fidx, fval, sptr, sidx, sval, nh.dinv, b, x, normb, tol, left, nh.arrays,
+                                 nh.work)
             total += its
             if not np.all(np.isfinite(x)):
                 break
