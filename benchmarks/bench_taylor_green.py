@@ -23,8 +23,8 @@ Timed, in this process:
   and from wrappers the benchmark puts around the scheme's stages and the solver (no change to
   what they compute).
 
-Rows (``--rows``, default all): ``config`` runs the repository's ``df`` scheme with the config's
-PPE solver settings; ``solver`` the same scheme with the recommended solver settings
+Rows (``--rows``, default all): ``config`` runs the config as it is (since session 3: ``dfdi``
+with the incremental projection and the AB2 viscous predictor; before: ``df``); ``solver`` the same scheme with the recommended solver settings
 (``FAST_SOLVER``); ``recommended`` also applies the scheme changes recommended in
 docs/performance.md ("Taylor–Green against PySPH") to this run's scheme instance (never to the
 repository's class).  If the repository's scheme does not call the shifting model, the benchmark
@@ -82,7 +82,7 @@ FAST_SOLVER = [
 
 #: the rows of the comparison table: (label, scheme variant, extra overrides)
 ROWS = {
-    "config": ("df as in the repository, config's solver settings", "as_is", []),
+    "config": ("the config as is (its scheme and solver settings)", "as_is", []),
     "solver": ("df as in the repository, recommended solver settings", "as_is", FAST_SOLVER),
     "recommended": ("df with the recommended changes, recommended solver settings", "recommended", FAST_SOLVER),
 }

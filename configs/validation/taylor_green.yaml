@@ -9,10 +9,16 @@ resolution:
 models:
   kernel: wendland_c2
   correction: bonet_lok
-  scheme: df
+  # the reference scheme (Hu & Adams 2007 / Kunz: density-invariant correction + divergence-free
+  # projection), with the pressure-increment projection and the second-order viscous predictor
+  # (docs/models.md; Euler's (nu k^2 dt)^2 / 2 per step is 0.3 % of max |v| by t = 2 here)
+  scheme: dfdi
   pressure_solver: pyamg_bicgstab
   shifting: xu2009
   params:
+    # increment weight 0.9: the pure increment (1) never damps the pressure modes that the
+    # divergence does not see (L1 pressure error 27 % at t = 2); 0.9 damps them in ~10 steps
+    dfdi: {projection: incremental, increment_weight: 0.9, viscous_time: ab2}
     # relative PPE residual 1e-2: decay, L1 and pressure errors are unchanged from 1e-6 to 1e-2
     # (measured, docs/performance.md); a warm start begins near 5e-2, so ~1.6 iterations a step
     pyamg_bicgstab: {tol: 1.0e-2, reuse: same_shape, backend: numba}
