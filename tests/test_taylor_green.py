@@ -1,10 +1,15 @@
-"""Taylor-Green vortex with the ISPH divergence-free scheme and Xu (2009) shifting, to t = 2.
+"""Taylor-Green vortex with the reference scheme of the config (dfdi: density-invariant
+correction + divergence-free projection, pressure-increment projection with weight 0.9, AB2
+viscous predictor) and Xu (2009) shifting, to t = 2.
 
 Reference: max |v| = U exp(-8 pi^2 t / Re) in the periodic unit box (Re = 100, 50 x 50,
-dt = 0.005, 400 steps).  Measured with this config: decay error 1.57 %, L1 velocity error 1.65 %
-(PySPH 1.0b2's ISPH with shifting on the same case: 0.49-0.61 % and 4.6-4.8 %; docs/performance.md).
-Bounds 3 % and 3 % leave margin for the run-to-run spread of the parallel reductions (1.55-1.70 %
-seen); without shifting the decay error is 28 % at t = 0.5, so the test can fail.
+dt = 0.005, 400 steps).  Measured with this config (2026-12-14, six runs): decay error
+0.40-0.51 %, L1 velocity error 0.58-0.64 % (PySPH 1.0b2's ISPH with shifting on the same case,
+the same day: 0.57 % and 4.8 %; docs/performance.md).  The decay error moves between runs by
+~0.1 point (pyamg's randomised spectral-radius estimate changes the PPE solutions at the 1e-2
+tolerance, and the particle paths follow).  Bounds 1 % and 1 %: twice the largest measured
+value; the former df config gave 1.6 % / 1.7 %, and without shifting the decay error is 28 % at
+t = 0.5, so the test can fail.
 """
 
 from pathlib import Path
@@ -20,8 +25,8 @@ def test_taylor_green_to_t2(tmp_path):
     summary = Simulation(r, out_dir=tmp_path).run()
     err = summary["reference_errors"]
     assert summary["steps"] == 400
-    assert err["decay_error"] < 0.03
-    assert err["velocity_l1_error"] < 0.03
+    assert err["decay_error"] < 0.01
+    assert err["velocity_l1_error"] < 0.01
 
 
 def _max_speed_error(tmp_path, viscous_time, dt):

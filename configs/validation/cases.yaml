@@ -30,7 +30,8 @@ cases:
     title: "Taylor-Green vortex, Re = 100"
     config: taylor_green.yaml
     quick: [scene.params.particles_per_side=30, time.t_end=0.5]
-    # measured 1.59 % / 1.65 % at 50 x 50 (PySPH: 0.5 % / 4.7 %); bound 2 %
+    # measured (dfdi config, session 3) 0.40-0.51 % / 0.58-0.64 % at 50 x 50 and 0.32 % / 1.1 %
+    # for the quick 30 x 30 to t = 0.5 (PySPH at 50 x 50: 0.57 % / 4.8 %); bounds 2 % / 3 %
     bounds: {decay_error: 0.02, velocity_l1_error: 0.02}
     quick_bounds: {decay_error: 0.03, velocity_l1_error: 0.03}
   - name: table1_b080
