@@ -205,3 +205,43 @@ def test_capillary_rise_initial_state():
     sim15 = Simulation(load_config(RISE, ["scene.params.particles_across=15"]), out_dir=None)
     sim15.update_pairs()
     assert abs(sim15.scene.diagnostics(sim15)["contact_angle_fit_deg"] - 45.0) < 3.0
+
+
+# ---------------------------------------------------------------------------------------------
+# the interface points of the angle measurement (numba) against the numpy formulation
+# ---------------------------------------------------------------------------------------------
+def _interface_points_numpy(sim, max_dist=1.01):
+    """The former numpy implementation of scenes_wetting.smoothed_colour / interface_points."""
+    p, pairs = sim.particles, sim.pairs
+    rows = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
+    j = pairs.idx
+    m = p.fluid_mask[j]
+    a = p.volume[j] * pairs.w
+    c = (p.phase == Phase.NONWETTING).astype(np.float64)
+    num = np.bincount(rows[m], weights=(a * c[j])[m], minlength=p.count)
+    den = np.bincount(rows[m], weights=a[m], minlength=p.count)
+    cs = np.where(den > 0.0, num / np.maximum(den, 1e-300), 0.0)
+    real = p.real_fluid_mask
+    sel = real[rows] & real[j] & (pairs.r < max_dist * sim.dx) & (cs[rows] < 0.5) & (cs[j] >= 0.5)
+    i, k = rows[sel], j[sel]
+    t = (0.5 - cs[i]) / (cs[k] - cs[i])
+    return cs, p.position[i] + t[:, None] * (p.position[k] - p.position[i])
+
+
+@pytest.mark.parametrize("max_dist", [1.01, 2.5])
+def test_interface_points_match_numpy_formulation(tmp_path, max_dist):
+    """The numba kernels of the wall-drop angle measurement give the same smoothed colour (every
+    row, walls included) and the same colour-change points, in the same order, as the direct numpy
+    formulation, on a drop that has moved off the lattice (15 steps, 2R/dx = 20).  Same sums in the
+    same order, so the only admissible difference is rounding (bound 1e-12 relative / 1e-12 dx;
+    measured: identical).  max_dist 2.5 also takes diagonal and second neighbours."""
+    from porescale.builtin.scenes_wetting import interface_points, smoothed_colour
+
+    sim = Simulation(load_config(WALL_DROP, ["scene.params.particles_across=20", "time.max_steps=15",
+                                             "time.t_end=1.0"]), out_dir=tmp_path)
+    sim.run()
+    cs_ref, pts_ref = _interface_points_numpy(sim, max_dist)
+    np.testing.assert_allclose(smoothed_colour(sim), cs_ref, rtol=1e-12, atol=1e-14)
+    pts = interface_points(sim, max_dist)
+    assert pts.shape == pts_ref.shape and pts.shape[0] > 20
+    np.testing.assert_allclose(pts, pts_ref, rtol=0.0, atol=1e-12 * sim.dx)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
+import numba as nb
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -67,18 +68,53 @@ def fit_circle(points: np.ndarray, geometric: bool = True) -> tuple[float, float
     return float(xc), float(yc), float(abs(r))
 
 
+@nb.njit(cache=True, parallel=True)
+def _shepard_colour(ptr, idx, w, volume, colour, is_fluid, out):
+    """out_i = sum_j V_j c_j W_ij / sum_j V_j W_ij over fluid j, for every row (0 without fluid j)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        num = 0.0
+        den = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if is_fluid[j]:
+                a = volume[j] * w[k]
+                num += a * colour[j]
+                den += a
+        out[i] = num / den if den > 0.0 else 0.0
+
+
+@nb.njit(cache=True, parallel=True)
+def _half_crossings(ptr, idx, r, position, cs, real, r_max, start, out):
+    """Pass 1 (``out`` of length 0): per-row count of the pairs (i, j) of real fluid particles with
+    r_ij < r_max, cs_i < 1/2 <= cs_j, into ``start[i + 1]``.  Pass 2: the linearly interpolated 1/2
+    crossings r_i + t (r_j - r_i), t = (1/2 - cs_i) / (cs_j - cs_i), written from ``start[i]``."""
+    n = ptr.shape[0] - 1
+    fill = out.shape[0] > 0
+    for i in nb.prange(n):
+        if not real[i] or not cs[i] < 0.5:
+            continue
+        m = start[i] if fill else 0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if real[j] and r[k] < r_max and cs[j] >= 0.5:
+                if fill:
+                    t = (0.5 - cs[i]) / (cs[j] - cs[i])
+                    out[m, 0] = position[i, 0] + t * (position[j, 0] - position[i, 0])
+                    out[m, 1] = position[i, 1] + t * (position[j, 1] - position[i, 1])
+                m += 1
+        if not fill:
+            start[i + 1] = m
+
+
 def smoothed_colour(sim) -> np.ndarray:
     """Shepard-smoothed colour sum_j V_j c_j W_ij / sum_j V_j W_ij over fluid j (c = 1 for n)."""
     p = sim.particles
     pairs = sim.pairs
-    rows = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
-    j = pairs.idx
-    m = p.fluid_mask[j]
-    a = p.volume[j] * pairs.w
-    c = (p.phase == Phase.NONWETTING).astype(np.float64)
-    num = np.bincount(rows[m], weights=(a * c[j])[m], minlength=p.count)
-    den = np.bincount(rows[m], weights=a[m], minlength=p.count)
-    return np.where(den > 0.0, num / np.maximum(den, 1e-300), 0.0)
+    out = np.empty(p.count)
+    _shepard_colour(pairs.ptr, pairs.idx, pairs.w, np.ascontiguousarray(p.volume, dtype=np.float64),
+                    (p.phase == Phase.NONWETTING).astype(np.float64), p.fluid_mask, out)
+    return out
 
 
 def interface_points(sim, max_dist: float = 1.01) -> np.ndarray:
@@ -86,17 +122,21 @@ def interface_points(sim, max_dist: float = 1.01) -> np.ndarray:
     ``max_dist`` dx (default: the axis neighbours of the lattice) whose Shepard-smoothed colours
     straddle 1/2, the linearly interpolated 1/2 crossing.  On the initial lattice caps (which are
     themselves staircases) the geometric circle fit of these points, more than h above the wall,
-    recovers the cap angle within 2.7 deg at 2R/dx = 20 and 2.2 deg at 30 (30 ... 150 deg)."""
+    recovers the cap angle within 2.7 deg at 2R/dx = 20 and 2.2 deg at 30 (30 ... 150 deg).
+    Points in pair order (row by row, neighbours in cache order)."""
     p = sim.particles
     pairs = sim.pairs
     cs = smoothed_colour(sim)
-    rows = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
-    j = pairs.idx
     real = p.real_fluid_mask
-    sel = real[rows] & real[j] & (pairs.r < max_dist * sim.dx) & (cs[rows] < 0.5) & (cs[j] >= 0.5)
-    i, k = rows[sel], j[sel]
-    t = (0.5 - cs[i]) / (cs[k] - cs[i])
-    return p.position[i] + t[:, None] * (p.position[k] - p.position[i])
+    pos = np.ascontiguousarray(p.position, dtype=np.float64)
+    start = np.zeros(p.count + 1, dtype=np.int64)
+    r_max = max_dist * sim.dx
+    _half_crossings(pairs.ptr, pairs.idx, pairs.r, pos, cs, real, r_max, start, np.empty((0, 2)))
+    np.cumsum(start, out=start)
+    out = np.empty((int(start[-1]), 2))
+    if out.shape[0]:
+        _half_crossings(pairs.ptr, pairs.idx, pairs.r, pos, cs, real, r_max, start, out)
+    return out
 
 
 def meniscus_angle(points: np.ndarray, gap: float) -> float:
