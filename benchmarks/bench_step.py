@@ -131,6 +131,7 @@ class Window:
         self.timers, self.warmup, self.last = timers, warmup, warmup + steps
         self.t0 = self.c0 = self.t1 = self.c1 = None
         self.pairs_at_open = None
+        self.contact_line = None
 
     @hookimpl
     def porescale_after_step(self, sim):
@@ -142,6 +143,8 @@ class Window:
             self.t1, self.c1 = time.perf_counter(), time.process_time()
             self.timers.on = False
             self.pairs_at_close = dict(sim.timers)
+            cl = sim.models.get("contact_line")  # after the window: is there a contact line doing work?
+            self.contact_line = cl.diagnostics(sim) if cl is not None else None
 
 
 def _gauge_shift(matrix, rhs, x0):
@@ -156,7 +159,7 @@ def _gauge_shift(matrix, rhs, x0):
     return np.asarray(x0, dtype=np.float64) - float(x0[cand[0]])
 
 
-def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False) -> None:
+def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False, solve_iters: list | None = None) -> None:
     import porescale.io as io
     import porescale.ppe as ppe
     import porescale.ppe_terms as ppe_terms
@@ -186,7 +189,10 @@ def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False) -> 
                 if nb > 0:
                     residuals.append(float(np.linalg.norm(b - matrix @ np.asarray(x0, dtype=np.float64)) / nb))
             timers.exclude(time.perf_counter() - w0, time.process_time() - c0)
-            return timed_solve(matrix, rhs, x0=x0)
+            res = timed_solve(matrix, rhs, x0=x0)
+            if timers.on and solve_iters is not None:
+                solve_iters.append(int(res.iterations))
+            return res
 
         solver.solve = solve_with_r0
     shifting = sim.models.get("shifting")
@@ -231,7 +237,8 @@ def run(args) -> dict:
                          observers=[window])
         build_s = time.perf_counter() - t0
         residuals: list[float] = []
-        instrument(sim, timers, residuals, args.gauge_x0)
+        solve_iters: list[int] = []
+        instrument(sim, timers, residuals, args.gauge_x0, solve_iters)
         iters: list[int] = []
         rebuilds = [0]
         solver = getattr(sim.scheme, "solver", None)
@@ -251,6 +258,10 @@ def run(args) -> dict:
         finally:
             sim.pm.unregister(counter)
             timers.unwrap()
+    from porescale.particles import Phase
+
+    n_fluid = int(np.count_nonzero(sim.particles.fluid_mask))
+    n_solid = int(np.count_nonzero(sim.particles.phase == Phase.SOLID))
     if window.t1 is None:
         raise SystemExit(f"run ended before the measured window closed: {summary['status']}")
     wall, cpu = window.t1 - window.t0, window.c1 - window.c0
@@ -272,9 +283,12 @@ def run(args) -> dict:
         "case": str(config), "overrides": overrides, "gauge_x0": args.gauge_x0, "particles": n, "steps": args.steps,
         "warmup": args.warmup, "status": summary["status"], "build_s": build_s,
         "wall_s": wall, "cpu_s": cpu, "us_per_particle_step_wall": 1e6 * wall / ps,
-        "us_per_particle_step_cpu": 1e6 * cpu / ps,
+        "us_per_particle_step_cpu": 1e6 * cpu / ps, "us_per_fluid_particle_step_cpu": 1e6 * cpu / (n_fluid * args.steps),
         "stages_wall_s": timers.wall, "stages_cpu_s": timers.cpu, "calls": timers.calls,
-        "ppe_iterations_mean": float(np.mean(iters)) if iters else None,
+        "ppe_iterations_mean": float(np.mean(iters)) if iters else None,  # of the last solve of each step
+        "ppe_solves": len(solve_iters), "ppe_iterations_per_solve": float(np.mean(solve_iters)) if solve_iters else None,
+        "ppe_iterations_per_step": float(np.sum(solve_iters)) / args.steps if solve_iters else None,
+        "particles_fluid": n_fluid, "particles_solid": n_solid, "contact_line_at_end": window.contact_line,
         "ppe_rebuilds": rebuilds[0], "ppe_r0_median": float(np.median(residuals)) if residuals else None,
         "ppe_r0_max": float(np.max(residuals)) if residuals else None,
         "solver": type(solver).__name__ if solver is not None else None,
@@ -286,13 +300,19 @@ def run(args) -> dict:
 
 def markdown(r: dict) -> str:
     ps = r["particles"] * r["steps"]
-    lines = [f"{r['particles']} particles, {r['steps']} steps after {r['warmup']} warm-up steps, numba threads "
+    lines = [f"{r['particles']} particles ({r['particles_fluid']} fluid, {r['particles_solid']} solid), {r['steps']} steps after {r['warmup']} warm-up steps, numba threads "
              f"{r['threads']}; overrides: `{' '.join(r['overrides'])}`"
              + ("; warm start shifted to the gauge (--gauge-x0)" if r["gauge_x0"] else ""), "",
              f"**{r['us_per_particle_step_cpu']:.2f} us per particle-step (CPU)**, "
-             f"{r['us_per_particle_step_wall']:.2f} us (wall); {r['cpu_s'] / r['steps']:.3f} s CPU per step; "
-             f"PPE: {r['ppe_iterations_mean']:.2f} iterations a step, {r['ppe_rebuilds']} hierarchy builds in the "
-             f"window, warm-start residual median {r['ppe_r0_median']:.2g} (max {r['ppe_r0_max']:.2g}).", "",
+             f"{r['us_per_particle_step_wall']:.2f} us (wall) per particle (fluid and solid); "
+             f"{r['us_per_fluid_particle_step_cpu']:.2f} us (CPU) per fluid particle-step; "
+             f"{r['cpu_s'] / r['steps']:.3f} s CPU per step; "
+             + (f"PPE: {r['ppe_iterations_mean']:.2f} iterations in the last solve of a step "
+                f"({r['ppe_solves']} solves, {r['ppe_iterations_per_solve']:.2f} iterations a solve, "
+                f"{r['ppe_iterations_per_step']:.2f} a step), {r['ppe_rebuilds']} hierarchy builds in the "
+                f"window, warm-start residual median {r['ppe_r0_median']:.2g} (max {r['ppe_r0_max']:.2g})."
+                if r["ppe_solves"] else "no PPE solve.")
+             + (f" Contact line at the end: {r['contact_line_at_end']}." if r["contact_line_at_end"] else ""), "",
              "| stage | CPU s | CPU share | us per particle-step (CPU) | wall s | calls |",
              "|---|---:|---:|---:|---:|---:|"]
     for k in STAGE_ORDER + sorted(set(r["stages_cpu_s"]) - set(STAGE_ORDER)):
