@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 
@@ -113,26 +114,102 @@ def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: 
     rr = row_of[rows_p]
     if np.any(rr < 0):
         raise ValueError("a replaced row belongs to a particle that is not a PPE unknown")
-    keep = np.ones(nrows)
-    keep[rr] = 0.0
+    keep = np.ones(nrows, dtype=np.bool_)
+    keep[rr] = False
     # scale the replaced rows to the size of the Laplacian rows: an O(1) row among O(1e8) rows
     # (h ~ 1e-5 m) wrecks AMG-preconditioned BiCGStab (measured: stagnation at 3e-3 after 500
     # iterations vs 10 iterations scaled); row scaling does not change the solution
-    lap_diag = A.diagonal()[keep > 0]
+    from porescale.ppe import matrix_diagonal
+
+    lap_diag = matrix_diagonal(A)[keep]
     scale = float(np.median(np.abs(lap_diag))) if lap_diag.size else 1.0
     if not (np.isfinite(scale) and scale > 0):
         scale = 1.0
     offset *= scale
-    R = sp.csr_matrix((scale * np.concatenate(r_vals), (np.concatenate(r_rows), np.concatenate(r_cols))),
-                      shape=A.shape)
-    system.matrix = (sp.diags(keep) @ A + R).tocsr()
-    system.matrix.sum_duplicates()
-    system.matrix.sort_indices()
+    e_rows = np.concatenate(r_rows).astype(np.int64)
+    order = np.argsort(e_rows, kind="stable")
+    e_cols = np.ascontiguousarray(np.concatenate(r_cols)[order], dtype=np.int64)
+    e_vals = np.ascontiguousarray(scale * np.concatenate(r_vals)[order], dtype=np.float64)
+    eptr = np.zeros(nrows + 1, dtype=np.int64)
+    np.cumsum(np.bincount(e_rows, minlength=nrows), out=eptr[1:])
+    a_ptr = A.indptr.astype(np.int64, copy=False)
+    counts = np.empty(nrows, dtype=np.int64)
+    _count_replaced(a_ptr, keep, eptr, e_cols, counts)
+    out_ptr = np.zeros(nrows + 1, dtype=np.int64)
+    np.cumsum(counts, out=out_ptr[1:])
+    out_idx = np.empty(int(out_ptr[-1]), dtype=A.indices.dtype)
+    out_val = np.empty(int(out_ptr[-1]), dtype=np.float64)
+    diag_first = _fill_replaced(a_ptr, A.indices, A.data, keep, eptr, e_cols, e_vals, out_ptr, out_idx, out_val)
+    M = sp.csr_matrix((out_val, out_idx, out_ptr.astype(A.indices.dtype, copy=False)), shape=A.shape)
+    M.has_sorted_indices = False
+    M.porescale_diagonal_first = bool(diag_first and getattr(A, "porescale_diagonal_first", False))
+    system.matrix = M
     system.rhs_offset = system.rhs_offset.copy()
     system.rhs_offset[rr] = offset
     system.replaced_rows = rr
     system.row_scale = scale
     return rr
+
+
+@nb.njit(cache=True)
+def _count_replaced(a_ptr, keep, eptr, e_cols, counts):
+    """Entries of every output row: A's row where ``keep``, else the distinct columns of the
+    replacement entries ``e_cols[eptr[k]:eptr[k+1]]``."""
+    for k in range(keep.shape[0]):
+        if keep[k]:
+            counts[k] = a_ptr[k + 1] - a_ptr[k]
+            continue
+        c = 0
+        for q in range(eptr[k], eptr[k + 1]):
+            dup = False
+            for q2 in range(eptr[k], q):
+                if e_cols[q2] == e_cols[q]:
+                    dup = True
+                    break
+            if not dup:
+                c += 1
+        counts[k] = c
+
+
+@nb.njit(cache=True)
+def _fill_replaced(a_ptr, a_idx, a_val, keep, eptr, e_cols, e_vals, out_ptr, out_idx, out_val):
+    """Copy the kept rows of A; write the replaced rows from their entries (duplicates summed,
+    the diagonal moved first when present).  Returns True when every replaced row has its
+    diagonal (the kept rows keep A's layout)."""
+    all_diag = True
+    for k in range(keep.shape[0]):
+        t = out_ptr[k]
+        if keep[k]:
+            for q in range(a_ptr[k], a_ptr[k + 1]):
+                out_idx[t] = a_idx[q]
+                out_val[t] = a_val[q]
+                t += 1
+            continue
+        s = t
+        for q in range(eptr[k], eptr[k + 1]):
+            j = e_cols[q]
+            found = False
+            for u in range(s, t):
+                if out_idx[u] == j:
+                    out_val[u] += e_vals[q]
+                    found = True
+                    break
+            if not found:
+                out_idx[t] = j
+                out_val[t] = e_vals[q]
+                t += 1
+        has = False
+        for u in range(s, t):
+            if out_idx[u] == k:
+                if u != s:
+                    ji, vi = out_idx[s], out_val[s]
+                    out_idx[s], out_val[s] = out_idx[u], out_val[u]
+                    out_idx[u], out_val[u] = ji, vi
+                has = True
+                break
+        if not has:
+            all_diag = False
+    return all_diag
 
 
 def boundary_offset(system, terms: PPETerms) -> np.ndarray | None:

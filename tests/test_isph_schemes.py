@@ -74,3 +74,54 @@ def test_density_invariant_schemes_run_taylor_green(tmp_path, scheme):
     err = s["reference_errors"]
     assert err["decay_error"] < (0.01 if scheme == "dfdi" else 0.03)
     assert s["final_diagnostics"]["density_error_max"] < 0.02
+
+
+@pytest.mark.parametrize("column_order", ["sorted", "pairs"])
+def test_row_replacements_equal_the_sparse_algebra(column_order):
+    """``apply_row_replacements`` (compiled row copy) against its definition in scipy algebra:
+    diag(keep) A + scale R with R the replacement rows (fixed columns moved to the right-hand
+    side), on the Poiseuille walls (extrapolated wall pressure rows) with Dirichlet ghosts.  Same
+    operator to round-off, the same offsets, the diagonal first in every row when A had it."""
+    import scipy.sparse as sp
+
+    sim = Simulation(load_config(POIS, ["scene.params.particles_across=10", "models.scheme=dfdi"]), out_dir=None)
+    sim.dt = 1e-6
+    sim.fields["v_star"] = 1e-3 * np.random.default_rng(4).standard_normal((sim.particles.count, 2))
+    terms = _terms(sim, False)
+    assert terms.row_replacements, "the wall boundary should replace its rows"
+    p = sim.particles
+    system = assemble_ppe(sim.pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
+                          p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(), use_corrected=True, gauge="none",
+                          column_order=column_order)
+    A = system.matrix.copy()
+    off0 = system.rhs_offset.copy()
+    rr = apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
+    # the definition
+    keep = np.ones(A.shape[0])
+    keep[rr] = 0.0
+    scale = float(np.median(np.abs(A.diagonal()[keep > 0])))
+    rows, cols, vals, off = [], [], [], np.zeros(rr.size)
+    base = 0
+    for rep in terms.row_replacements:
+        for r in range(rep.rows.size):
+            for k in range(rep.ptr[r], rep.ptr[r + 1]):
+                c = system.row_of[rep.cols[k]]
+                if c < 0:
+                    off[base + r] -= rep.coef[k] * terms.p_fixed[rep.cols[k]]
+                else:
+                    rows.append(system.row_of[rep.rows[r]])
+                    cols.append(c)
+                    vals.append(scale * rep.coef[k])
+            off[base + r] += rep.rhs[r]
+        base += rep.rows.size
+    ref = (sp.diags(keep) @ A + sp.csr_matrix((vals, (rows, cols)), shape=A.shape)).tocsr()
+    M = system.matrix
+    M.check_format(full_check=True)
+    assert abs(M - ref).max() <= 1e-13 * abs(ref).max()
+    np.testing.assert_allclose(system.rhs_offset[rr], scale * off, rtol=1e-12, atol=0)
+    kept = np.setdiff1d(np.arange(A.shape[0]), rr)
+    np.testing.assert_array_equal(system.rhs_offset[kept], off0[kept])
+    assert system.row_scale == scale
+    if column_order == "pairs":
+        assert M.porescale_diagonal_first
+        assert np.all(M.indices[M.indptr[:-1]] == np.arange(M.shape[0]))
