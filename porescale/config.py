@@ -226,6 +226,10 @@ def validate_config(raw: dict, registry=None) -> ResolvedConfig:
         from porescale.registry import get_registry
 
         registry = get_registry()
+    params = raw.get("models", {}).get("params") if isinstance(raw.get("models"), dict) else None
+    if isinstance(params, dict):  # `--set models.params.NAME=null` removes a plugin's parameters
+        for key in [k for k, v in params.items() if v is None]:
+            del params[key]
     try:
         cfg = RunConfig.model_validate(raw)
     except ValidationError as exc:
@@ -257,7 +261,8 @@ def validate_config(raw: dict, registry=None) -> ResolvedConfig:
             lines += error_lines(exc, f"models.params.{name}")
     for name in cfg.models.params:
         if name not in selected_names and not any(line.startswith(f"models.") and f"'{name}'" in line for line in lines):
-            lines.append(f"models.params.{name}: parameters given for a plugin that is not selected")
+            lines.append(f"models.params.{name}: parameters given for a plugin that is not selected "
+                         f"(remove them with --set models.params.{name}=null)")
     if lines:
         raise ConfigError(lines)
     return ResolvedConfig(cfg, scene_params, model_params)

@@ -23,6 +23,16 @@ def test_set_overrides_nested_fields(demo_config):
     assert r.model_params["bonet_lok"].min_singular == 0.2
 
 
+def test_null_removes_a_plugins_parameters(demo_config):
+    """Switching a plugin with --set leaves the old plugin's parameters behind: they are refused
+    (with the remedy in the message) until ``models.params.NAME=null`` removes them."""
+    with pytest.raises(ConfigError, match="models.params.bonet_lok=null"):
+        load_config(demo_config, ["models.params.bonet_lok.min_singular=0.2", "models.correction=none"])
+    r = load_config(demo_config, ["models.params.bonet_lok.min_singular=0.2", "models.correction=none",
+                                  "models.params.bonet_lok=null"])
+    assert "bonet_lok" not in r.config.models.params
+
+
 @pytest.mark.parametrize("override, expected", [
     ("resolution.dx=-1", "resolution.dx: Input should be greater than 0"),
     ("scene.params.radius=0", "scene.params.radius: Input should be greater than 0"),

@@ -67,9 +67,9 @@ def test_density_invariant_schemes_run_taylor_green(tmp_path, scheme):
     (di); bound 2 %: a scheme that ignored density would drift past it."""
     ov = ["scene.params.particles_per_side=30", "time.t_end=0.5", f"models.scheme={scheme}",
           f"output.dir={tmp_path}"]
-    if scheme == "dfdi":  # the standard projection and Euler predictor these numbers were measured with
-        ov += ["models.params.dfdi.projection=standard", "models.params.dfdi.viscous_time=euler",
-               "models.params.dfdi.increment_weight=1.0"]
+    # the standard projection and Euler predictor these numbers were measured with (the config's
+    # own dfdi parameters would be refused for di, a plugin it does not select)
+    ov += ["models.params={pyamg_bicgstab: {tol: 1.0e-2, reuse: same_shape, backend: numba}}"]
     s = Simulation(load_config(TG, ov), out_dir=tmp_path).run()
     err = s["reference_errors"]
     assert err["decay_error"] < (0.01 if scheme == "dfdi" else 0.03)
