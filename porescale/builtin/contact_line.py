@@ -198,7 +198,19 @@ class CLF(ContactLineBase):
         return c, has
 
     def contact_normals(self, sim) -> np.ndarray:
-        """The un-normalised interface normals the contact line uses (see the module docstring)."""
+        """The un-normalised interface normals the contact line uses (see the module docstring).
+
+        Computed once per pair update (cached in ``sim.fields["contact_normal"]``, which
+        ``update_pairs`` resets): ``csf`` uses the same normals next to the wall
+        (``CSFParams.contact_line_normals``)."""
+        cached = sim.fields.get("contact_normal")
+        if cached is not None:
+            return cached
+        out = self._contact_normals(sim)
+        sim.fields["contact_normal"] = out
+        return out
+
+    def _contact_normals(self, sim) -> np.ndarray:
         p = sim.particles
         if self._mode(sim) == "local":
             return sim.fields["colour_normal"]

@@ -47,6 +47,10 @@ class CSFParams(BaseModel):
                                                        "both sides (identity at equal densities; without it a light "
                                                        "phase next to a heavy one gets rho_heavy / rho_light times "
                                                        "the acceleration)")
+    contact_line_normals: bool = Field(True, description="next to walls use the interface normals of the selected "
+                                                          "contact-line model (clf with angle=wall_colour: the "
+                                                          "wall-colour normals), so that CSF and CLF see the same "
+                                                          "interface at the line (docs/models.md)")
     curvature_smoothing: int = Field(0, ge=0, le=4, description="passes of a Shepard average of kappa over the "
                                                                "valid neighbours (0: none)")
 
@@ -67,6 +71,10 @@ class CSF(SurfaceTensionBase):
         p = sim.particles
         pairs = sim.pairs
         normal = sim.fields["colour_normal"]
+        cl = sim.models.get("contact_line")
+        if (self.params.contact_line_normals and cl is not None and hasattr(cl, "contact_normals")
+                and sim.setup.contact_angle is not None):
+            normal = cl.contact_normals(sim)
         valid = np.empty(p.count, dtype=np.bool_)
         unit = np.empty((p.count, 2))
         unit_normals(normal, self.params.normal_threshold / sim.h, valid, unit)
