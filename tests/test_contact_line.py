@@ -39,10 +39,10 @@ def test_plan_without_walls_has_no_contact_line_stage(tmp_path):
 # ---------------------------------------------------------------------------------------------
 # clf on a straight interface meeting a flat wall (MODELS-REFERENCE 7.3, 7.5)
 # ---------------------------------------------------------------------------------------------
-def _straight(theta_deg, mode, offsets=4, theta0=None, n=20):
+def _straight(theta_deg, mode, offsets=4, theta0=None, n=20, overrides=()):
     from porescale.analysis.contact_line_bias import straight_interface
 
-    return straight_interface(theta_deg, mode, theta0=theta0, across=n, offsets=offsets)
+    return straight_interface(theta_deg, mode, theta0=theta0, across=n, offsets=offsets, overrides=overrides)
 
 
 def test_clf_delta_integrates_to_one_and_angle_bias():
@@ -73,6 +73,27 @@ def test_clf_force_direction_and_magnitude():
     assert np.all(r[:, 2] > 0.0) and np.all(r[:, 2] < 1.05 * bound)
     r0 = _straight(45.0, "wall_colour", theta0=45.0)
     assert abs(r0[:, 2].mean()) < 0.05 * bound
+
+
+@pytest.mark.parametrize("theta", [30.0, 45.0, 120.0, 150.0])
+def test_csf_has_no_spurious_line_force_at_young_angle(theta):
+    """A straight interface has no curvature, so the exact CSF force on it is zero; at theta =
+    theta0 the CLF force is zero too.  Any net tangential force of CSF + CLF next to the wall is
+    then a spurious line force, and it shifts the equilibrium angle by about Delta cos theta = F /
+    sigma.  With the fluid-only colour normals the CSF curvature next to the wall is not zero (the
+    normals splay across the band where the wall cuts the support) and gives F = -0.137 / -0.086 /
+    +0.083 / +0.136 sigma at 30 / 45 / 120 / 150 deg, pushing every angle towards 90 deg: the
+    long-time drift of the 45-deg sessile drop to 50-51 deg (docs/validation/21-contact-line.md).
+    With the reference set (clf ``wall_colour``, csf ``contact_line_normals``: both models see the
+    wall-colour normals) measured |F| <= 0.010 sigma (CSF alone <= 0.015).  Bound 0.025 sigma: a shift of
+    at most 0.025 / sin 30 rad = 2.9 deg at 30 and 150 deg (2.0 deg at 45 and 135, 1.4 deg at 90),
+    inside the issue's 3-deg budget.  The second assertion shows that the probe sees the
+    fault: with the fluid-only CSF the same sum exceeds 0.06 sigma."""
+    fixed = _straight(theta, "wall_colour")
+    total = fixed[:, 2] + fixed[:, 3]
+    assert abs(total.mean()) < 0.025, total
+    old = _straight(theta, "wall_colour", overrides=("models.params.csf.contact_line_normals=false",))
+    assert abs((old[:, 2] + old[:, 3]).mean()) > 0.06
 
 
 # ---------------------------------------------------------------------------------------------

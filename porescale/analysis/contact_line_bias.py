@@ -24,21 +24,27 @@ WALL_DROP = Path(__file__).resolve().parents[2] / "configs" / "two_phase" / "wal
 
 
 def straight_interface(theta_deg: float, mode: str, theta0: float | None = None, across: int = 20,
-                       offsets: int = 4) -> np.ndarray:
-    """Rows (estimated angle [deg], integral of delta_wns, net CLF force along +x [N/m]) per offset
-    for a straight interface through (x0, 0) at ``theta_deg`` through w (w on the left)."""
+                       offsets: int = 4, overrides: tuple[str, ...] = ()) -> np.ndarray:
+    """Rows (estimated angle [deg], integral of delta_wns, net CLF force along +x [N/m], net CSF
+    force along +x [N/m]) per offset for a straight interface through (x0, 0) at ``theta_deg``
+    through w (w on the left), sigma = 1 N/m.  The forces are summed over the fluid particles less
+    than 0.3 m (12 dx at 20 across, about 3 support radii) above the bottom wall.  A straight
+    interface has no curvature, so the exact CSF force is zero: the CSF column is the spurious line
+    force of the curvature next to the wall (docs/models.md, "Contact-line force")."""
     from porescale.config import load_config
     from porescale.engine import Simulation
 
     theta0 = theta_deg if theta0 is None else theta0
     sim = Simulation(load_config(WALL_DROP, [f"scene.params.theta0={theta0}", f"models.params.clf.angle={mode}",
-                                             f"scene.params.particles_across={across}", "scene.params.box=[1.5,0.8]"]),
+                                             f"scene.params.particles_across={across}", "scene.params.box=[1.5,0.8]",
+                                             *overrides]),
                      out_dir=None)
     p = sim.particles
     f = p.phase != Phase.SOLID
     a = math.radians(theta_deg)
     nw = np.array([math.sin(a), math.cos(a)])
     clf = sim.models["contact_line"]
+    csf = sim.models["surface_tension"]
     out = []
     for k in range(offsets):
         x0 = np.array([0.75 + k * sim.dx / offsets, 0.0])
@@ -50,7 +56,11 @@ def straight_interface(theta_deg: float, mode: str, theta0: float | None = None,
         m = (d > 0) & (p.position[:, 1] < 0.3)
         cbar = np.sum(c[m] * d[m]) / np.sum(d[m])
         fx = float(np.sum(acc[m, 0] * p.density[m] * p.volume[m]))
-        out.append((math.degrees(math.acos(cbar)), float(np.sum(d[m]) * sim.dx ** 2), fx))
+        acc_s = np.zeros((p.count, 2))
+        csf.add_acceleration(sim, acc_s)
+        ms = p.real_fluid_mask & (p.position[:, 1] < 0.3)
+        fs = float(np.sum(acc_s[ms, 0] * p.density[ms] * p.volume[ms]))
+        out.append((math.degrees(math.acos(cbar)), float(np.sum(d[m]) * sim.dx ** 2), fx, fs))
     return np.array(out)
 
 
@@ -59,16 +69,19 @@ def main(argv=None) -> None:  # pragma: no cover - CLI
     ap.add_argument("--across", type=int, default=20)
     ap.add_argument("--offsets", type=int, default=4)
     args = ap.parse_args(argv)
-    print("| true angle [deg] | local: mean (range) | wall_colour: mean (range) | integral of delta_wns |")
-    print("|---|---|---|---|")
+    print("| true angle [deg] | local: mean (range) | wall_colour: mean (range) | integral of delta_wns "
+          "| CSF line force [sigma]: local / wall_colour |")
+    print("|---|---|---|---|---|")
     for th in (30.0, 45.0, 60.0, 90.0, 120.0, 150.0):
         cells = []
         dsum = []
+        fcsf = []
         for mode in ("local", "wall_colour"):
             r = straight_interface(th, mode, across=args.across, offsets=args.offsets)
             cells.append(f"{r[:, 0].mean():.1f} ({r[:, 0].min():.1f} .. {r[:, 0].max():.1f})")
             dsum += list(r[:, 1])
-        print(f"| {th:.0f} | {cells[0]} | {cells[1]} | {min(dsum):.3f} .. {max(dsum):.3f} |")
+            fcsf.append(f"{r[:, 3].mean():+.3f}")
+        print(f"| {th:.0f} | {cells[0]} | {cells[1]} | {min(dsum):.3f} .. {max(dsum):.3f} | {' / '.join(fcsf)} |")
 
 
 if __name__ == "__main__":  # pragma: no cover
