@@ -1,7 +1,7 @@
 """Near-wall bias of the contact angle the CLF sees (MODELS-REFERENCE 7.5), on a straight
 interface meeting the flat bottom wall of the ``wall_drop`` box at a known angle.
 
-    python -m porescale.analysis.contact_line_bias [--across 20] [--offsets 4]
+    python -m porescale.analysis.contact_line_bias [--across 20] [--offsets 4] [--caps]
 
 For each angle and each estimate (``local``: the fluid-only colour normals; ``wall_colour``: the
 Young-consistent wall colours of ``clf``) it prints the delta_wns-weighted angle of the
@@ -64,11 +64,52 @@ def straight_interface(theta_deg: float, mode: str, theta0: float | None = None,
     return np.array(out)
 
 
+def lattice_cap_line_force(theta0: float, mode: str, across: int = 20,
+                           overrides: tuple[str, ...] = ()) -> tuple[float, float, float]:
+    """(CSF, CLF, continuum CSF) x-force [N/m] around the right contact line of the ``wall_drop``
+    initial cap of theta0 (a drop of w up to 90 deg, of n above), sigma = 1 N/m: sums over the
+    fluid particles right of the centre and less than 0.3 r above the wall (r: cap radius).  The
+    continuum CSF over that arc is -sigma (min(1, cos a + 0.3) - cos a), a = the angle through the
+    drop (the CLF force of the exact cap at theta0 is zero)."""
+    from porescale.builtin.scenes_wetting import cap_radius
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    phase = "w" if theta0 <= 90.0 else "n"
+    sim = Simulation(load_config(WALL_DROP, [f"scene.params.theta0={theta0}", f"scene.params.drop_phase={phase}",
+                                             f"models.params.clf.angle={mode}",
+                                             f"scene.params.particles_across={across}", *overrides]), out_dir=None)
+    sim.update_pairs()
+    p = sim.particles
+    a = sim.scene._drop_angle(theta0)
+    r = cap_radius(sim.scene.area(), a)
+    acc_s = np.zeros((p.count, 2))
+    acc_c = np.zeros((p.count, 2))
+    sim.models["surface_tension"].add_acceleration(sim, acc_s)
+    sim.models["contact_line"].add_acceleration(sim, acc_c)
+    m = p.real_fluid_mask & (p.position[:, 0] > 0.5 * sim.scene._W) & (p.position[:, 1] < 0.3 * r)
+    mv = p.density[m] * p.volume[m]
+    exact = -(min(1.0, math.cos(a) + 0.3) - math.cos(a))
+    return float(np.sum(acc_s[m, 0] * mv)), float(np.sum(acc_c[m, 0] * mv)), exact
+
+
 def main(argv=None) -> None:  # pragma: no cover - CLI
     ap = argparse.ArgumentParser()
     ap.add_argument("--across", type=int, default=20)
     ap.add_argument("--offsets", type=int, default=4)
+    ap.add_argument("--caps", action="store_true", help="the line force on the wall_drop initial caps instead")
     args = ap.parse_args(argv)
+    if args.caps:
+        print("| theta0 [deg] | CSF + CLF - continuum, local | wall_colour, fluid-only CSF | wall_colour (reference) |")
+        print("|---|---|---|---|")
+        for th in (30.0, 45.0, 90.0, 120.0, 150.0):
+            cells = []
+            for mode, ov in (("local", ()), ("wall_colour", ("models.params.csf.contact_line_normals=false",)),
+                             ("wall_colour", ())):
+                fs, fc, ex = lattice_cap_line_force(th, mode, across=args.across, overrides=ov)
+                cells.append(f"{fs + fc - ex:+.3f}")
+            print(f"| {th:.0f} | " + " | ".join(cells) + " |")
+        return
     print("| true angle [deg] | local: mean (range) | wall_colour: mean (range) | integral of delta_wns "
           "| CSF line force [sigma]: local / wall_colour |")
     print("|---|---|---|---|---|")
