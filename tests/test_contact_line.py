@@ -108,10 +108,9 @@ def test_wall_drop_stays_at_young_angle(tmp_path, theta0, phase):
     a wrong sign or a wrong reference angle in the CLF, a blow-up at the contact line, and any fast
     departure (a drop driven 45 deg off moves by 5 deg in 0.12, see the next test).  What it cannot
     catch in 40 steps: a bias of a few degrees (the drift it drives is ~3 deg per unit time here,
-    0.15 deg over the test); that is what test_clf_delta_integrates_to_one_and_angle_bias measures
-    for straight interfaces.  Longer
-    runs drift (45 -> 49 deg by t = 0.86: the curvature bias of the near-wall normals, not
-    corrected; docs/validation/21-contact-line.md)."""
+    0.15 deg over the test); that is what test_clf_delta_integrates_to_one_and_angle_bias and
+    test_csf_has_no_spurious_line_force_at_young_angle measure for straight interfaces.  The
+    long-time angles (t = 3) are in docs/validation/21-contact-line.md."""
     ov = [f"scene.params.theta0={theta0}", f"scene.params.drop_phase={phase}", "scene.params.particles_across=20",
           "time.max_steps=40", "time.t_end=1.0"]
     sim = Simulation(load_config(WALL_DROP, ov), out_dir=tmp_path)
@@ -124,8 +123,9 @@ def test_wall_drop_stays_at_young_angle(tmp_path, theta0, phase):
 def test_wall_drop_moves_towards_young_angle(tmp_path, theta0, direction):
     """A drop of w started as a half disk (90 deg) with theta0 = 45 deg spreads (the fitted angle
     falls) and with theta0 = 135 deg retracts (it rises): MODELS-REFERENCE 7.1's direction check on
-    the whole model.  2R/dx = 16, 70 steps (t = 0.12): measured 90.3 -> 84.6 deg (theta0 = 45, default
-    angle estimate 'local'; 86.4 with 'wall_colour') and 90.3 -> 95.4 deg (theta0 = 135, 'wall_colour');
+    the whole model.  2R/dx = 16, 70 steps (t = 0.12), the reference set of wall_drop.yaml (clf
+    'wall_colour', csf with the contact normals): measured 90.3 -> 83.5 deg (theta0 = 45; 84.7 with
+    'local', 86.5 with the fluid-only CSF) and 90.3 -> 100.1 deg (theta0 = 135);
     bound: at least 2 deg in the right direction (a wrong sign moves it the other way, no force
     leaves it within ~1 deg, the lattice noise of the fit)."""
     ov = [f"scene.params.theta0={theta0}", "scene.params.theta_init=90", "scene.params.particles_across=16",

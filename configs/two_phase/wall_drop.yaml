@@ -2,7 +2,10 @@
 # the circular cap of Young's angle theta0; the angle is measured by a circle fit of the interface
 # away from the wall.  Unit system: sigma = 1 N/m, rho = 1 kg/m^3, mu = 0.2 Pa s in both phases,
 # R = 0.25 m (Ohnesorge mu / sqrt(rho sigma R) = 0.4), 20 particles across 2 R.
-# Reference model set: CSF + CLF, DFDI, Xu shifting, Bonet-Lok, Morris walls.
+# Reference model set: CSF + CLF, DFDI, Xu shifting, Bonet-Lok, Morris walls.  The CLF reads the
+# angle from the Young-consistent wall colours and the CSF uses the same normals next to the wall
+# (csf.contact_line_normals): with the fluid-only normals the CSF's curvature next to the wall
+# gives a spurious line force that drove the 45-deg drop to 50-51 deg (docs/models.md).
 scene:
   name: wall_drop
   params: {radius: 0.25, theta0: 45.0, sigma: 1.0, rho_w: 1.0, rho_n: 1.0, mu_w: 0.2, mu_n: 0.2, particles_across: 20}
@@ -19,8 +22,9 @@ models:
   boundaries: [morris_wall]
   params:
     pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
+    clf: {angle: wall_colour}
 time:
-  t_end: 0.3   # 6 mu R / sigma: later the 45-deg drop drifts (docs/validation/21-contact-line.md)
+  t_end: 3.0   # 60 mu R / sigma, 2500 steps: the long-time angle (docs/validation/21-contact-line.md)
 output:
   dir: out/wall_drop
   every: 100
