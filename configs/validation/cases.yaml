@@ -81,8 +81,9 @@ cases:
     title: "Sessile drop on a flat wall, theta0 = 45 deg (CSF + CLF, circle-fit angle)"
     config: ../two_phase/wall_drop.yaml
     quick: [time.t_end=0.05]
-    # issue 4: the fitted angle within 3 deg of theta0; measured 1.74 deg at t = 0.3 (20 across 2R).
-    # Later the angle drifts (5 deg at t = 1.5): docs/validation/21-contact-line.md
+    # issue 4: the fitted angle within 3 deg of theta0 at the long-time state; measured 2.35 deg at
+    # t = 3 (47.35 deg; 1.8 deg averaged over t >= 2.1), 20 across 2R, 2501 steps, 85 CPU s: the
+    # reference set with the CSF on the CLF's wall-colour normals (docs/validation/21-contact-line.md)
     bounds: {contact_angle_error_deg: 3.0}
   - name: capillary_rise
     title: "Capillary rise between plates (Kunz Sect. 4.1.2) against the reduced model, xi = 0.041 Pa s"
