@@ -81,14 +81,14 @@ def test_csf_has_no_spurious_line_force_at_young_angle(theta):
     theta0 the CLF force is zero too.  Any net tangential force of CSF + CLF next to the wall is
     then a spurious line force, and it shifts the equilibrium angle by about Delta cos theta = F /
     sigma.  With the fluid-only colour normals the CSF curvature next to the wall is not zero (the
-    normals splay across the band where the wall cuts the support) and gives F = -0.137 / -0.086 /
-    +0.083 / +0.136 sigma at 30 / 45 / 120 / 150 deg, pushing every angle towards 90 deg: the
+    normals splay across the band where the wall cuts the support) and gives F = -0.131 / -0.086 /
+    +0.082 / +0.131 sigma at 30 / 45 / 120 / 150 deg, pushing every angle towards 90 deg: the
     long-time drift of the 45-deg sessile drop to 50-51 deg (docs/validation/21-contact-line.md).
     With the reference set (clf ``wall_colour``, csf ``contact_line_normals``: both models see the
-    wall-colour normals) measured |F| <= 0.010 sigma (CSF alone <= 0.015).  Bound 0.025 sigma: a shift of
+    wall-colour normals) measured |CSF + CLF| <= 0.0051 sigma (CSF alone <= 0.013).  Bound 0.025 sigma: a shift of
     at most 0.025 / sin 30 rad = 2.9 deg at 30 and 150 deg (2.0 deg at 45 and 135, 1.4 deg at 90),
     inside the issue's 3-deg budget.  The second assertion shows that the probe sees the
-    fault: with the fluid-only CSF the same sum exceeds 0.06 sigma."""
+    fault: with the fluid-only CSF the same sum is 0.086-0.127 sigma (measured)."""
     fixed = _straight(theta, "wall_colour")
     total = fixed[:, 2] + fixed[:, 3]
     assert abs(total.mean()) < 0.025, total
