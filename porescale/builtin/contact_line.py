@@ -24,9 +24,11 @@ Angle estimate (``angle``), the point of MODELS-REFERENCE 7.5 (near-wall normal 
     the support is cut and the normals are biased towards 90 deg, so the equilibrium angle comes
     out more extreme than theta0: measured on straight interfaces (h = 2.1 dx) 4.7 deg at 30 and
     150 deg, 2.8 deg at 60 and 120 deg, 1.5 deg at 45 deg (docs/validation/21-contact-line.md).
-    It is the default because it drives the contact line with the full force: the capillary rise
-    of Kunz Sect. 4.1.2 follows the reduced model with Kunz's xi = 0.041 Pa s with it, and is
-    several times too slow with ``wall_colour``.
+    With ``local`` the CSF next to the wall also works on these normals, and its curvature there
+    gives a spurious line force (-0.085 sigma at 45 deg on a straight interface) that moves the
+    long-time angle of a sessile drop towards 90 deg (45 -> 50 deg).  It is still the plugin's
+    default (Kunz as written; the capillary rise is validated with it), but ``wall_drop.yaml``
+    uses ``wall_colour``.
 ``wall_colour``
     the geometric wetting condition (Ding & Spelt 2007, PRE 75:046708, for diffuse-interface
     methods), written for wall particles: each wall particle b near the fluid gets the colour
@@ -42,11 +44,14 @@ Angle estimate (``angle``), the point of MODELS-REFERENCE 7.5 (near-wall normal 
     (fluid and wall) with the full Bonet-Lok gradient.  At theta = theta0 the colour field seen
     by a contact-line particle is that of an unbroken straight interface, so its normal is
     unbiased and the force vanishes exactly at Young's angle; for theta != theta0 the estimate
-    lies between theta and theta0 (the force keeps its sign, it is only weaker).  Only the
-    angle (and nu, delta_wns) of the contact line use these normals; ``colour_normal`` (CSF) is
-    unchanged.  It needs the scene's ``wall_distance``; without it ``local`` is used (noted).
-    Measured cost: away from theta0 the force is about half of sigma (cos theta0 - cos theta)
-    (docs/validation/21-contact-line.md, section 1).
+    lies between theta and theta0 (the force keeps its sign, it is only weaker).  The CSF uses
+    the same normals next to the wall (``csf.contact_line_normals``, on by default): its force
+    over the near-wall band then supplies the rest, sigma (t_bulk - t_est), so that CSF + CLF
+    telescope to the continuum line force (1.1-1.2 times sigma (cos theta0 - cos theta) measured)
+    and vanish at Young's angle whatever the estimate (docs/models.md).  ``colour_normal``
+    itself is unchanged.  It needs the scene's ``wall_distance``; without it ``local`` is used (noted).
+    Away from theta0 the CLF force alone is about half of sigma (cos theta0 - cos theta)
+    (docs/validation/21-contact-line.md, section 1); the CSF on the same normals gives the other half.
 
 ``curvature_correction`` (off by default)
     on a curved interface the contact-line particles sit at an arc length s ~ d / sin(theta) from

@@ -15,6 +15,13 @@ discretisations of Eq. 10 are selectable (``curvature``):
 * ``kunz``: Eq. 11 as printed (no normalisation; it under-estimates kappa where the band cuts
   the support).
 
+Next to walls (``contact_line_normals``, default on) the CSF uses the normals of the selected
+contact-line model (``clf.contact_normals``: the wall-colour normals with ``angle: wall_colour``,
+the fluid-only ``colour_normal`` with ``local``), so that CSF and CLF see the same interface at
+the line.  With the fluid-only normals the curvature next to a wall is not zero on a straight
+interface (the normals splay where the wall cuts the support) and gives a spurious line force of
+up to 0.13 sigma that pulls contact angles towards 90 deg (docs/models.md, "Contact-line force").
+
 With n_wn pointing from w into n and kappa = -div n^, the force pushes towards the n side of a
 drop of n, giving p_n - p_w = sigma kappa (2D Laplace: sigma / R).  The constant vertical
 curvature of the Hele-Shaw reduction (Eq. 29-30) enters as ``curvature_offset`` of the selected
