@@ -1,7 +1,7 @@
 """Near-wall bias of the contact angle the CLF sees (MODELS-REFERENCE 7.5), on a straight
 interface meeting the flat bottom wall of the ``wall_drop`` box at a known angle.
 
-    python -m porescale.analysis.contact_line_bias [--across 20] [--offsets 4] [--caps]
+    python -m porescale.analysis.contact_line_bias [--across 20] [--offsets 4] [--caps] [--rows THETA]
 
 For each angle and each estimate (``local``: the fluid-only colour normals; ``wall_colour``: the
 Young-consistent wall colours of ``clf``) it prints the delta_wns-weighted angle of the
@@ -93,12 +93,53 @@ def lattice_cap_line_force(theta0: float, mode: str, across: int = 20,
     return float(np.sum(acc_s[m, 0] * mv)), float(np.sum(acc_c[m, 0] * mv)), exact
 
 
+def near_wall_rows(theta_deg: float, across: int = 20, rows: int = 6) -> list[tuple[int, float, float, float, float]]:
+    """Per lattice row above the bottom wall, for the straight interface through (0.75, 0) at
+    ``theta_deg`` with the fluid-only normals (``local``): (row, smallest and largest unit-normal
+    angle to the wall normal over the valid particles, |n|-weighted mean curvature kappa dx, CSF
+    x-force of the row [N/m])."""
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    sim = Simulation(load_config(WALL_DROP, [f"scene.params.theta0={theta_deg}", "models.params.clf.angle=local",
+                                             f"scene.params.particles_across={across}", "scene.params.box=[1.5,0.8]"]),
+                     out_dir=None)
+    p = sim.particles
+    f = p.phase != Phase.SOLID
+    a = math.radians(theta_deg)
+    nw = np.array([math.sin(a), math.cos(a)])
+    p.phase[f] = np.where((p.position[f] - np.array([0.75, 0.0])) @ nw < 0.0, Phase.WETTING, Phase.NONWETTING)
+    sim.update_pairs()
+    st = sim.models["surface_tension"]
+    normal, valid, unit, kappa = st.interface_state(sim)
+    acc = np.zeros((p.count, 2))
+    st.add_acceleration(sim, acc)
+    row = np.round(p.position[:, 1] / sim.dx - 0.5).astype(int)
+    base = p.real_fluid_mask & valid & (np.abs(p.position[:, 0] - 0.75) < 0.5)
+    out = []
+    for r in range(rows):
+        m = base & (row == r)
+        wgt = np.hypot(normal[m, 0], normal[m, 1])
+        ang = np.degrees(np.arccos(np.clip(unit[m, 1], -1.0, 1.0)))
+        out.append((r, float(ang.min()), float(ang.max()), float(np.sum(kappa[m] * wgt) / np.sum(wgt) * sim.dx),
+                    float(np.sum(acc[m, 0] * p.density[m] * p.volume[m]))))
+    return out
+
+
 def main(argv=None) -> None:  # pragma: no cover - CLI
     ap = argparse.ArgumentParser()
     ap.add_argument("--across", type=int, default=20)
     ap.add_argument("--offsets", type=int, default=4)
     ap.add_argument("--caps", action="store_true", help="the line force on the wall_drop initial caps instead")
+    ap.add_argument("--rows", type=float, default=None, metavar="THETA",
+                    help="per-row normals, curvature and CSF force next to the wall (fluid-only normals)")
     args = ap.parse_args(argv)
+    if args.rows is not None:
+        print("| row above the wall | normal angle, min .. max [deg] | mean kappa dx | CSF x-force [N/m] |")
+        print("|---|---|---|---|")
+        for r, lo, hi, k, fx in near_wall_rows(args.rows, across=args.across):
+            print(f"| {r} | {lo:.1f} .. {hi:.1f} | {k:+.4f} | {fx:+.4f} |")
+        return
     if args.caps:
         print("| theta0 [deg] | CSF + CLF - continuum, local | wall_colour, fluid-only CSF | wall_colour (reference) |")
         print("|---|---|---|---|")
