@@ -39,10 +39,10 @@ def test_plan_without_walls_has_no_contact_line_stage(tmp_path):
 # ---------------------------------------------------------------------------------------------
 # clf on a straight interface meeting a flat wall (MODELS-REFERENCE 7.3, 7.5)
 # ---------------------------------------------------------------------------------------------
-def _straight(theta_deg, mode, offsets=4, theta0=None, n=20):
+def _straight(theta_deg, mode, offsets=4, theta0=None, n=20, overrides=()):
     from porescale.analysis.contact_line_bias import straight_interface
 
-    return straight_interface(theta_deg, mode, theta0=theta0, across=n, offsets=offsets)
+    return straight_interface(theta_deg, mode, theta0=theta0, across=n, offsets=offsets, overrides=overrides)
 
 
 def test_clf_delta_integrates_to_one_and_angle_bias():
@@ -75,36 +75,66 @@ def test_clf_force_direction_and_magnitude():
     assert abs(r0[:, 2].mean()) < 0.05 * bound
 
 
+@pytest.mark.parametrize("theta", [30.0, 45.0, 120.0, 150.0])
+def test_csf_has_no_spurious_line_force_at_young_angle(theta):
+    """A straight interface has no curvature, so the exact CSF force on it is zero; at theta =
+    theta0 the CLF force is zero too.  Any net tangential force of CSF + CLF next to the wall is
+    then a spurious line force, and it shifts the equilibrium angle by about Delta cos theta = F /
+    sigma.  With the fluid-only colour normals the CSF curvature next to the wall is not zero (the
+    normals splay across the band where the wall cuts the support) and gives F = -0.131 / -0.086 /
+    +0.082 / +0.131 sigma at 30 / 45 / 120 / 150 deg, pushing every angle towards 90 deg: the
+    long-time drift of the 45-deg sessile drop to 50-51 deg (docs/validation/21-contact-line.md).
+    With the reference set (clf ``wall_colour``, csf ``contact_line_normals``: both models see the
+    wall-colour normals) measured |CSF + CLF| <= 0.0051 sigma (CSF alone <= 0.013).  Bound 0.025 sigma: a shift of
+    at most 0.025 / sin 30 rad = 2.9 deg at 30 and 150 deg (2.0 deg at 45 and 135, 1.4 deg at 90),
+    inside the issue's 3-deg budget.  The second assertion shows that the probe sees the
+    fault: with the fluid-only CSF the same sum is 0.086-0.127 sigma (measured)."""
+    fixed = _straight(theta, "wall_colour")
+    total = fixed[:, 2] + fixed[:, 3]
+    assert abs(total.mean()) < 0.025, total
+    old = _straight(theta, "wall_colour", overrides=("models.params.csf.contact_line_normals=false",))
+    assert abs((old[:, 2] + old[:, 3]).mean()) > 0.06
+
+
 # ---------------------------------------------------------------------------------------------
 # wall_drop: the equilibrium angle (item 2)
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("theta0,phase", [(30.0, "w"), (45.0, "w"), (90.0, "w"), (120.0, "n"), (150.0, "n")])
 def test_wall_drop_stays_at_young_angle(tmp_path, theta0, phase):
     """The cap of Young's angle is kept: a drop started as the theta0 cap (2R/dx = 20; a drop of n
-    for theta0 > 90 deg, i.e. 60 and 30 deg through the drop, which resolves the cap better) is,
-    after 40 steps (t = 0.05 = mu R / sigma), still within 3 deg of theta0 by the circle fit (the
-    issue's bound; the fit alone is good to 2.7 deg on these lattice caps).  What this can catch:
-    a wrong sign or a wrong reference angle in the CLF, a blow-up at the contact line, and any fast
-    departure (a drop driven 45 deg off moves by 5 deg in 0.12, see the next test).  What it cannot
-    catch in 40 steps: a bias of a few degrees (the drift it drives is ~3 deg per unit time here,
-    0.15 deg over the test); that is what test_clf_delta_integrates_to_one_and_angle_bias measures
-    for straight interfaces.  Longer
-    runs drift (45 -> 49 deg by t = 0.86: the curvature bias of the near-wall normals, not
-    corrected; docs/validation/21-contact-line.md)."""
+    for theta0 > 90 deg, i.e. 60 and 30 deg through the drop, which resolves the cap better).  Two
+    checks.  (1) The circle fit of the start cap is within 3 deg of theta0 (the issue's bound; the
+    fit alone is good to 2.7 deg on these lattice caps: 92.7 deg at 90).  (2) After 40 steps
+    (t = 0.05 = mu R / sigma) the fitted angle has moved by less than 1.5 deg; measured with the
+    reference set of wall_drop.yaml +0.36 / +0.10 / +0.43 / +0.28 / -0.36 deg at 30 / 45 / 90 /
+    120 / 150 deg.  The change, not the absolute error, is bounded after the steps because the
+    fit's own lattice error at 90 deg (2.7 deg) leaves no room for the first relaxation of the
+    lattice (93.1 deg after 40 steps at 90 deg, 89.7 deg averaged over t = 2.1-3).  What this can
+    catch: a wrong sign or a wrong reference angle in the CLF, a blow-up at the contact line, and
+    any fast departure (a drop driven 45 deg off moves by 6.8 deg in 70 steps, see the next test,
+    i.e. about 4 deg in 40).  What it cannot catch in 40 steps: a bias of a few degrees (the old
+    drift was 2-3 deg per unit time, 0.1-0.15 deg over the test); that is what
+    test_clf_delta_integrates_to_one_and_angle_bias and
+    test_csf_has_no_spurious_line_force_at_young_angle measure for straight interfaces.  The
+    long-time angles (t = 3) are in docs/validation/21-contact-line.md."""
     ov = [f"scene.params.theta0={theta0}", f"scene.params.drop_phase={phase}", "scene.params.particles_across=20",
           "time.max_steps=40", "time.t_end=1.0"]
     sim = Simulation(load_config(WALL_DROP, ov), out_dir=tmp_path)
+    sim.update_pairs()
+    start = sim.scene.measure_angle(sim)["contact_angle_fit_deg"]
+    assert abs(start - theta0) < 3.0
     s = sim.run()
     assert s["status"] == "max_steps"
-    assert s["reference_errors"]["contact_angle_error_deg"] < 3.0
+    assert abs(s["reference_errors"]["contact_angle_fit_deg"] - start) < 1.5, (start, s["reference_errors"])
 
 
 @pytest.mark.parametrize("theta0,direction", [(45.0, -1.0), (135.0, 1.0)])
 def test_wall_drop_moves_towards_young_angle(tmp_path, theta0, direction):
     """A drop of w started as a half disk (90 deg) with theta0 = 45 deg spreads (the fitted angle
     falls) and with theta0 = 135 deg retracts (it rises): MODELS-REFERENCE 7.1's direction check on
-    the whole model.  2R/dx = 16, 70 steps (t = 0.12): measured 90.3 -> 84.6 deg (theta0 = 45, default
-    angle estimate 'local'; 86.4 with 'wall_colour') and 90.3 -> 95.4 deg (theta0 = 135, 'wall_colour');
+    the whole model.  2R/dx = 16, 70 steps (t = 0.12), the reference set of wall_drop.yaml (clf
+    'wall_colour', csf with the contact normals): measured 90.3 -> 83.5 deg (theta0 = 45; 84.7 with
+    'local', 86.5 with the fluid-only CSF) and 90.3 -> 100.1 deg (theta0 = 135);
     bound: at least 2 deg in the right direction (a wrong sign moves it the other way, no force
     leaves it within ~1 deg, the lattice noise of the fit)."""
     ov = [f"scene.params.theta0={theta0}", "scene.params.theta_init=90", "scene.params.particles_across=16",

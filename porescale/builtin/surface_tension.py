@@ -15,6 +15,13 @@ discretisations of Eq. 10 are selectable (``curvature``):
 * ``kunz``: Eq. 11 as printed (no normalisation; it under-estimates kappa where the band cuts
   the support).
 
+Next to walls (``contact_line_normals``, default on) the CSF uses the normals of the selected
+contact-line model (``clf.contact_normals``: the wall-colour normals with ``angle: wall_colour``,
+the fluid-only ``colour_normal`` with ``local``), so that CSF and CLF see the same interface at
+the line.  With the fluid-only normals the curvature next to a wall is not zero on a straight
+interface (the normals splay where the wall cuts the support) and gives a spurious line force of
+up to 0.13 sigma that pulls contact angles towards 90 deg (docs/models.md, "Contact-line force").
+
 With n_wn pointing from w into n and kappa = -div n^, the force pushes towards the n side of a
 drop of n, giving p_n - p_w = sigma kappa (2D Laplace: sigma / R).  The constant vertical
 curvature of the Hele-Shaw reduction (Eq. 29-30) enters as ``curvature_offset`` of the selected
@@ -47,6 +54,10 @@ class CSFParams(BaseModel):
                                                        "both sides (identity at equal densities; without it a light "
                                                        "phase next to a heavy one gets rho_heavy / rho_light times "
                                                        "the acceleration)")
+    contact_line_normals: bool = Field(True, description="next to walls use the interface normals of the selected "
+                                                          "contact-line model (clf with angle=wall_colour: the "
+                                                          "wall-colour normals), so that CSF and CLF see the same "
+                                                          "interface at the line (docs/models.md)")
     curvature_smoothing: int = Field(0, ge=0, le=4, description="passes of a Shepard average of kappa over the "
                                                                "valid neighbours (0: none)")
 
@@ -67,6 +78,10 @@ class CSF(SurfaceTensionBase):
         p = sim.particles
         pairs = sim.pairs
         normal = sim.fields["colour_normal"]
+        cl = sim.models.get("contact_line")
+        if (self.params.contact_line_normals and cl is not None and hasattr(cl, "contact_normals")
+                and sim.setup.contact_angle is not None):
+            normal = cl.contact_normals(sim)
         valid = np.empty(p.count, dtype=np.bool_)
         unit = np.empty((p.count, 2))
         unit_normals(normal, self.params.normal_threshold / sim.h, valid, unit)
