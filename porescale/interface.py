@@ -110,6 +110,56 @@ def curvature(ptr, idx, rij, grad, w, volume, valid, unit, form, out):
 
 
 @nb.njit(cache=True, parallel=True)
+def curvature_weighted(ptr, idx, rij, grad, w, volume, weight, unit, form, out):
+    """:func:`curvature` with a continuous validity weight ``weight`` (0 <= psi <= 1) in place of the
+    indicator N_j: rows with psi_i > 0 get kappa_i from the sums with psi_j V_j (0 elsewhere)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        out[i] = 0.0
+        if weight[i] <= 0.0:
+            continue
+        num = 0.0
+        den = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if weight[j] > 0.0:
+                v = volume[j] * weight[j]
+                num += v * ((unit[j, 0] - unit[i, 0]) * grad[k, 0] + (unit[j, 1] - unit[i, 1]) * grad[k, 1])
+                if form == REPRODUCING:
+                    den += v * (rij[k, 0] * grad[k, 0] + rij[k, 1] * grad[k, 1])
+                elif form == MORRIS:
+                    den += v * w[k]
+        if form == REPRODUCING:
+            if den < 0.0:
+                out[i] = 2.0 * num / den
+        elif form == MORRIS:
+            if den > 0.0:
+                out[i] = -num / den
+        else:
+            out[i] = -num
+
+
+@nb.njit(cache=True, parallel=True)
+def shepard_average_weighted(ptr, idx, w, volume, weight, phi, out):
+    """:func:`shepard_average` with the continuous validity weight psi_j in place of N_j."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        out[i] = 0.0
+        if weight[i] <= 0.0:
+            continue
+        num = 0.0
+        den = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if weight[j] > 0.0:
+                a = volume[j] * weight[j] * w[k]
+                num += a * phi[j]
+                den += a
+        if den > 0.0:
+            out[i] = num / den
+
+
+@nb.njit(cache=True, parallel=True)
 def shepard_average(ptr, idx, w, volume, valid, phi, out):
     """out_i = sum_j N_j V_j phi_j W_ij / sum_j N_j V_j W_ij on valid rows (0 elsewhere)."""
     n = ptr.shape[0] - 1

@@ -15,11 +15,6 @@ models:
   shifting: xu2009
   params:
     dfdi: {projection: incremental}
-    # C = 0.1 (Xu et al.'s range 0.01-0.1; default 0.04): the shift is C |v|max dt per step, as is the
-    # disorder the steady spurious circulation makes, so C alone sets the equilibrium disorder; at
-    # 0.04 the smallest pair distance falls to 0.65 dx and Ca grows past 1e-3 after ~3500 steps
-    # (docs/validation/20-two-phase.md, "Spurious currents over 1e4 steps")
-    xu2009: {C: 0.1}
     # the relative residual of the increment: jump and Ca agree to 3 digits from 1e-6 to 1e-2 (static drop, t = 0.5)
     pyamg_bicgstab: {tol: 1.0e-2, reuse: same_shape, backend: numba}
 time:

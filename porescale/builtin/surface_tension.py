@@ -31,7 +31,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
-from porescale.interface import MORRIS, PLAIN, REPRODUCING, curvature, mixing_index, shepard_average, unit_normals
+from porescale.interface import (MORRIS, PLAIN, REPRODUCING, curvature, curvature_weighted, mixing_index,
+                                 shepard_average, shepard_average_weighted, unit_normals)
 from porescale.interfaces import SurfaceTensionBase
 
 
@@ -49,6 +50,11 @@ class CSFParams(BaseModel):
                                                        "the acceleration)")
     curvature_smoothing: int = Field(0, ge=0, le=4, description="passes of a Shepard average of kappa over the "
                                                                "valid neighbours (0: none)")
+    normal_ramp: float = Field(0.0, ge=0.0, le=1.0,
+                               description="width in |n_wn| h of a linear validity ramp psi from 0 at normal_threshold "
+                                           "to 1; psi_j replaces the indicator N_j in the curvature sums and scales "
+                                           "the force, so a particle entering or leaving the band switches on or "
+                                           "off continuously (0: Morris' hard switch)")
 
 
 class CSF(SurfaceTensionBase):
@@ -75,10 +81,22 @@ class CSF(SurfaceTensionBase):
         form = {"reproducing": REPRODUCING, "morris": MORRIS, "kunz": PLAIN}[self.params.curvature]
         # Eq. 11 as printed uses the configured (corrected) gradient, the normalised forms the kernel's
         g = grad if form == PLAIN else pairs.grad_w
-        curvature(pairs.ptr, pairs.idx, pairs.rij, g, pairs.w, p.volume, valid, unit, form, kappa)
+        ramp = self.params.normal_ramp
+        if ramp > 0.0:
+            mag = np.hypot(normal[:, 0], normal[:, 1]) * sim.h
+            psi = np.clip((mag - self.params.normal_threshold) / ramp, 0.0, 1.0)
+            psi[~valid] = 0.0
+            self._psi = psi
+            curvature_weighted(pairs.ptr, pairs.idx, pairs.rij, g, pairs.w, p.volume, psi, unit, form, kappa)
+        else:
+            self._psi = None
+            curvature(pairs.ptr, pairs.idx, pairs.rij, g, pairs.w, p.volume, valid, unit, form, kappa)
         for _ in range(self.params.curvature_smoothing):
             smoothed = np.empty_like(kappa)
-            shepard_average(pairs.ptr, pairs.idx, pairs.w, p.volume, valid, kappa, smoothed)
+            if ramp > 0.0:
+                shepard_average_weighted(pairs.ptr, pairs.idx, pairs.w, p.volume, self._psi, kappa, smoothed)
+            else:
+                shepard_average(pairs.ptr, pairs.idx, pairs.w, p.volume, valid, kappa, smoothed)
             kappa = smoothed
         offset = sum(d.curvature_offset(sim) for d in sim.model_lists.get("dimension_reduction", []))
         if offset:
@@ -90,11 +108,12 @@ class CSF(SurfaceTensionBase):
         normal, valid, _, kappa = self.interface_state(sim)
         rows = valid & p.real_fluid_mask
         sigma = float(sim.setup.sigma)
+        kf = kappa if self._psi is None else kappa * self._psi  # the force ramps with psi
         if self.params.density_weighting:
             rho = self._mean_density(p)
-            acc[rows] += (sigma * kappa[rows] / rho)[:, None] * normal[rows]
+            acc[rows] += (sigma * kf[rows] / rho)[:, None] * normal[rows]
         else:
-            acc[rows] += (sigma * kappa[rows] / p.density[rows])[:, None] * normal[rows]
+            acc[rows] += (sigma * kf[rows] / p.density[rows])[:, None] * normal[rows]
         self._last = (int(rows.sum()), float(np.median(kappa[rows])) if rows.any() else 0.0)
 
     @staticmethod
