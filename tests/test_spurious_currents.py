@@ -2,10 +2,11 @@
 currents over 1e4 steps (docs/validation/20-two-phase.md, "Spurious currents over 1e4 steps").
 
 The ramp replaces Morris' indicator N_j (|n_j| > eps / h) by psi_j = clip((|n_j| h - eps) / ramp, 0, 1)
-in the curvature sums and scales the force by psi_i.  In the limit ramp -> 0 it must be the hard
-switch exactly (every valid particle has |n| h - eps > 0, so psi = 1 once the ramp is narrower than the
-smallest such margin); with a finite ramp a particle at the band's edge carries a force that vanishes
-continuously with |n| h - eps.
+in the curvature sums (and, with ``ramp_force``, scales the force by psi_i).  In the limit ramp -> 0 it
+must be the hard switch exactly (every valid particle has |n| h - eps > 0, so psi = 1 once the ramp is
+narrower than the smallest such margin); with ``ramp_force`` a particle at the band's edge carries a
+force that vanishes continuously with |n| h - eps; without it (the default, what the drop configs use)
+the integral of the force, which sets the Laplace jump, is that of the hard switch.
 """
 
 from __future__ import annotations
@@ -18,15 +19,17 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs" / "two_phase" / "static_drop.yaml"
 
 
-def _acc(ramp: float, jitter: float = 0.1):
+def _acc(ramp: float, jitter: float = 0.1, ramp_force: bool = True):
     from porescale.config import load_config
     from porescale.engine import Simulation
 
-    res = load_config(CONFIG, ["output.every=100000", f"models.params.csf.normal_ramp={ramp}"])
+    res = load_config(CONFIG, ["output.every=100000", f"models.params.csf.normal_ramp={ramp}",
+                               f"models.params.csf.ramp_force={str(ramp_force).lower()}"])
     sim = Simulation(res, out_dir=Path("/tmp/porescale_test_ramp"))
     p = sim.particles
     rng = np.random.default_rng(7)
-    p.position[:] += jitter * sim.dx * rng.uniform(-1.0, 1.0, p.position.shape)  # a disordered band
+    if jitter:
+        p.position[:] += jitter * sim.dx * rng.uniform(-1.0, 1.0, p.position.shape)  # a disordered band
     sim._wrap_periodic()
     sim.update_pairs()
     csf = sim.models["surface_tension"]
@@ -63,3 +66,36 @@ def test_ramp_force_vanishes_at_the_band_edge():
     # factor 3 on its hard-switch kappa (measured on this arrangement: 1.15 at most, 14 edge particles)
     assert np.all(a_soft[edge] <= 3.0 * psi[edge] * a_hard[edge] + 1e-300)
     assert np.all(a_soft[mag <= eps] == 0.0)
+
+
+def test_ramp_in_the_sums_keeps_the_integrated_force():
+    """On the start lattice (R / dx = 12.5) the integrated radial force sum F.(-e_r) V / (2 pi sigma)
+    is 0.9984 with the hard switch; the ramp in the curvature sums only (default) must keep it within
+    0.5 % (a quarter of the issue's 2 % Laplace target; measured 0.9985), while scaling the force by
+    psi (``ramp_force``) removes the fringe's share (measured 0.9768: the Laplace case at 60 across
+    then reads -1.8 %, docs/validation/20-two-phase.md)."""
+
+    def integrated(ramp, ramp_force):
+        return _acc(ramp, jitter=0.0, ramp_force=ramp_force)[0]
+
+    def radial(acc):
+        pos = _positions()
+        o = pos - 0.5
+        r = np.hypot(o[:, 0], o[:, 1])
+        er = o / np.maximum(r, 1e-12)[:, None]
+        return float(-np.sum(acc * er, axis=1).sum() * 0.02 ** 2 / (2.0 * np.pi))
+
+    hard = radial(integrated(0.0, False))
+    sums = radial(integrated(0.1, False))
+    scaled = radial(integrated(0.1, True))
+    assert abs(hard - 1.0) < 0.005
+    assert abs(sums - hard) < 0.005 * hard
+    assert scaled < hard - 0.01  # the ramped force is a different model: the check can tell them apart
+
+
+def _positions():
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    sim = Simulation(load_config(CONFIG, ["output.every=100000"]), out_dir=Path("/tmp/porescale_test_ramp"))
+    return sim.particles.position.copy()

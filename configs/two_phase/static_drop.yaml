@@ -18,8 +18,9 @@ models:
     # static drop over 1e4 steps (docs/validation/20-two-phase.md, "Why the spurious speed grows"):
     # the shift per step is C |v|max dt, the rate at which the steady spurious circulation disorders
     # the band, so C sets the equilibrium disorder (C = 0.04: smallest pair distance 0.65 dx, Ca up
-    # to 1.7e-3); normal_ramp switches particles into the curvature band continuously (the bursts
-    # followed band-count changes). Either alone still bursts above Ca = 1e-3; together <= 6.4e-4.
+    # to 1.7e-3); normal_ramp weights particles into the curvature sums continuously (the bursts
+    # followed band-count changes; the force itself is not ramped, so the Laplace jump is unchanged).
+    # Either alone still bursts above Ca = 1e-3; together Ca <= 5.8e-4 over steps 500-1e4.
     xu2009: {C: 0.3}
     csf: {normal_ramp: 0.1}
     # the relative residual of the increment: jump and Ca agree to 3 digits from 1e-6 to 1e-2 (static drop, t = 0.5)

@@ -55,6 +55,9 @@ class CSFParams(BaseModel):
                                            "to 1; psi_j replaces the indicator N_j in the curvature sums and scales "
                                            "the force, so a particle entering or leaving the band switches on or "
                                            "off continuously (0: Morris' hard switch)")
+    ramp_force: bool = Field(False, description="with normal_ramp: scale the force by psi_i too (False: psi_j weights "
+                                               "only the curvature sums; the force keeps sigma kappa n_wn, so the "
+                                               "integral of the delta is unchanged)")
 
 
 class CSF(SurfaceTensionBase):
@@ -108,7 +111,7 @@ class CSF(SurfaceTensionBase):
         normal, valid, _, kappa = self.interface_state(sim)
         rows = valid & p.real_fluid_mask
         sigma = float(sim.setup.sigma)
-        kf = kappa if self._psi is None else kappa * self._psi  # the force ramps with psi
+        kf = kappa if self._psi is None or not self.params.ramp_force else kappa * self._psi  # force ramps with psi
         if self.params.density_weighting:
             rho = self._mean_density(p)
             acc[rows] += (sigma * kf[rows] / rho)[:, None] * normal[rows]
