@@ -62,7 +62,8 @@ cases:
     quick: [time.t_end=0.2]
     # issue 4: the reference (csf + dfdi, incremental projection) keeps Ca = mu |v|max / sigma below
     # 1e-3; jump within 2 % once settled.  Measured at 50 across: jump +1.6 %, Ca 4.7e-4 at t = 0.5
-    # (over 1e4 steps Ca fluctuates up to 1.6e-3: docs/validation/20-two-phase.md)
+    # (C = 0.04, no ramp); with the drop config's C = 0.3 and csf normal_ramp = 0.1, Ca <= 5.8e-4 over
+    # steps 500-1e4 (docs/validation/20-two-phase.md, "Why the spurious speed grew")
     bounds: {laplace_error_mean_late: 0.02, capillary_number: 1.0e-3}
   - name: laplace
     title: "Laplace: a square drop relaxes to a circle, jump sigma / R"
