@@ -99,3 +99,40 @@ def _positions():
 
     sim = Simulation(load_config(CONFIG, ["output.every=100000"]), out_dir=Path("/tmp/porescale_test_ramp"))
     return sim.particles.position.copy()
+
+
+def _jittered_run(overrides=(), steps=600, jitter=0.15):
+    """The static-drop config from a lattice jittered by up to ``jitter`` dx (seeded), ``steps``
+    capillary-limited steps; returns (Ca per step, smallest pair distance / dx at the end)."""
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    res = load_config(CONFIG, ["time.t_end=1e9", f"time.max_steps={steps}", "output.every=100000", *overrides])
+    sim = Simulation(res, out_dir=Path("/tmp/porescale_test_jitter"))
+    p = sim.particles
+    rng = np.random.default_rng(12345)
+    p.position[:] += jitter * sim.dx * rng.uniform(-1.0, 1.0, p.position.shape)
+    sim._wrap_periodic()
+    sim.update_pairs()
+    ca = []
+    while sim.step < steps:
+        sim.dt = sim.choose_dt()
+        sim.scheme.advance(sim, sim.dt)
+        sim.time += sim.dt
+        sim.step += 1
+        sim._wrap_and_check()
+        ca.append(sim.scene._measure(sim)["capillary_number"])
+    return np.asarray(ca), float(np.min(sim.pairs.r[sim.pairs.r > 0])) / sim.dx
+
+
+def test_drop_config_restores_a_disordered_arrangement():
+    """The cause of the late growth over 1e4 steps was the disorder of the band (the shift C |v|max dt
+    is as weak as the spurious speed) plus particles switching into the curvature band.  From a lattice
+    jittered by 0.15 dx (smallest pair distance 0.71 dx) the drop config (xu2009 C = 0.3, csf
+    normal_ramp = 0.1) restores the arrangement to 0.90 dx in 600 steps and its Ca over steps 400-600
+    is 5.7e-4; the old set (C = 0.04, no ramp) reaches only 0.79 dx and 8.6e-4 (measured on this
+    machine, one thread).  Bounds halfway: 0.85 dx and 7e-4 (the issue's 1e-3 would not tell the two
+    apart this early)."""
+    ca, rmin = _jittered_run()
+    assert rmin > 0.85
+    assert ca[400:].max() < 7e-4
