@@ -49,6 +49,11 @@ from pathlib import Path
 
 import numpy as np
 
+# The non-reference solvers run in forked children; a process that has used numba's GNU OpenMP
+# threading layer cannot fork ("fork() called from a process already using GNU OpenMP" kills the
+# child), so the benchmark uses numba's own thread pool unless told otherwise.
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from porescale.builtin.kernels import WendlandC2  # noqa: E402
@@ -97,13 +102,25 @@ def build_problem(n_unknowns: int, seed: int = 0, repeat: int = 3):
 def run_solver(name: str, A, b, b2, tol: float, maxiter: int) -> list[dict]:
     solver = get_registry().create("pressure_solver", name, {"tol": tol, "maxiter": maxiter})
     out = []
+    c0 = time.process_time()
     cold = solver.solve(A, b)
+    c1 = time.process_time()
     out.append(dict(setup=cold.setup_time, solve=cold.solve_time, iters=cold.iterations, res=cold.residual,
-                    conv=cold.converged, reused=cold.reused_hierarchy))
+                    conv=cold.converged, reused=cold.reused_hierarchy, cpu=c1 - c0, **hierarchy_info(solver)))
     warm = solver.solve(A, b2, x0=cold.x)
     out.append(dict(setup=warm.setup_time, solve=warm.solve_time, iters=warm.iterations, res=warm.residual,
-                    conv=warm.converged, reused=warm.reused_hierarchy))
+                    conv=warm.converged, reused=warm.reused_hierarchy, cpu=time.process_time() - c1))
     return out
+
+
+def hierarchy_info(solver) -> dict:
+    """Levels, size of the coarsest level and operator complexity of an AMG solver's kept hierarchy
+    (empty for the other solvers)."""
+    ml = getattr(getattr(solver, "_setup", None), "ml", None)
+    if ml is None or not hasattr(ml, "levels"):
+        return {}
+    return dict(levels=len(ml.levels), coarse=int(ml.levels[-1].A.shape[0]),
+                op_complexity=float(ml.operator_complexity()))
 
 
 def _child(conn, name, A, b, b2, tol, maxiter, mem_limit):
@@ -366,8 +383,12 @@ def main(argv=None) -> int:
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()]
     mem_limit = int(args.mem_limit_gb * 2**30) if args.mem_limit_gb > 0 else 0
 
-    # JIT warm-up (numba compile / cache load) so the timings are steady-state
-    build_problem(400, repeat=1)
+    # JIT warm-up (numba compile / cache load) so the timings are steady-state; also one solve per
+    # solver on the small problem, so that a "cold" solve below is a fresh setup, not first imports
+    A0, b0, b20, _ = build_problem(400, repeat=1)
+    for name in solvers:
+        run_solver(name, A0, b0, b20, args.tol, args.maxiter)
+    del A0, b0, b20
 
     lines = []
     if args.amortised:
@@ -387,6 +408,7 @@ def main(argv=None) -> int:
             sizes = []
     asm_rows, solve_rows, notes = [], [], []
     ref_cold, ref_warm, asm_times, ns = [], [], [], []
+    ref_cold_cpu, ref_warm_cpu = [], []
     for n_req in sizes:
         A, b, b2, info = build_problem(n_req, repeat=args.repeat)
         N = info["N"]
@@ -407,6 +429,8 @@ def main(argv=None) -> int:
                 if name == REFERENCE:
                     ref_cold.append(math.nan)
                     ref_warm.append(math.nan)
+                    ref_cold_cpu.append(math.nan)
+                    ref_warm_cpu.append(math.nan)
                 continue
             cold, warm = res
             row = dict(N=N, solver=name, cold=cold, warm=warm)
@@ -414,8 +438,11 @@ def main(argv=None) -> int:
             if name == REFERENCE:
                 ref_cold.append(cold["setup"] + cold["solve"])
                 ref_warm.append(warm["setup"] + warm["solve"])
+                ref_cold_cpu.append(cold["cpu"])
+                ref_warm_cpu.append(warm["cpu"])
             print(f"  {name:15s} cold setup {cold['setup']:.3f} s solve {cold['solve']:.3f} s "
-                  f"({cold['iters']} it, res {cold['res']:.1e}, conv {cold['conv']}) | warm {warm['setup'] + warm['solve']:.3f} s "
+                  f"({cold['iters']} it, res {cold['res']:.1e}, conv {cold['conv']}, CPU {cold['cpu']:.3f} s, "
+                  f"levels {cold.get('levels', '-')}, op. complexity {cold.get('op_complexity', float('nan')):.2f}) | warm {warm['setup'] + warm['solve']:.3f} s "
                   f"({warm['iters']} it, res {warm['res']:.1e}, reused {warm['reused']})", flush=True)
         del A, b, b2
 
@@ -434,22 +461,27 @@ def main(argv=None) -> int:
         lines.append(f"| {r['N']} | {r['particles']} | {r['nnz']} | {r['pairs_s']:.3f} | {r['assembly_s']:.3f} | "
                      f"{1e6 * r['assembly_s'] / r['N']:.2f} |")
     lines.append("")
-    lines.append("| N unknowns | solver | setup s | solve s | iters | cold total s | cold us/unknown | "
-                 "warm s | warm iters | warm us/unknown | warm reused |")
-    lines.append("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+    lines.append("| N unknowns | solver | setup s (wall) | solve s (wall) | iters | cold total s (wall) | "
+                 "**cold CPU s** | cold CPU us/unknown | AMG levels / coarsest / op. complexity | "
+                 "warm s (wall) | warm CPU s | warm iters | warm reused |")
+    lines.append("|---:|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---|")
     for r in solve_rows:
         if "skipped" in r:
-            lines.append(f"| {r['N']} | {r['solver']} | skipped: {r['skipped']} | | | | | | | | |")
+            lines.append(f"| {r['N']} | {r['solver']} | skipped: {r['skipped']} | | | | | | | | | | |")
             continue
         c, w = r["cold"], r["warm"]
         ct = c["setup"] + c["solve"]
         wt = w["setup"] + w["solve"]
         flag = "" if c["conv"] and w["conv"] else " (NOT converged)"
+        amg = (f"{c['levels']} / {c['coarse']} / {c['op_complexity']:.2f}" if "levels" in c else "-")
         lines.append(f"| {r['N']} | {r['solver']}{flag} | {c['setup']:.3f} | {c['solve']:.3f} | {c['iters']} | {ct:.3f} | "
-                     f"{1e6 * ct / r['N']:.2f} | {wt:.3f} | {w['iters']} | {1e6 * wt / r['N']:.2f} | {w['reused']} |")
+                     f"**{c['cpu']:.3f}** | {1e6 * c['cpu'] / r['N']:.2f} | {amg} | {wt:.3f} | {w['cpu']:.3f} | "
+                     f"{w['iters']} | {w['reused']} |")
     lines.append("")
     lines.append(f"Fitted exponent (time ~ N^alpha over N = {', '.join(map(str, ns))}): "
-                 f"{REFERENCE} cold alpha = {fit_exponent(ns, ref_cold):.2f}, warm alpha = {fit_exponent(ns, ref_warm):.2f}; "
+                 f"{REFERENCE} cold alpha = {fit_exponent(ns, ref_cold):.2f} (wall), "
+                 f"{fit_exponent(ns, ref_cold_cpu):.2f} (CPU); warm alpha = {fit_exponent(ns, ref_warm):.2f} (wall), "
+                 f"{fit_exponent(ns, ref_warm_cpu):.2f} (CPU); "
                  f"assembly alpha = {fit_exponent(ns, asm_times):.2f}.")
     for note in notes:
         lines.append(f"- {note}")
