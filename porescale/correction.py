@@ -64,6 +64,22 @@ def shepard_kernel(ptr, idx, w, grad_w, volume, include, w_out, grad_out, shepar
                 grad_out[k, 1] = 0.0
 
 
+@nb.njit(cache=True, inline="always")
+def _checked_inverse(m00, m01, m10, m11, min_singular):
+    """(ok, L = M^-1) of the 2 x 2 matrix M (Eq. 16); ok is False (and L the identity) when M is
+    not finite, singular, or its smallest singular value is below ``min_singular``."""
+    det = m00 * m11 - m01 * m10
+    fro2 = m00 * m00 + m01 * m01 + m10 * m10 + m11 * m11
+    disc = fro2 * fro2 - 4.0 * det * det
+    if disc < 0.0:
+        disc = 0.0
+    smin2 = 0.5 * (fro2 - math.sqrt(disc))
+    if math.isfinite(det) and math.isfinite(fro2) and smin2 >= min_singular * min_singular and det != 0.0:
+        inv = 1.0 / det
+        return True, m11 * inv, -m01 * inv, -m10 * inv, m00 * inv
+    return False, 1.0, 0.0, 0.0, 1.0
+
+
 @nb.njit(cache=True, parallel=True)
 def first_order_correction(ptr, idx, rij, volume, include, min_singular, grad, matrix_out, fallback_out):
     """Multiply the (Shepard) gradient ``grad`` in place by L_i = M_i^-1 (Eq. 15-16).
@@ -87,31 +103,14 @@ def first_order_correction(ptr, idx, rij, volume, include, min_singular, grad, m
                 m01 -= v * grad[k, 0] * rij[k, 1]
                 m10 -= v * grad[k, 1] * rij[k, 0]
                 m11 -= v * grad[k, 1] * rij[k, 1]
-        det = m00 * m11 - m01 * m10
-        fro2 = m00 * m00 + m01 * m01 + m10 * m10 + m11 * m11
-        disc = fro2 * fro2 - 4.0 * det * det
-        if disc < 0.0:
-            disc = 0.0
-        smin2 = 0.5 * (fro2 - math.sqrt(disc))
-        ok = math.isfinite(det) and math.isfinite(fro2) and smin2 >= min_singular * min_singular and det != 0.0
+        ok, l00, l01, l10, l11 = _checked_inverse(m00, m01, m10, m11, min_singular)
         if ok:
-            inv = 1.0 / det
-            l00 = m11 * inv
-            l01 = -m01 * inv
-            l10 = -m10 * inv
-            l11 = m00 * inv
             for k in range(ptr[i], ptr[i + 1]):
                 gx = grad[k, 0]
                 gy = grad[k, 1]
                 grad[k, 0] = l00 * gx + l01 * gy
                 grad[k, 1] = l10 * gx + l11 * gy
-            fallback_out[i] = False
-        else:
-            l00 = 1.0
-            l01 = 0.0
-            l10 = 0.0
-            l11 = 1.0
-            fallback_out[i] = True
+        fallback_out[i] = not ok  # L is the identity then
         matrix_out[i, 0, 0] = l00
         matrix_out[i, 0, 1] = l01
         matrix_out[i, 1, 0] = l10
@@ -178,19 +177,9 @@ def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, w_o
             m01 = -(a01 - gx * by) * inv
             m10 = -(a10 - gy * bx) * inv
             m11 = -(a11 - gy * by) * inv
-            det = m00 * m11 - m01 * m10
-            fro2 = m00 * m00 + m01 * m01 + m10 * m10 + m11 * m11
-            disc = fro2 * fro2 - 4.0 * det * det
-            if disc < 0.0:
-                disc = 0.0
-            smin2 = 0.5 * (fro2 - math.sqrt(disc))
-            ok = math.isfinite(det) and math.isfinite(fro2) and smin2 >= min_singular * min_singular and det != 0.0
+            ok, n00, n01, n10, n11 = _checked_inverse(m00, m01, m10, m11, min_singular)
             if ok:
-                di = 1.0 / det
-                l00 = m11 * di
-                l01 = -m01 * di
-                l10 = -m10 * di
-                l11 = m00 * di
+                l00, l01, l10, l11 = n00, n01, n10, n11
                 fallback = False
             for k in range(ptr[i], ptr[i + 1]):
                 if include[idx[k]]:

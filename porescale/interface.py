@@ -73,7 +73,6 @@ def unit_normals(normal, eps, valid_out, unit_out):
 REPRODUCING, MORRIS, PLAIN = 0, 1, 2
 
 
-@nb.njit(cache=True, parallel=True)
 def curvature(ptr, idx, rij, grad, w, volume, valid, unit, form, out):
     """kappa_i = -div n^ over the valid neighbours (N_j = 1), for valid rows (0 elsewhere):
 
@@ -83,36 +82,14 @@ def curvature(ptr, idx, rij, grad, w, volume, valid, unit, form, out):
     * ``MORRIS``: -sum_j N_j V_j (n^_j - n^_i).g_ij / sum_j N_j V_j W_ij (Morris 2000 Eq. 22-24);
     * ``PLAIN``: Kunz Eq. 11 as printed, -sum_j N_j V_j (n^_j - n^_i).g_ij.
     """
-    n = ptr.shape[0] - 1
-    for i in nb.prange(n):
-        out[i] = 0.0
-        if not valid[i]:
-            continue
-        num = 0.0
-        den = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            if valid[j]:
-                v = volume[j]
-                num += v * ((unit[j, 0] - unit[i, 0]) * grad[k, 0] + (unit[j, 1] - unit[i, 1]) * grad[k, 1])
-                if form == REPRODUCING:
-                    den += v * (rij[k, 0] * grad[k, 0] + rij[k, 1] * grad[k, 1])
-                elif form == MORRIS:
-                    den += v * w[k]
-        if form == REPRODUCING:
-            if den < 0.0:
-                out[i] = 2.0 * num / den
-        elif form == MORRIS:
-            if den > 0.0:
-                out[i] = -num / den
-        else:
-            out[i] = -num
+    curvature_weighted(ptr, idx, rij, grad, w, volume, np.asarray(valid, dtype=np.float64), unit, form, out)
 
 
 @nb.njit(cache=True, parallel=True)
 def curvature_weighted(ptr, idx, rij, grad, w, volume, weight, unit, form, out):
-    """:func:`curvature` with a continuous validity weight ``weight`` (0 <= psi <= 1) in place of the
-    indicator N_j: rows with psi_i > 0 get kappa_i from the sums with psi_j V_j (0 elsewhere)."""
+    """kappa_i with a continuous validity weight ``weight`` (0 <= psi <= 1) in place of the
+    indicator N_j of :func:`curvature` (which calls this with psi = N_j): rows with psi_i > 0 get
+    kappa_i from the sums with psi_j V_j (0 elsewhere)."""
     n = ptr.shape[0] - 1
     for i in nb.prange(n):
         out[i] = 0.0
@@ -159,24 +136,11 @@ def shepard_average_weighted(ptr, idx, w, volume, weight, phi, out):
             out[i] = num / den
 
 
-@nb.njit(cache=True, parallel=True)
 def shepard_average(ptr, idx, w, volume, valid, phi, out):
-    """out_i = sum_j N_j V_j phi_j W_ij / sum_j N_j V_j W_ij on valid rows (0 elsewhere)."""
-    n = ptr.shape[0] - 1
-    for i in nb.prange(n):
-        out[i] = 0.0
-        if not valid[i]:
-            continue
-        num = 0.0
-        den = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            if valid[j]:
-                a = volume[j] * w[k]
-                num += a * phi[j]
-                den += a
-        if den > 0.0:
-            out[i] = num / den
+    """out_i = sum_j N_j V_j phi_j W_ij / sum_j N_j V_j W_ij on valid rows (0 elsewhere): the
+    weighted average of :func:`shepard_average_weighted` with the indicator N_j as the weight
+    (the same values: the weight 1.0 multiplies exactly)."""
+    shepard_average_weighted(ptr, idx, w, volume, np.asarray(valid, dtype=np.float64), phi, out)
 
 
 @nb.njit(cache=True, parallel=True)
