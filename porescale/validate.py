@@ -205,6 +205,9 @@ def add_parser(sub) -> None:
     v.add_argument("--out", default=None, help="run folders (default: out/validate or out/validate-quick)")
     v.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler")
     v.add_argument("--workers", type=int, default=None, help="workers of the local cluster (default: cores)")
+    v.add_argument("--resume", action="store_true",
+                   help="keep the finished runs of an earlier call (default: run every case anew, so that the "
+                        "report describes the current code)")
     v.set_defaults(func=cmd_validate)
 
 
@@ -228,6 +231,11 @@ def cmd_validate(args) -> int:
     matrix = Matrix(Path(args.cases), "validation", {}, [], {}, None, None, specs)
     out = Path(args.out or Path("out") / ("validate-quick" if args.quick else "validate"))
     print(f"porescale validate{' --quick' if args.quick else ''}: {len(cases)} cases -> {out}")
+    if not args.resume:  # a finished run from older code would otherwise be reported as current
+        import shutil
+
+        for c in cases:
+            shutil.rmtree(out / "runs" / c.name, ignore_errors=True)
     t0 = time.perf_counter()
     rows = run_matrix(matrix, out, scheduler=args.scheduler, n_workers=args.workers, stream=sys.stdout)
     elapsed = time.perf_counter() - t0

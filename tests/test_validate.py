@@ -52,3 +52,9 @@ def test_validate_cli_quick_one_case(tmp_path, cli):
     assert "## Notes on the single-phase cases (hand-written)" in text  # docs/validation/10-single-phase.md
     bad = cli(["validate", "--case", "nope", "--doc", str(doc)])
     assert bad.returncode == 2 and bad.stderr.startswith("error: --case nope: no such case")
+    # a second call runs the case anew (the report must describe the current code) unless --resume
+    args = ["validate", "--quick", "--case", "rotating_disk", "--doc", str(doc), "--out", str(tmp_path / "o")]
+    again = cli(args)
+    assert again.returncode == 0 and "already finished" not in again.stdout
+    resumed = cli(args + ["--resume"])
+    assert resumed.returncode == 0 and "1 of 1 runs already finished" in resumed.stdout
