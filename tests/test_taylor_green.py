@@ -51,7 +51,7 @@ def test_viscous_time_integration_orders(tmp_path):
     is the same at both dt and cancels).  Second-order Adams-Bashforth leaves ~ (5/12) lambda^3 t
     dt^2 ~ 5e-4.  Measured (2026-12-14): Euler -0.79 % then -0.40 % for dt = 0.005 -> 0.0025 ->
     0.00125; AB2 -0.087 % then -0.044 % (a first-order remainder from the projection, 9x smaller;
-    the standard projection leaves -0.29 %).  Bounds: Euler's difference within a factor 1.5 of
+    the same runs with models.params.dfdi.projection=standard leave -0.29 %).  Bounds: Euler's difference within a factor 1.5 of
     the prediction, AB2's below a quarter of Euler's.
     """
     dt = 0.005

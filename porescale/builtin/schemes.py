@@ -210,10 +210,10 @@ class DivergenceFree(SchemeBase):
         prev = p.ensure_field("viscous_acc_prev", (2,))
         have = p.ensure_field("viscous_acc_valid")  # 1 where prev holds last step's value, else 0
         dt_prev = getattr(self, "_viscous_dt_prev", None)
-        a_n = acc.copy()
+        change = acc - prev  # a^n - a^{n-1}
+        prev[:] = acc
         if dt_prev:
-            acc += ((0.5 * dt / dt_prev) * have)[:, None] * (a_n - prev)
-        prev[:] = a_n
+            acc += ((0.5 * dt / dt_prev) * have)[:, None] * change
         np.copyto(have, fluid)
         self._viscous_dt_prev = float(dt)
 
@@ -271,20 +271,21 @@ class DivergenceFree(SchemeBase):
                                   use_corrected=self.params.corrected, gauge="none", column_order="pairs")
             apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
             self._system_cache = (key, system)
-        # every particle a fluid unknown (periodic single- or two-phase boxes): whole-array
-        # operations instead of masked ones (same values; the masked gathers cost ~0.3 ms a solve)
+        # selectors of the fluid particles, the unknowns and the fluid rows: whole-array slices
+        # when every particle is a fluid unknown (periodic boxes), so that indexing gives views
+        # instead of masked gathers (same values; the gathers cost ~0.3 ms a solve)
         f = terms.source_mask
         every = system.nrows == p.count and bool(f.all())
+        fluid = slice(None) if every else f
+        rows = slice(None) if every else system.rows
+        f_rows = slice(None) if every else f[system.rows]
         source = np.array(source, dtype=float, copy=True)
         if not every:
             source[~f] = 0.0
         if not terms.dirichlet:
             # closed system: make the source compatible (left null vector ~ V on the fluid rows,
             # MODELS-REFERENCE 4.8); the small remainder lands in the pinned row
-            if every:
-                source -= float(p.volume @ source) / float(p.volume.sum())
-            else:
-                source[f] -= np.average(source[f], weights=p.volume[f])
+            source[fluid] -= np.average(source[fluid], weights=p.volume[fluid])
         rhs = system.rhs(source)
         x_old = None
         if incremental:
@@ -292,15 +293,9 @@ class DivergenceFree(SchemeBase):
             # (walls, ...) A d = their residual at p^n; the relative tolerance then applies to the
             # size of the update, not to the large known boundary terms
             lam = float(getattr(self.params, "increment_weight", 1.0))
-            if every:
-                x_old = out.copy()
-                ap = system.matrix @ x_old
-                rhs += lam * (ap - system.rhs_offset)
-            else:
-                x_old = out[system.rows].copy()
-                f_rows = f[system.rows]
-                ap = system.matrix @ x_old
-                rhs[f_rows] += lam * (ap[f_rows] - system.rhs_offset[f_rows])
+            x_old = out[rows].copy()
+            ap = system.matrix @ x_old
+            rhs[f_rows] += lam * (ap[f_rows] - system.rhs_offset[f_rows])
             rhs -= ap
         pinned = -1
         if not terms.dirichlet:
@@ -315,15 +310,13 @@ class DivergenceFree(SchemeBase):
 
         if incremental:  # warm start: the last step's increment, kept per particle
             last = p.ensure_field("pressure_increment")
-            res = self.solver.solve(system.matrix, rhs, x0=_gauged(last.copy() if every else last[system.rows].copy()))
-            if every:
-                last[:] = res.x
-            else:
+            res = self.solver.solve(system.matrix, rhs, x0=_gauged(last[rows].copy()))
+            if not every:
                 last[:] = 0.0
-                last[system.rows] = res.x
+            last[rows] = res.x
             res.x = res.x + x_old
         else:
-            res = self.solver.solve(system.matrix, rhs, x0=_gauged(out.copy() if every else out[system.rows].copy()))
+            res = self.solver.solve(system.matrix, rhs, x0=_gauged(out[rows].copy()))
         self.last_solve = res
         if not res.converged:
             self.ppe_failures += 1
@@ -334,10 +327,7 @@ class DivergenceFree(SchemeBase):
                     sim.step + 1, sim.time + dt, "PPE not converged")
         system.pressure(res.x, out=out)
         if pinned >= 0:  # closed system: pressure defined up to a constant; zero fluid mean
-            if every:
-                out -= float(p.volume @ out) / float(p.volume.sum())
-            else:
-                out[terms.unknown] -= np.average(out[f], weights=p.volume[f])
+            out[slice(None) if every else terms.unknown] -= np.average(out[fluid], weights=p.volume[fluid])
         if not auxiliary:  # ``out`` is the pressure field: ghosts and boundaries follow
             for b in self.boundaries:
                 b.after_solve(sim)

@@ -383,13 +383,8 @@ def _nb_inv_diagonal(ptr, idx, val, out, sorted_rows):
     n = ptr.shape[0] - 1
     for i in range(n):
         d = 0.0
-        if sorted_rows == 2:
-            if ptr[i + 1] > ptr[i] and idx[ptr[i]] == i:
-                d = val[ptr[i]]
-            else:
-                for k in range(ptr[i], ptr[i + 1]):
-                    if idx[k] == i:
-                        d += val[k]
+        if sorted_rows == 2 and ptr[i + 1] > ptr[i] and idx[ptr[i]] == i:
+            d = val[ptr[i]]
         elif sorted_rows == 1:
             lo = ptr[i]
             hi = ptr[i + 1]
@@ -401,7 +396,7 @@ def _nb_inv_diagonal(ptr, idx, val, out, sorted_rows):
                     hi = mid
             if lo < ptr[i + 1] and idx[lo] == i:
                 d = val[lo]
-        else:
+        else:  # any layout (and a diagonal-first row that lacks its diagonal): scan, duplicates summed
             for k in range(ptr[i], ptr[i + 1]):
                 if idx[k] == i:
                     d += val[k]
@@ -416,10 +411,10 @@ def _nb_sparsify(ptr, idx, val, drop, optr, oidx, oval):
 
     The Eq. 18 coefficients fall off as W'(r)/r: with Wendland C2 at h = 2.1 dx the nearest
     neighbours carry ~0.1 of the diagonal, those beyond ~2.5 dx below 0.01, so drop = 0.02 keeps
-    ~17 of 55 entries a row.  Measured on recorded Taylor-Green systems (2500 unknowns, warm
-    start, SA hierarchy kept): BiCGStab iterations 1.58 -> 1.86 at tol 1e-2 and 3.9 -> 4.4 at
-    1e-4, time per solve -24 % and -36 % (docs/performance.md).  Without the compensation
-    (drop 0.05) the iterations double; drop >= 0.1 leaves hardly any coupling and diverges."""
+    ~17 of 55 entries a row.  In the Taylor-Green run (2500 unknowns, tol 1e-2, SA hierarchy kept;
+    docs/performance.md) the iterations rose from 1.85 to 2.07 and the solve time fell 9 %, with
+    no change of the run time, so it is off by default.  Without the compensation the iterations
+    roughly double (a one-off probe, not kept)."""
     n = ptr.shape[0] - 1
     e = 0
     optr[0] = 0
