@@ -52,6 +52,8 @@ class ModelsConfig(_Strict):
     boundaries: list[str] = Field(default_factory=list)
     dimension_reduction: list[str] = Field(default_factory=list)
     diagnostics: list[str] = Field(default_factory=list, description="extra diagnostics beyond the scene's own")
+    controllers: list[str] = Field(default_factory=list, description="controllers that change boundary data "
+                                                                   "between steps or stop the run")
     params: dict[str, dict[str, Any]] = Field(default_factory=dict, description="plugin name -> its parameters")
 
 
@@ -67,6 +69,7 @@ MODEL_FIELDS: dict[str, str] = {
     "boundaries": "boundary",
     "dimension_reduction": "dimension_reduction",
     "diagnostics": "diagnostic",
+    "controllers": "controller",
 }
 
 

@@ -95,6 +95,8 @@ class Simulation:
         self.correction = self.models["correction"]
         self.scheme = self.models["scheme"]
         self.diagnostics = self.model_lists.get("diagnostic", [])
+        self.controllers = self.model_lists.get("controller", [])
+        self._stop_reason: str | None = None
 
         # scene
         self.dx = cfg.resolution.dx or self.scene.default_dx()
@@ -115,6 +117,20 @@ class Simulation:
         self.timers: dict[str, float] = {}
         self.plan = self._build_plan()
         self.scheme.setup(self)
+        for c in self.controllers:
+            c.setup(self)
+
+    @property
+    def stop_reason(self) -> str | None:
+        """Why a controller ended the run (None while it runs on)."""
+        return self._stop_reason
+
+    def request_stop(self, reason: str) -> None:
+        """Ask the loop to end after the current step (a controller's condition is met); the run
+        ends with status ``stopped`` and the reason in the summary and the log."""
+        if self._stop_reason is None:
+            self._stop_reason = str(reason)
+            log.info("stop requested: %s", reason)
 
     def _leave_out_unneeded_models(self) -> None:
         """Drop selected models the scene cannot use, each with a note in the run log and metadata:
@@ -294,6 +310,8 @@ class Simulation:
         values.update(self.scene.diagnostics(self))
         for d in self.diagnostics:
             values.update(d.compute(self))
+        for c in self.controllers:
+            values.update(c.diagnostics(self))
         return values
 
     # ---- the loop -----------------------------------------------------------------------
@@ -336,11 +354,15 @@ class Simulation:
                         status = "max_steps"
                         break
                     self.pm.hook.porescale_before_step(sim=self)
+                    for c in self.controllers:
+                        c.before_step(self)
                     self.dt = self.choose_dt()
                     self.scheme.advance(self, self.dt)
                     self.time += self.dt
                     self.step += 1
                     self._wrap_and_check()
+                    for c in self.controllers:
+                        c.after_step(self)
                     last_diag = self.compute_diagnostics()
                     for key, value in last_diag.items():
                         if not np.isfinite(value):
@@ -357,6 +379,9 @@ class Simulation:
                         writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
                     if progress is not None:
                         progress.update(self)
+                    if self._stop_reason is not None:
+                        status = "stopped"
+                        break
                 if self.step % cfg.output.every != 0:
                     writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
             except SimulationError as exc:
@@ -374,6 +399,8 @@ class Simulation:
             "final_diagnostics": last_diag,
             "reference_errors": self.scene.reference_errors(self) if failure is None else {},
             "plan": [s.as_dict() for s in self.plan],
+            "stop_reason": self._stop_reason,
+            "controllers": {c.name: c.summary(self) for c in self.controllers},
             "counters": dict(self.counters),
             "timers_s": dict(self.timers),
             "output": str(h5_path),

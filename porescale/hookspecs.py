@@ -82,6 +82,12 @@ def porescale_diagnostics():
     """Diagnostics (``interfaces.DiagnosticBase``): named scalars computed after a step."""
 
 
+@hookspec
+def porescale_controllers():
+    """Controllers (``interfaces.ControllerBase``): change boundary data between steps or stop the
+    run, e.g. the PI inlet-pressure control of the quasistatic drainage (Kunz Sect. 4.2.3)."""
+
+
 # ---------------------------------------------------------------------------------------------
 # lifecycle hooks: observers and controllers
 # ---------------------------------------------------------------------------------------------

@@ -308,6 +308,36 @@ class DiagnosticBase(ModelBase):
         raise NotImplementedError
 
 
+class ControllerBase(ModelBase):
+    """A controller changes the inputs of a run between steps (e.g. the PI control of the inlet
+    pressure in Kunz's quasistatic drainage, Sect. 4.2.3) or ends it when a condition is met.
+
+    The engine calls, in this order each step: ``before_step(sim)`` (before the time step is
+    chosen), the scheme's step, ``after_step(sim)`` (the new state is known; change inputs for the
+    next step, or call ``sim.request_stop(reason)``), then the diagnostics, which include the
+    controller's ``diagnostics(sim)``.  ``summary(sim)`` goes into ``summary.json`` under
+    ``controllers``.  A controller must not change the particles' state; it changes boundary
+    data or parameters only.
+    """
+
+    kind = "controller"
+
+    def setup(self, sim) -> None:
+        pass
+
+    def before_step(self, sim) -> None:
+        pass
+
+    def after_step(self, sim) -> None:
+        pass
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        return {}
+
+    def summary(self, sim) -> dict:
+        return {}
+
+
 #: kind -> (hook name, base class); the order is the order of ``porescale plugins``
 KINDS: dict[str, tuple[str, type[ModelBase]]] = {
     "kernel": ("porescale_kernels", KernelBase),
@@ -321,4 +351,5 @@ KINDS: dict[str, tuple[str, type[ModelBase]]] = {
     "shifting": ("porescale_shifting_models", ShiftingBase),
     "scene": ("porescale_scenes", SceneBase),
     "diagnostic": ("porescale_diagnostics", DiagnosticBase),
+    "controller": ("porescale_controllers", ControllerBase),
 }

@@ -74,6 +74,20 @@ class MirroredDirichlet(BoundaryBase):
         self.solved_at = None
         self.stats = {f"{b.name}_{k}": 0.0 for b in self.planes for k in ("inserted", "removed")}
 
+    # -- boundary data (controllers change the pressures between steps) ----------------------
+    def plane(self, name: str) -> OpenBoundary:
+        """The open plane called ``name``; a ConfigError lists the planes when there is none."""
+        from porescale.errors import ConfigError
+
+        for b in self.planes:
+            if b.name == name:
+                return b
+        raise ConfigError([f"no open boundary {name!r}; the scene has: {', '.join(b.name for b in self.planes)}"])
+
+    def set_pressure(self, name: str, value: float) -> None:
+        """Prescribe p_w of plane ``name`` from the next ghost refresh on (Eq. 22)."""
+        self.plane(name).pressure = float(value)
+
     # -- geometry --------------------------------------------------------------------------
     @staticmethod
     def _frame(b: OpenBoundary):

@@ -109,7 +109,7 @@ def valid_summary(run_dir: Path) -> dict | None:
         s = read_summary(Path(run_dir) / "summary.json")
     except (OSError, ValueError):
         return None
-    if not isinstance(s, dict) or s.get("status") not in ("finished", "max_steps", "failed"):
+    if not isinstance(s, dict) or s.get("status") not in ("finished", "max_steps", "stopped", "failed"):
         return None
     return s
 
