@@ -394,7 +394,8 @@ class CapillaryRise(SceneBase):
         inside = f & (p.position[:, 1] >= 0.0) & (p.position[:, 1] <= P.height)
         w = inside & (p.phase == Phase.WETTING)
         h_w = float(np.sum(p.volume[w]) / P.gap)
-        out = {"h_w": h_w, "h_eq": self.h_eq()}
+        h_eq = self.h_eq()
+        out = {"h_w": h_w, "h_eq": h_eq if math.isfinite(h_eq) else -1.0}  # -1: no gravity, no equilibrium level
         x = p.position[:, 0]
         ys = []
         for near in (x < sim.dx, x > P.gap - sim.dx):
