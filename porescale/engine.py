@@ -116,24 +116,50 @@ class Simulation:
         self.plan = self._build_plan()
         self.scheme.setup(self)
 
+    #: scene properties a model can declare in ``scene_needs`` (``porescale.interfaces.ModelBase``),
+    #: in the order they are checked, with the note written when the scene lacks one
+    SCENE_NEEDS: dict[str, str] = {"two_phase": "the scene has one fluid phase",
+                                   "walls": "the scene has no walls"}
+
     def _leave_out_unneeded_models(self) -> None:
-        """Drop selected models the scene cannot use, each with a note in the run log and metadata:
-        surface tension and contact line without two fluid phases, the contact line without walls."""
+        """Drop selected models the scene cannot use, each with a note in the run log and metadata.
+
+        A model declares what it needs in ``scene_needs`` ("two_phase": both fluid phases present
+        at the start; "walls": solid particles): surface tension and the interface diagnostics need
+        two phases, the contact line two phases and walls.  Single models and list entries
+        (boundaries, diagnostics, ...) alike; the fields only they require then never enter the plan."""
         from porescale.particles import Phase
 
         phases = self.particles.phases_present()
-        two_phase = Phase.WETTING in phases and Phase.NONWETTING in phases
-        drop = []
-        if not two_phase:
-            drop += [(k, "the scene has one fluid phase") for k in ("surface_tension", "contact_line")]
-        if Phase.SOLID not in phases:
-            drop.append(("contact_line", "the scene has no walls"))
-        for kind, why in drop:
-            m = self.models.pop(kind, None)
-            if m is not None:
-                note = f"{kind} {m.name!r} left out: {why}"
-                self.setup.notes.append(note)
-                log.info(note)
+        have = {"two_phase": Phase.WETTING in phases and Phase.NONWETTING in phases,
+                "walls": Phase.SOLID in phases}
+
+        def missing(m) -> str | None:
+            for need in getattr(m, "scene_needs", ()):
+                if need not in self.SCENE_NEEDS:
+                    raise ValueError(f"{m.kind} {m.name!r}: unknown scene_needs entry {need!r}; "
+                                     f"known: {', '.join(self.SCENE_NEEDS)}")
+                if not have[need]:
+                    return self.SCENE_NEEDS[need]
+            return None
+
+        notes = []
+        for kind in list(self.models):
+            why = missing(self.models[kind])
+            if why is not None:
+                notes.append(f"{kind} {self.models.pop(kind).name!r} left out: {why}")
+        for kind, ms in self.model_lists.items():
+            keep = []
+            for m in ms:
+                why = missing(m)
+                if why is None:
+                    keep.append(m)
+                else:
+                    notes.append(f"{kind} {m.name!r} left out: {why}")
+            ms[:] = keep  # in place: self.diagnostics is this list
+        for note in notes:
+            self.setup.notes.append(note)
+            log.info(note)
 
     # ---- plan ---------------------------------------------------------------------------
     def _requirements(self) -> list[str]:

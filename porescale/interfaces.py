@@ -32,6 +32,9 @@ class ModelBase:
     kind: ClassVar[str] = ""
     Params: ClassVar[type[BaseModel]] = NoParams
     requires: ClassVar[tuple[str, ...]] = ()
+    #: what the scene must have for the model to run ("two_phase", "walls"); the engine leaves a
+    #: selected model out, with a note in the run log, when the scene lacks one
+    scene_needs: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, params: BaseModel | dict | None = None):
         if params is None:
@@ -148,6 +151,7 @@ class SurfaceTensionBase(ModelBase):
     """
 
     kind = "surface_tension"
+    scene_needs = ("two_phase",)
     laplace_tolerance: float = 0.05
     conserves_momentum: bool = False
 
@@ -165,6 +169,7 @@ class ContactLineBase(ModelBase):
     """A force at the wns contact line (Kunz Eq. 12); only selected for scenes with walls."""
 
     kind = "contact_line"
+    scene_needs = ("two_phase", "walls")
 
     def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
         raise NotImplementedError

@@ -9,8 +9,8 @@ from porescale.interfaces import KINDS
 
 def check_interface(cls) -> None:
     """A subclass of its kind's base class with a non-empty ``name`` (what configs select), a
-    pydantic ``Params`` that validates its own defaults, a tuple ``requires`` and a one-line
-    description (shown by ``porescale plugins``)."""
+    pydantic ``Params`` that validates its own defaults, a tuple ``requires``, known
+    ``scene_needs`` entries and a one-line description (shown by ``porescale plugins``)."""
     kind = cls.kind
     assert kind in KINDS, f"{cls.__name__}.kind = {kind!r} is not a porescale kind ({', '.join(KINDS)})"
     assert issubclass(cls, KINDS[kind][1]), f"{cls.__name__} is not a subclass of {KINDS[kind][1].__name__}"
@@ -18,6 +18,10 @@ def check_interface(cls) -> None:
     assert cls.name == cls.name.strip() and " " not in cls.name, f"name {cls.name!r} contains spaces"
     assert isinstance(cls.Params, type) and issubclass(cls.Params, BaseModel), "Params must be a pydantic model"
     assert isinstance(tuple(cls.requires), tuple)
+    from porescale.engine import Simulation
+
+    unknown = [n for n in getattr(cls, "scene_needs", ()) if n not in Simulation.SCENE_NEEDS]
+    assert not unknown, f"scene_needs {unknown} unknown; known: {', '.join(Simulation.SCENE_NEEDS)}"
     assert cls.describe(), f"{cls.__name__} has no docstring (its first line is the description)"
 
 
