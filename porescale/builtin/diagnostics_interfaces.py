@@ -89,7 +89,7 @@ def _solid_gradient(sim) -> np.ndarray:
 
 register_field(FieldDef("solid_gradient", compute=_solid_gradient,
                         description="grad s = sum_{j solid} V_j grad W_ij (the configured corrected gradient) at "
-                                    "real fluid particles, pointing into the solid"))
+                                    "real fluid particles, pointing into the solid (zeros without walls)"))
 
 
 # ---------------------------------------------------------------------------------------------
