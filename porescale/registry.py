@@ -41,6 +41,7 @@ BUILTIN_MODULES = (
     "porescale.builtin.contact_line",
     "porescale.builtin.scenes_wetting",
     "porescale.builtin.controllers",
+    "porescale.builtin.diagnostics_interfaces",
 )
 
 
