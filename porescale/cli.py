@@ -5,6 +5,7 @@
     porescale config-schema
     porescale compare MATRIX.yaml [--out DIR] [--scheduler ADDRESS] [--workers N]
     porescale validate [--quick] [--case NAME ...] [--doc PATH]
+    porescale geometry micromodel [--seed N --png PATH ...]
 
 User mistakes (bad config, unknown plugin, unphysical parameter) and simulation failures end
 with one line per problem on stderr and a non-zero exit (2 for input, 3 for a failed run).
@@ -97,10 +98,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_schema)
     # issue 5: comparisons and validation live in their own modules
     from porescale.compare.command import add_parser as add_compare
+    from porescale.geometry_cli import add_parser as add_geometry
     from porescale.validate import add_parser as add_validate
 
     add_compare(sub)
     add_validate(sub)
+    add_geometry(sub)
     return p
 
 
