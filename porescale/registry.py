@@ -40,6 +40,7 @@ BUILTIN_MODULES = (
     "porescale.builtin.scenes_two_phase",
     "porescale.builtin.contact_line",
     "porescale.builtin.scenes_wetting",
+    "porescale.builtin.scene_micromodel",
 )
 
 

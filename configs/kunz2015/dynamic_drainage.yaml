@@ -1,0 +1,41 @@
+# Kunz et al. (2015) Sect. 4.2.2: dynamic drainage of the micro-model at a fixed pressure difference.
+# Water (non-wetting, 1000 kg/m^3, 1.0e-3 Pa s) in a 0.98 mm inflow channel is pushed at
+# dp = p_in - p_out = 1.86 kPa into a 2.5 mm x 1 mm random-pillar micro-model (porosity 0.6, pillar
+# radii 80-160 um, throats >= 60 um; seed 3; Kunz Fig. 1 is not published as data) filled with
+# Fluorinert FC-43 (wetting, 1800 kg/m^3, 4.7e-3 Pa s); sigma = 0.055 N/m, theta0 = 45 deg, no gravity.
+# The 100 um depth enters through the Hele-Shaw drag (Eq. 25) and the vertical curvature
+# 2 cos(theta0)/a (Eq. 29-30, +778 Pa on the capillary pressure).  Mirrored-ghost Dirichlet inlet /
+# outlet (Eq. 22-23), Morris no-slip walls on the plates and the pillars.
+#
+# Resolution: coarse, 86 spacings across the width (dx = 11.6 um, 4 x Kunz's 2.9 um), ~19,000
+# fluid + ~4,800 wall particles (Kunz: 1200 x 362 particles).  Cost: the capillary limit
+# dt ~ 0.25 sqrt(rho h^3 / (2 pi sigma)) ~ 8e-7 s at this dx, so ~1.2e5 steps per 0.1 s of flow; the
+# measured wall time per step is in the header of the run log (see the scene's docs).
+# Diagnostics: S_w (wetting saturation of the porous part), inflow_velocity, p_in, p_out.
+scene:
+  name: micromodel_drainage
+  params: {geometry: random_pillars, seed: 3, length: 2.5e-3, width: 1.0e-3, inflow_length: 0.98e-3,
+           porosity: 0.6, radius_min: 80.0e-6, radius_max: 160.0e-6, min_throat: 60.0e-6,
+           dp: 1.86e3, p_out: 1.0e3, sigma: 0.055, theta0: 45.0,
+           rho_w: 1800.0, mu_w: 4.7e-3, rho_n: 1000.0, mu_n: 1.0e-3, particles_across: 86}
+resolution:
+  h_over_dx: 2.1
+models:
+  kernel: wendland_c2
+  correction: bonet_lok
+  scheme: dfdi
+  pressure_solver: pyamg_bicgstab
+  surface_tension: csf
+  contact_line: clf
+  shifting: xu2009
+  boundaries: [morris_wall, mirrored_dirichlet]
+  dimension_reduction: [hele_shaw, vertical_curvature]
+  params:
+    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
+    hele_shaw: {depth: 100.0e-6, implicit: true}
+    vertical_curvature: {depth: 100.0e-6, theta0_deg: 45.0}
+time:
+  t_end: 0.1
+output:
+  dir: out/kunz2015/dynamic_drainage
+  every: 500

@@ -1,0 +1,273 @@
+"""Scene ``micromodel_drainage``: drainage of a random-pillar micro-model, Kunz et al. (2015) Sect. 4.2.
+
+Kunz Sect. 4.2 simulate the PDMS micro-model of Sect. 2.1 (Fig. 1; 2.5 mm x 1 mm, mean pore diameter
+160 um, depth a = 100 um) in 2D: the domain is l = 3.48 mm long including an inflow channel, 1200 x 362
+particles at dx = 2.9 um.  The model is initially filled with the wetting phase (Fluorinert FC-43,
+1800 kg/m^3, 4.7e-3 Pa s), the inflow channel with the non-wetting phase (water, 1000 kg/m^3,
+1.0e-3 Pa s), sigma = 0.055 N/m, theta0 = 45 deg; water is pushed in by a fixed pressure
+difference dp between inlet and outlet (Sect. 4.2.2: 1.678 ... 5.778 kPa, compared with the
+experiment at 1.86 kPa).  No gravity: the micro-model lies flat.  The third dimension enters
+through the dimension-reduction terms of Sect. 4.2.1 (``hele_shaw``, Eq. 25; ``vertical_curvature``,
+Eq. 29-30), selected in the config.
+
+Layout along x (y across, walls at y = 0 and y = width):
+
+* ``0 <= x < inflow_length``: the inflow channel (default 0.98 mm = 3.48 - 2.5 mm), water;
+* ``inflow_length <= x <= L``: the micro-model (``porescale.micromodel``: random pillars from
+  ``seed``/``porosity``/..., or an image), FC-43; L = inflow_length + length rounded to whole
+  spacings;
+* inlet plane x = 0 (open, normal (-1, 0), inflow, p_in = p_out + dp) and outlet plane x = L
+  (open, normal (+1, 0), outflow, p_out), by mirrored ghosts (``mirrored_dirichlet``, Eq. 22-23);
+* wall particles (Morris no-slip, Sect. 3.4.1): ``wall_layers`` rows above and below (covering the
+  kernel support, continued one support plus a spacing beyond both open planes, as in
+  ``capillary_rise``) and, in the pillars, only the solid lattice points less than one kernel
+  support plus one spacing deep (the pillar cores are empty: no fluid particle can see them).
+
+Every particle sits on the cell-centred lattice of spacing dx; the width must be a whole number of
+spacings (dx = width / particles_across by default: 86 across, dx = 11.6 um, 4x the paper's).
+Initial state: at rest, pressure linear from p_in to p_out.
+
+Diagnostics: ``S_w`` (wetting area / fluid area of the real particles in the porous part, by
+particle volume; Kunz Fig. 9, 15), ``inflow_velocity`` (mean x-velocity of the real fluid particles
+in the inflow channel), ``p_in``, ``p_out``.  There is no analytic reference for the full drainage;
+``reference_errors`` returns the measured end values.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from porescale.builtin.open_boundaries import OpenBoundary
+from porescale.engine import SceneSetup
+from porescale.errors import ConfigError
+from porescale.hooks import hookimpl
+from porescale.interfaces import SceneBase
+from porescale.particles import ParticleSet, Phase
+
+#: the paper's spacing (Kunz Sect. 4.2: 1200 x 362 particles, 2.9 x 2.9 um each)
+KUNZ_DX = 2.9e-6
+
+
+class MicromodelDrainageParams(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    geometry: Literal["random_pillars", "image"] = Field(
+        "random_pillars", description="random_pillars (seed, porosity, radii, min_throat) or image (a PNG, solid dark)")
+    length: float = Field(2.5e-3, gt=0.0, description="length of the micro-model (porous part) [m] (random_pillars)")
+    width: float = Field(1.0e-3, gt=0.0, description="width between the top and bottom walls [m] (random_pillars)")
+    inflow_length: float = Field(0.98e-3, gt=0.0, description="length of the inflow channel before the porous part "
+                                                              "[m] (Kunz: 3.48 mm in all)")
+    seed: int = Field(3, description="random seed of the pillar layout")
+    porosity: float = Field(0.6, gt=0.0, lt=1.0, description="porosity of the porous part (random_pillars)")
+    radius_min: float = Field(80e-6, gt=0.0, description="smallest pillar radius [m]")
+    radius_max: float = Field(160e-6, gt=0.0, description="largest pillar radius [m]")
+    min_throat: float = Field(60e-6, gt=0.0, description="smallest gap between pillars and to the walls [m]")
+    image: str | None = Field(None, description="PNG of the porous part (geometry: image): solid dark, the top and "
+                                                "bottom image edges are the walls")
+    pixel_size: float | None = Field(None, gt=0.0, description="pixel size of the image [m]")
+    dp: float = Field(1.86e3, ge=0.0, description="p_in - p_out [Pa] (Kunz 4.2.2: 1.86 kPa); >= 0: the inlet only "
+                                                   "inserts particles, a backflow would empty it")
+    p_out: float = Field(1.0e3, description="pressure at the outlet plane [Pa]")
+    sigma: float = Field(0.055, gt=0.0, description="surface tension sigma_wn [N/m]")
+    theta0: float = Field(45.0, gt=0.0, lt=180.0, description="static contact angle through w [deg]")
+    rho_w: float = Field(1800.0, gt=0.0, description="density of the wetting phase (Fluorinert FC-43) [kg/m^3]")
+    mu_w: float = Field(4.7e-3, gt=0.0, description="viscosity of the wetting phase [Pa s]")
+    rho_n: float = Field(1000.0, gt=0.0, description="density of the non-wetting phase (water) [kg/m^3]")
+    mu_n: float = Field(1.0e-3, gt=0.0, description="viscosity of the non-wetting phase [Pa s]")
+    particles_across: int = Field(86, ge=8, description="spacings across the width when resolution.dx is not given "
+                                                        "(86: dx = 11.6 um = 4 x Kunz's 2.9 um; 345: Kunz's)")
+    wall_layers: int | None = Field(None, ge=1, description="rows of wall particles above and below; null: enough "
+                                                            "for the kernel support plus one spacing")
+    initial_pressure: Literal["linear", "uniform"] = Field(
+        "linear", description="initial pressure: linear from p_in to p_out, or p_out everywhere")
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.radius_max < self.radius_min:
+            raise ValueError(f"radius_max: {self.radius_max:g} m is below radius_min {self.radius_min:g} m")
+        if self.geometry == "image" and (self.image is None or self.pixel_size is None):
+            raise ValueError("image, pixel_size: both are required with geometry: image")
+        return self
+
+
+class MicromodelDrainage(SceneBase):
+    """Drainage of a random-pillar micro-model at a fixed pressure difference (Kunz Sect. 4.2.2)."""
+
+    name = "micromodel_drainage"
+    Params = MicromodelDrainageParams
+    diagnostic_names = ("S_w", "inflow_velocity", "p_in", "p_out")
+
+    # ---- geometry -----------------------------------------------------------------------
+    def micromodel(self):
+        """The porous part (``porescale.micromodel.MicroModel``, its own x from 0), built once."""
+        if getattr(self, "_mm", None) is None:
+            from porescale.micromodel import GeometryError, MicroModel, random_micromodel
+
+            P = self.params
+            try:
+                if P.geometry == "image":
+                    self._mm = MicroModel.from_png(P.image, P.pixel_size)
+                else:
+                    self._mm = random_micromodel(seed=P.seed, length=P.length, width=P.width, porosity=P.porosity,
+                                                 radius_min=P.radius_min, radius_max=P.radius_max,
+                                                 min_throat=P.min_throat)
+            except GeometryError as exc:
+                raise ConfigError([f"scene.params.{exc.field}: {exc.message}"]) from None
+        return self._mm
+
+    @property
+    def width(self) -> float:
+        return self.micromodel().width
+
+    def total_length(self) -> float:
+        """x of the outlet plane: inflow_length + length, rounded to whole spacings once built."""
+        L = getattr(self, "_L", None)
+        return L if L is not None else self.params.inflow_length + self.micromodel().length
+
+    def porous_region(self) -> tuple[float, float]:
+        """(x_lo, x_hi) of the porous part, where S_w is measured."""
+        return self.params.inflow_length, self.total_length()
+
+    def inflow_channel(self) -> tuple[float, float]:
+        return 0.0, self.params.inflow_length
+
+    def p_in(self) -> float:
+        return self.params.p_out + self.params.dp
+
+    def wall_distance(self, position: np.ndarray):
+        """Signed distance to the solid (positive in the fluid) and the unit normal into the fluid:
+        the pillars of the porous part (shifted by inflow_length) and the walls y = 0, y = width,
+        which run through the inflow channel too (``MicroModel.wall_distance``)."""
+        pos = np.asarray(position, dtype=np.float64).reshape(-1, 2)
+        local = pos - np.array([self.params.inflow_length, 0.0])
+        return self.micromodel().wall_distance(local)
+
+    def default_dx(self) -> float:
+        return self.width / self.params.particles_across
+
+    # ---- build --------------------------------------------------------------------------
+    def _check(self, sim, dx: float, R: float) -> int:
+        P = self.params
+        W = self.width
+        ny = int(round(W / dx))
+        if ny < 4 or abs(ny * dx - W) > 1e-6 * W:
+            raise ConfigError([f"resolution.dx: {dx:g} m does not divide the width {W:g} m into whole spacings "
+                               f"(width/dx = {W / dx:.6g}); use dx = width/N or scene.params.particles_across"])
+        mm = self.micromodel()
+        if mm.is_image:
+            t = mm.throat_widths()
+            if t.size and float(t.min()) < 2.0 * dx:
+                raise ConfigError([f"resolution.dx: {dx:g} m resolves the narrowest throat of the image "
+                                   f"({float(t.min()):g} m) with fewer than 2 spacings"])
+        elif P.min_throat < 2.0 * dx:
+            raise ConfigError([f"scene.params.min_throat: {P.min_throat:g} m is less than 2 dx = {2 * dx:g} m: "
+                               f"a throat needs at least two particles across"])
+        if P.inflow_length < 2.0 * R:
+            raise ConfigError([f"scene.params.inflow_length: {P.inflow_length:g} m is shorter than two kernel "
+                               f"supports ({2 * R:g} m): the inlet would act on the interface directly"])
+        layers = P.wall_layers if P.wall_layers is not None else int(math.ceil(R / dx + 0.5))
+        if layers * dx < R * (1.0 - 1e-9):
+            raise ConfigError([f"scene.params.wall_layers: {layers} layers ({layers * dx:g} m) do not cover the "
+                               f"kernel support {R:g} m; need {math.ceil(R / dx - 1e-9)}"])
+        self._notes_models(sim)
+        return layers
+
+    def _notes_models(self, sim) -> None:
+        """Notes (not errors) where the dimension-reduction terms disagree with the scene."""
+        self._model_notes = []
+        for m in getattr(sim, "model_lists", {}).get("dimension_reduction", []):
+            th = getattr(m.params, "theta0_deg", None)
+            if th is not None and not math.isclose(th, self.params.theta0, abs_tol=1e-9):
+                self._model_notes.append(f"{m.name}: theta0_deg = {th:g} deg on the top/bottom plates differs from "
+                                         f"scene.params.theta0 = {self.params.theta0:g} deg on the pillars")
+
+    def build(self, sim) -> SceneSetup:
+        from porescale.builtin.scenes_wetting import _materials
+        from porescale.geometry import square_lattice
+
+        P = self.params
+        dx = sim.dx
+        R = sim.support_radius
+        layers = self._check(sim, dx, R)
+        W = self.width
+        nx = max(int(round((P.inflow_length + self.micromodel().length) / dx)), 1)
+        L = nx * dx
+        self._L = L
+        ext = int(math.ceil(R / dx)) + 1
+        # the domain's lattice: fluid where the distance is positive, pillar walls up to R + dx deep
+        grid = square_lattice((0.0, 0.0), (L, W), dx)
+        d, _ = self.wall_distance(grid)
+        fluid = grid[d > 0.0]
+        pillar_wall = grid[(d <= 0.0) & (d > -(R + dx))]
+        t = layers * dx
+        xs = (-ext * dx, L + ext * dx)
+        bottom = square_lattice((xs[0], -t), (xs[1], 0.0), dx)
+        top = square_lattice((xs[0], W), (xs[1], W + t), dx)
+        phase = np.where(fluid[:, 0] < P.inflow_length, int(Phase.NONWETTING), int(Phase.WETTING)).astype(np.int8)
+        rho, mu = _materials(P)
+        walls = np.vstack([bottom, top, pillar_wall])
+        ps = ParticleSet.from_arrays(fluid, phase, dx * dx, rho, mu, capacity=int(1.3 * (len(fluid) + len(walls))))
+        ps.add(walls, Phase.SOLID, dx * dx, rho, mu)
+        if P.initial_pressure == "linear":
+            x = np.clip(ps.position[:, 0], 0.0, L)
+            ps.pressure[:] = self.p_in() + (P.p_out - self.p_in()) * x / L
+        else:
+            ps.pressure[:] = P.p_out
+        mm = self.micromodel()
+        n_w = int(np.sum(phase == Phase.WETTING))
+        geo = (f"image {P.image} ({mm.mask.shape[1]} x {mm.mask.shape[0]} px of {P.pixel_size:g} m)" if mm.is_image
+               else f"{mm.n_pillars} random pillars (seed {P.seed}), porosity {mm.porosity():.4f}, "
+                    f"min throat {P.min_throat * 1e6:.0f} um")
+        notes = [f"micro-model drainage: {geo}; domain {L * 1e3:.4g} x {W * 1e3:.4g} mm (inflow channel "
+                 f"{P.inflow_length * 1e3:.4g} mm), {int(round(W / dx))} spacings across (dx = {dx * 1e6:.3g} um, "
+                 f"{dx / KUNZ_DX:.2f} x Kunz's)",
+                 f"particles: {len(fluid) - n_w} non-wetting (inflow channel), {n_w} wetting (porous part), "
+                 f"{len(bottom) + len(top)} wall rows ({layers} layers), {len(pillar_wall)} pillar wall; "
+                 f"p_in = {self.p_in():.6g} Pa, p_out = {P.p_out:.6g} Pa (dp = {P.dp:.6g} Pa)"]
+        if abs(L - (P.inflow_length + mm.length)) > 1e-9 * L:
+            notes.append(f"outlet at x = {L:.6g} m: inflow_length + length = {P.inflow_length + mm.length:.6g} m "
+                         f"rounded to whole spacings")
+        notes += self._model_notes
+        pad_x = 2.0 * R + 2.0 * dx
+        pad_y = t + dx
+        return SceneSetup(ps, (xs[0] - pad_x, -pad_y), (xs[1] + pad_x, W + pad_y), sigma=P.sigma,
+                          contact_angle=P.theta0, notes=notes)
+
+    def open_boundaries(self, sim):
+        """Inlet x = 0 (normal (-1, 0), inflow, p_in) and outlet x = L (normal (+1, 0), p_out).  The
+        extent is the range of (r - point) . t with t = (-n_y, n_x): -y at the inlet, y at the outlet."""
+        W = self.width
+        L = self.total_length()
+        return [OpenBoundary("inlet", (0.0, 0.0), (-1.0, 0.0), (-W, 0.0), self.p_in(), inflow=True),
+                OpenBoundary("outlet", (L, 0.0), (1.0, 0.0), (0.0, W), self.params.p_out, inflow=False)]
+
+    # ---- diagnostics --------------------------------------------------------------------
+    def _measure(self, sim) -> dict[str, float]:
+        p = sim.particles
+        f = p.real_fluid_mask
+        x = p.position[:, 0]
+        lo, hi = self.porous_region()
+        porous = f & (x >= lo) & (x <= hi)
+        vol = p.volume
+        v_all = float(np.sum(vol[porous]))
+        v_w = float(np.sum(vol[porous & (p.phase == Phase.WETTING)]))
+        inflow = f & (x >= 0.0) & (x < self.params.inflow_length)
+        u_in = float(np.mean(p.velocity[inflow, 0])) if inflow.any() else 0.0
+        return {"S_w": v_w / v_all if v_all > 0 else 0.0, "inflow_velocity": u_in, "p_in": self.p_in(),
+                "p_out": float(self.params.p_out)}
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        return self._measure(sim)
+
+    def reference_errors(self, sim) -> dict[str, float]:
+        """No analytic reference for the drainage: the measured saturation and inflow velocity."""
+        d = self._measure(sim)
+        return {"S_w": d["S_w"], "inflow_velocity": d["inflow_velocity"]}
+
+
+@hookimpl
+def porescale_scenes():
+    return [MicromodelDrainage]
