@@ -300,10 +300,9 @@ class MicroModel:
         g = self._grids
         row, col = self._pixel_coords(pts)
         coords = np.vstack([row, col])
-        big = float(g["far"])
         d = map_coordinates(g["sd"], coords, order=1, mode="nearest") * self.pixel_size
         far = (col < -0.5) | (col > g["sd"].shape[1] - 0.5)
-        d[far] = big * self.pixel_size
+        d[far] = np.inf  # farther from the image than from a wall (see _mask_grids)
         gx = map_coordinates(g["gx"], coords, order=1, mode="nearest")
         gy = map_coordinates(g["gy"], coords, order=1, mode="nearest")
         nrm = np.column_stack([gx, gy])
@@ -322,12 +321,13 @@ class MicroModel:
 def _mask_grids(mask: np.ndarray) -> dict:
     """Signed distance at the pixel centres (pixels; positive in the fluid, +-1/2 at the pixel next
     to the boundary, i.e. the boundary is the pixel edge) of the mask padded with ``pad`` fluid
-    columns at both open ends, and the gradient (gx along +x, gy along +y) of its Gaussian-
+    columns at both open ends (half the image height: beyond, the top or bottom wall is nearer
+    than any solid of the image, so the distance there is exact), and the gradient (gx along +x, gy along +y) of its Gaussian-
     smoothed version (sigma = 1 pixel)."""
     from scipy.ndimage import distance_transform_edt, gaussian_filter
 
     ny, nx = mask.shape
-    pad = 32
+    pad = max(8, ny // 2 + 2)  # beyond it a wall is nearer than any pillar of the image
     m = np.zeros((ny, nx + 2 * pad), dtype=bool)
     m[:, pad:pad + nx] = mask
     if m.any():
@@ -341,7 +341,7 @@ def _mask_grids(mask: np.ndarray) -> dict:
     from scipy.ndimage import label
 
     components = label(mask, structure=np.ones((3, 3)))[1]
-    return {"sd": sd, "gx": g_col, "gy": -g_row, "pad": pad, "far": float(pad), "components": components}
+    return {"sd": sd, "gx": g_col, "gy": -g_row, "pad": pad, "components": components}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -526,7 +526,8 @@ def _separate(centres, radii, gap, length, width, max_iter):
 
 def random_micromodel(seed: int = 3, length: float = 2.5e-3, width: float = 1.0e-3, porosity: float = 0.6,
                       radius_min: float = 80e-6, radius_max: float = 160e-6, min_throat: float = 60e-6,
-                      spread: float = 0.9, spread_sweeps: int = 300, max_iter: int = 20000) -> MicroModel:
+                      spread: float = 0.9, spread_sweeps: int = 300, max_iter: int = 5000,
+                      restarts: int = 8) -> MicroModel:
     """Random non-overlapping round pillars in a ``length`` x ``width`` void (Kunz Fig. 1).
 
     1. Radii are drawn uniformly from [radius_min, radius_max] until their disks cover the solid
@@ -538,8 +539,10 @@ def random_micromodel(seed: int = 3, length: float = 2.5e-3, width: float = 1.0e
     3. Overlaps are removed by :func:`_separate` (every gap, pillar-pillar, pillar-wall and
        pillar-end, >= ``min_throat``), which also spreads the pillars.  A random sequential
        addition (no moves) jammed near porosity 0.61 ... 0.66 for the default sizes and throat; the
-       separation reaches 0.6 for every seed we tried (40).  When it does not converge in ``max_iter`` sweeps
-       the target is too dense (:class:`GeometryError` on ``porosity``).
+       separation reaches 0.6 for every seed we tried (40).  When it does not converge in
+       ``max_iter`` sweeps, the centres are drawn again (up to ``restarts`` times, from the same
+       generator: still a function of the seed); then the target is too dense
+       (:class:`GeometryError` on ``porosity``).
 
     The result is checked exactly (all pairs) before it is returned."""
     rng = np.random.default_rng(seed)
@@ -577,19 +580,21 @@ def random_micromodel(seed: int = 3, length: float = 2.5e-3, width: float = 1.0e
         r[i] = grow
     r = np.sort(r)[::-1].copy()
     m = r + min_throat
-    c = np.column_stack([rng.uniform(m, length - m), rng.uniform(m, width - m)])
-    # spread: separate to the gap of a hexagonal packing of the same number and mean size, without
-    # insisting on convergence (it evens out the gaps; a hard separation alone leaves most
-    # throats at exactly min_throat)
     s_hex = math.sqrt(2.0 * length * width / (math.sqrt(3.0) * r.size))
     g_soft = max(spread * (s_hex - 2.0 * float(np.mean(r))), min_throat)
-    if g_soft > min_throat:
-        _separate(c, r, float(g_soft), float(length), float(width), int(spread_sweeps))
-    used = _separate(c, r, float(min_throat), float(length), float(width), int(max_iter))
-    mm = MicroModel(length=float(length), width=float(width), centres=c, radii=r, min_throat=float(min_throat),
-                    seed=seed)
-    if used > max_iter or mm.min_gap() < min_throat:
-        raise GeometryError("porosity", f"{porosity:g} is too dense for radii {radius_min:g} ... {radius_max:g} m "
-                                        f"and min_throat {min_throat:g} m (the pillars could not be separated in "
-                                        f"{max_iter} sweeps); raise the porosity or lower min_throat")
-    return mm
+    for _attempt in range(max(int(restarts), 1)):
+        c = np.column_stack([rng.uniform(m, length - m), rng.uniform(m, width - m)])
+        # spread: separate to the gap of a hexagonal packing of the same number and mean size,
+        # without insisting on convergence (it evens out the gaps; a hard separation alone leaves
+        # most throats at exactly min_throat)
+        if g_soft > min_throat:
+            _separate(c, r, float(g_soft), float(length), float(width), int(spread_sweeps))
+        used = _separate(c, r, float(min_throat), float(length), float(width), int(max_iter))
+        mm = MicroModel(length=float(length), width=float(width), centres=c, radii=r,
+                        min_throat=float(min_throat), seed=seed)
+        if used <= max_iter and mm.min_gap() >= min_throat:
+            return mm
+    raise GeometryError("porosity", f"{porosity:g} is too dense for radii {radius_min:g} ... {radius_max:g} m "
+                                    f"and min_throat {min_throat:g} m (the pillars could not be separated in "
+                                    f"{max_iter} sweeps from {max(int(restarts), 1)} random starts); raise the "
+                                    f"porosity or lower min_throat")

@@ -1,0 +1,273 @@
+"""Micro-model geometry (Kunz Sect. 2.1, Fig. 1) and the drainage scene (Kunz Sect. 4.2).
+
+Tolerances are justified per test; measured values are quoted.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from porescale.config import load_config, load_raw
+from porescale.engine import Simulation
+from porescale.errors import ConfigError
+from porescale.micromodel import MicroModel, random_micromodel
+from porescale.particles import Phase
+
+ROOT = Path(__file__).resolve().parents[1]
+DRAINAGE = ROOT / "configs" / "kunz2015" / "dynamic_drainage.yaml"
+
+#: a small micro-model for the scene tests: 24 spacings across (dx = 25 um), ~1,300 fluid particles
+SMALL = ["scene.params.width=0.6e-3", "scene.params.length=1.0e-3", "scene.params.inflow_length=0.3e-3",
+         "scene.params.radius_min=60e-6", "scene.params.radius_max=120e-6", "scene.params.min_throat=60e-6",
+         "scene.params.porosity=0.7", "scene.params.particles_across=24", "output.every=1000"]
+
+
+@pytest.fixture(scope="module")
+def model():
+    return random_micromodel(seed=3)
+
+
+def _pair_gaps(m: MicroModel) -> np.ndarray:
+    c, r = m.centres, m.radii
+    i, j = np.triu_indices(len(r), 1)
+    return np.hypot(c[i, 0] - c[j, 0], c[i, 1] - c[j, 1]) - r[i] - r[j]
+
+
+def test_seeded_determinism():
+    """The layout is a function of the seed alone (numpy default_rng): bitwise equal for the same
+    seed, different for another."""
+    a, b = random_micromodel(seed=7), random_micromodel(seed=7)
+    c = random_micromodel(seed=8)
+    assert np.array_equal(a.centres, b.centres) and np.array_equal(a.radii, b.radii)
+    assert a.centres.shape != c.centres.shape or not np.allclose(a.centres, c.centres)
+
+
+@pytest.mark.parametrize("seed", [0, 3, 11])
+def test_no_overlap_and_min_throat(seed):
+    """Every gap (all pillar pairs, pillars to the top/bottom walls and to the open ends) is
+    >= min_throat: an exact check over all pairs, no tolerance (the separation pushes to
+    min_throat (1 + 1e-3) before it stops).  The radii stay in range and the porosity is the
+    target to round-off (the solid area is hit exactly by construction)."""
+    m = random_micromodel(seed=seed)
+    t = m.min_throat
+    assert m.n_pillars > 10
+    assert np.all(_pair_gaps(m) >= t)
+    c, r = m.centres, m.radii
+    assert np.all(c[:, 1] - r >= t) and np.all(m.width - c[:, 1] - r >= t)
+    assert np.all(c[:, 0] - r >= t) and np.all(m.length - c[:, 0] - r >= t)
+    assert np.all((r >= 80e-6 * (1 - 1e-12)) & (r <= 160e-6 * (1 + 1e-12)))
+    assert m.porosity() == pytest.approx(0.6, abs=1e-12)
+    assert m.min_gap() >= t
+
+
+def test_unreachable_porosity_names_the_field():
+    """A porosity the pillars cannot be separated at (0.4 with the default radii and throat) and
+    one outside (0, 1) are errors naming ``porosity``."""
+    with pytest.raises(ConfigError, match=r"^porosity: 0.4 is too dense"):
+        random_micromodel(seed=3, porosity=0.4, max_iter=500, restarts=2)
+    with pytest.raises(ConfigError, match=r"^porosity: 1.2 must lie in"):
+        random_micromodel(porosity=1.2)
+
+
+def test_mask_porosity_matches_circle_areas(model):
+    """Pixel counting vs the exact sum of circle areas.  The count of pixel centres inside a
+    randomly placed circle of radius r deviates from pi r^2 / dx^2 by O(sqrt(r/dx)) pixels (the
+    lattice-point discrepancy of a randomly shifted circle, Kendall 1948), independently per
+    pillar, so the porosity error is O(sqrt(sum_k r_k/dx)) / N_pixels: we allow 3x that (measured
+    0.1 ... 0.6x on six seeds at 5 and 10 um)."""
+    for dx in (5e-6, 10e-6):
+        mask = model.to_mask(dx)
+        bound = 3.0 * math.sqrt(float(np.sum(model.radii / dx))) / mask.size
+        assert abs((1.0 - mask.mean()) - model.porosity()) < bound
+        # and every pixel agrees with is_solid at its centre (orientation: row 0 at the top)
+        i, j = 3, int(round(model.centres[0, 0] / dx - 0.5))
+        y = model.width - (i + 0.5) * dx
+        assert mask[i, j] == model.is_solid([[(j + 0.5) * dx, y]])[0]
+    top_row = model.to_mask(5e-6)[0]
+    assert not top_row.any()  # min_throat keeps the pillars off the wall rows
+
+
+def test_wall_distance_exact_and_against_dense_sampling(model):
+    """(a) Against the same formula evaluated independently in numpy over all pillars and both
+    walls: the numba kernel is exact, 1e-12 relative (round-off of the hypot).  (b) Against a
+    dense sampling of the surfaces (4096 points per circle, 2.5e-7 m apart on the walls): the
+    distance to the nearest sample exceeds the true one by at most the chord sag r (1 - cos(pi /
+    4096)) and the sampling step / 2, i.e. < 2e-7 m; the normal points from the nearest sample
+    to the point within 1e-2 rad where d > 20 um (the nearest sample is off the foot point by at
+    most half a sample spacing, 0.13 um, i.e. 0.006 rad at 20 um).  Inside a solid the distance is negative and is_solid agrees."""
+    rng = np.random.default_rng(1)
+    pts = np.column_stack([rng.uniform(-1e-4, model.length + 1e-4, 3000), rng.uniform(-5e-5, model.width + 5e-5, 3000)])
+    d, n = model.wall_distance(pts)
+    c, r = model.centres, model.radii
+    dc = np.hypot(pts[:, None, 0] - c[None, :, 0], pts[:, None, 1] - c[None, :, 1]) - r[None, :]
+    ref = np.min(np.column_stack([dc, pts[:, 1], model.width - pts[:, 1]]), axis=1)
+    assert np.allclose(d, ref, rtol=1e-12, atol=1e-12 * model.width)
+    assert np.allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-12)
+    assert np.array_equal(model.is_solid(pts), d <= 0.0)
+    # (b) dense sampling of the surfaces, fluid points only
+    fl = d > 0
+    q, dq, nq = pts[fl], d[fl], n[fl]
+    a = np.linspace(0.0, 2 * math.pi, 4096, endpoint=False)
+    samples = [np.column_stack([cx + rr * np.cos(a), cy + rr * np.sin(a)]) for (cx, cy), rr in zip(c, r)]
+    xw = np.arange(-2e-4, model.length + 2e-4, 2.5e-7)
+    samples += [np.column_stack([xw, np.zeros_like(xw)]), np.column_stack([xw, np.full_like(xw, model.width)])]
+    tree = cKDTree(np.vstack(samples))
+    dist, k = tree.query(q)
+    assert np.all(dist >= dq - 1e-12) and np.all(dist - dq < 2e-7)
+    far = dq > 20e-6
+    u = (q - tree.data[k]) / dist[:, None]
+    assert np.all(np.sum(u[far] * nq[far], axis=1) > math.cos(1e-2))
+
+
+def test_png_round_trip(model, tmp_path):
+    """write_png then from_png gives back the same mask, length and width exactly.  The mask
+    geometry's distance (distance transform to pixel edges, bilinear) is within one pixel of the
+    exact one (measured 0.8 px max) and its normals (gradient of the smoothed distance) within 20
+    deg of the exact ones near the surfaces (measured 15 deg max, a staircase effect; 3 deg mean
+    allowed, measured about 1 deg)."""
+    dx = 5e-6
+    png = tmp_path / "mm.png"
+    written = model.write_png(png, dx)
+    img = MicroModel.from_png(png, dx)
+    assert np.array_equal(img.mask, written)
+    assert img.length == pytest.approx(model.length, rel=1e-12) and img.width == pytest.approx(model.width, rel=1e-12)
+    assert img.porosity() == pytest.approx(float(1 - written.mean()), abs=1e-15)
+    assert img.n_pillars == model.n_pillars
+    rng = np.random.default_rng(2)
+    # also beyond the open ends (the inflow channel of the scene): the padding keeps it exact there
+    pts = np.column_stack([rng.uniform(-1e-3, model.length + 1e-3, 20000), rng.uniform(0, model.width, 20000)])
+    d0, n0 = model.wall_distance(pts)
+    d1, n1 = img.wall_distance(pts)
+    assert np.max(np.abs(d1 - d0)) < dx
+    near = (np.abs(d0) < 20e-6) & (d0 > 0)
+    ang = np.degrees(np.arccos(np.clip(np.sum(n0[near] * n1[near], axis=1), -1, 1)))
+    assert ang.max() < 20.0 and ang.mean() < 3.0
+    # the statistics of the image agree with the exact ones to about a pixel
+    t0, t1 = model.throat_widths(), img.throat_widths()
+    assert abs(t1.min() - t0.min()) < 1.5 * dx and abs(np.median(t1) - np.median(t0)) < 1.5 * dx
+
+
+def test_throats_and_pores_in_the_papers_range(model):
+    """Kunz Sect. 4.2.1: channel widths 80 ... 500 um, mean 160 um, mean pore diameter 160 um.
+    The default model (porosity 0.6, radii 80 ... 160 um, min throat 60 um) has throats 60 ...
+    248 um (median 76) and a mean pore-body diameter of 176 um: the ranges checked are loose
+    (+-40 %) because the real layout is not published; the checks fail if the statistics are
+    wrong by a factor (e.g. radii for diameters)."""
+    t = model.throat_widths()
+    assert t.min() >= model.min_throat * (1 - 1e-12)
+    assert 50e-6 < np.median(t) < 160e-6 and 150e-6 < t.max() < 600e-6
+    d = model.pore_diameters()
+    assert 100e-6 < d.mean() < 230e-6
+    assert model.n_pillars <= d.size <= 3 * model.n_pillars  # ~2 pore bodies per pillar (Euler)
+
+
+# ---------------------------------------------------------------------------------------------
+# the scene
+# ---------------------------------------------------------------------------------------------
+def _sim(tmp_path, extra=(), name="s"):
+    return Simulation(load_config(DRAINAGE, SMALL + list(extra)), out_dir=tmp_path / name)
+
+
+@pytest.mark.parametrize("across", [24, 48])
+def test_scene_builds_phases_walls_and_open_planes(tmp_path, across):
+    """Counts, phases by region and wall coverage at 24 and 48 spacings across.
+
+    Coverage: on the full lattice (fluid and solid alike), every solid lattice point within the
+    kernel support of a fluid particle must be a wall particle, so no fluid particle's solid
+    neighbourhood is incomplete; the pillar cores (deeper than support + dx; only at 48 across,
+    where R + dx = 65 um < the radii) stay empty.  Exact lattice bookkeeping: no tolerance."""
+    sim = _sim(tmp_path, [f"scene.params.particles_across={across}"])
+    sc = sim.scene
+    p = sim.particles
+    dx, R = sim.dx, sim.support_radius
+    assert dx == pytest.approx(0.6e-3 / across, rel=1e-12)
+    fluid = p.real_fluid_mask  # the mirrored ghosts of the open planes exist from the start
+    solid = p.phase == Phase.SOLID
+    x = p.position[:, 0]
+    lo, hi = sc.porous_region()
+    assert sc.inflow_channel() == (0.0, 0.3e-3) and lo == 0.3e-3 and hi == pytest.approx(1.3e-3, abs=dx)
+    assert np.all(p.phase[fluid & (x < lo)] == Phase.NONWETTING)
+    assert np.all(p.phase[fluid & (x >= lo)] == Phase.WETTING)
+    assert np.sum(fluid & (x < lo)) == across * across // 2  # 0.3 mm / dx columns, all fluid
+    d_f, _ = sc.wall_distance(p.position[fluid])
+    assert np.all(d_f > 0.0)
+    # full lattice around the domain
+    ext = int(math.ceil(R / dx)) + 1
+    layers = int(math.ceil(R / dx + 0.5))
+    nx = int(round(hi / dx))
+    ii, jj = np.meshgrid(np.arange(-ext, nx + ext), np.arange(-layers, across + layers), indexing="ij")
+    lat = np.column_stack([(ii.ravel() + 0.5) * dx, (jj.ravel() + 0.5) * dx])
+    d_lat, _ = sc.wall_distance(lat)
+    solid_lat = lat[d_lat <= 0.0]
+    key = lambda a: set(map(tuple, np.round(a / dx - 0.5).astype(np.int64)))  # noqa: E731
+    walls = key(p.position[solid])
+    tree = cKDTree(solid_lat)
+    need = set()
+    for nb in tree.query_ball_point(p.position[fluid], R):
+        need.update(nb)
+    assert key(solid_lat[sorted(need)]) <= walls
+    deep = solid_lat[-sc.wall_distance(solid_lat)[0] > R + dx]
+    assert (deep.shape[0] > 0) == (across == 48) and not (key(deep) & walls)
+    assert len(walls) == int(np.sum(solid))  # no duplicated wall particle
+    # open planes: inlet inflow at p_in, outlet at p_out
+    inlet, outlet = sc.open_boundaries(sim)
+    assert inlet.inflow and not outlet.inflow
+    assert inlet.pressure == pytest.approx(2860.0) and outlet.pressure == pytest.approx(1000.0)
+    assert outlet.point[0] == pytest.approx(hi)
+    d = sc.diagnostics(sim)
+    assert d["S_w"] == 1.0 and d["inflow_velocity"] == 0.0 and d["p_in"] - d["p_out"] == pytest.approx(1860.0)
+
+
+@pytest.mark.parametrize("override, field", [
+    ("scene.params.porosity=1.5", "scene.params.porosity"),
+    ("scene.params.dp=-10", "scene.params.dp"),
+    ("scene.params.min_throat=40e-6", "scene.params.min_throat"),
+    ("resolution.dx=2.6e-5", "resolution.dx"),
+    ("scene.params.geometry=image", "scene.params"),
+])
+def test_scene_unphysical_input_names_the_field(tmp_path, override, field):
+    """One line per error, starting with the field at fault (min_throat 40 um < 2 dx = 50 um;
+    dx = 26 um does not divide the 0.6 mm width; an image geometry without its image)."""
+    with pytest.raises(ConfigError) as exc:
+        _sim(tmp_path, [override])
+    assert len(exc.value.lines) == 1 and exc.value.lines[0].startswith(field)
+
+
+def test_smoke_run_finite(tmp_path):
+    """Eight steps of the full reference model set (dfdi, CSF + CLF, Morris walls, mirrored
+    Dirichlet inlet/outlet, Hele-Shaw drag, vertical curvature) at 24 across: the run finishes,
+    the state is finite and nothing leaves the domain yet.  No accuracy claim (a smoke test)."""
+    sim = _sim(tmp_path, ["time.max_steps=8"])
+    s = sim.run()
+    assert s["status"] == "max_steps" and s["steps"] == 8
+    p = sim.particles
+    assert np.all(np.isfinite(p.position)) and np.all(np.isfinite(p.velocity)) and np.all(np.isfinite(p.pressure))
+    fd = s["final_diagnostics"]
+    assert 0.99 < fd["S_w"] <= 1.0 and np.isfinite(fd["inflow_velocity"])
+
+
+def test_config_parses_with_dimension_reduction():
+    raw = load_raw(DRAINAGE)
+    r = load_config(DRAINAGE)
+    assert r.config.scene.name == "micromodel_drainage"
+    assert raw["models"]["dimension_reduction"] == ["hele_shaw", "vertical_curvature"]
+    assert r.model_params["vertical_curvature"].theta0_deg == r.scene_params.theta0
+
+
+def test_cli_geometry(cli, tmp_path):
+    """`porescale geometry micromodel` writes the PNG and prints one line per statistic; bad input
+    is one error line and exit status 2."""
+    png = tmp_path / "mm.png"
+    res = cli(["geometry", "micromodel", "--seed", "3", "--png", str(png)])
+    assert res.returncode == 0, res.stderr
+    assert png.is_file()
+    for key in ("pillars: 22", "porosity: 0.6000", "throat width min: 60.0 um", "throat width median",
+                "throat width max", "mean pore diameter"):
+        assert key in res.stdout
+    bad = cli(["geometry", "micromodel", "--porosity", "1.5"])
+    assert bad.returncode == 2 and bad.stderr.strip().splitlines() == ["error: --porosity: 1.5 must lie in (0, 1)"]
