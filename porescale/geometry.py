@@ -26,3 +26,7 @@ def jittered(points: np.ndarray, dx: float, amplitude: float = 0.2, seed: int = 
     """Points moved by a uniform random offset of at most ``amplitude * dx`` per coordinate."""
     rng = np.random.default_rng(seed)
     return points + rng.uniform(-amplitude * dx, amplitude * dx, size=points.shape)
+
+
+# the micro-model geometry (Kunz Sect. 2.1) lives in its own module; re-exported here
+from porescale.micromodel import MicroModel, random_micromodel  # noqa: E402,F401

@@ -217,11 +217,12 @@ class MicroModel:
         if not p.is_file():
             raise GeometryError("image", f"{str(path)!r} is not a file")
         try:
-            img = np.asarray(mpimg.imread(str(p)), dtype=np.float64)
+            raw = np.asarray(mpimg.imread(str(p)))
         except Exception as exc:  # noqa: BLE001 - any reader failure is a bad input file
             raise GeometryError("image", f"{str(path)!r} cannot be read as an image ({exc})") from None
-        if img.dtype.kind in "ui" or img.max() > 1.0:
-            img = img / 255.0
+        img = raw.astype(np.float64)
+        if raw.dtype.kind in "ui":  # integer images (not PNG: matplotlib reads those as floats in [0, 1])
+            img /= float(np.iinfo(raw.dtype).max)
         if img.ndim == 3:
             lum = 0.299 * img[..., 0] + 0.587 * img[..., 1] + 0.114 * img[..., 2] if img.shape[2] >= 3 \
                 else img[..., 0]
@@ -322,8 +323,8 @@ def _mask_grids(mask: np.ndarray) -> dict:
     """Signed distance at the pixel centres (pixels; positive in the fluid, +-1/2 at the pixel next
     to the boundary, i.e. the boundary is the pixel edge) of the mask padded with ``pad`` fluid
     columns at both open ends (half the image height: beyond, the top or bottom wall is nearer
-    than any solid of the image, so the distance there is exact), and the gradient (gx along +x, gy along +y) of its Gaussian-
-    smoothed version (sigma = 1 pixel)."""
+    than any solid of the image, so the distance there is exact), and the gradient (gx along +x,
+    gy along +y) of its Gaussian-smoothed version (sigma = 1 pixel)."""
     from scipy.ndimage import distance_transform_edt, gaussian_filter
 
     ny, nx = mask.shape
