@@ -546,6 +546,8 @@ def random_micromodel(seed: int = 3, length: float = 2.5e-3, width: float = 1.0e
        (:class:`GeometryError` on ``porosity``).
 
     The result is checked exactly (all pairs) before it is returned."""
+    if not (isinstance(seed, (int, np.integer)) and seed >= 0):
+        raise GeometryError("seed", f"{seed!r} must be a non-negative integer")
     rng = np.random.default_rng(seed)
     for name, v in (("length", length), ("width", width), ("radius_min", radius_min), ("min_throat", min_throat)):
         if not (v > 0.0 and math.isfinite(v)):

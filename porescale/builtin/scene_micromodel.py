@@ -60,7 +60,7 @@ class MicromodelDrainageParams(BaseModel):
     width: float = Field(1.0e-3, gt=0.0, description="width between the top and bottom walls [m] (random_pillars)")
     inflow_length: float = Field(0.98e-3, gt=0.0, description="length of the inflow channel before the porous part "
                                                               "[m] (Kunz: 3.48 mm in all)")
-    seed: int = Field(3, description="random seed of the pillar layout")
+    seed: int = Field(3, ge=0, description="random seed of the pillar layout")
     porosity: float = Field(0.6, gt=0.0, lt=1.0, description="porosity of the porous part (random_pillars)")
     radius_min: float = Field(80e-6, gt=0.0, description="smallest pillar radius [m]")
     radius_max: float = Field(160e-6, gt=0.0, description="largest pillar radius [m]")
