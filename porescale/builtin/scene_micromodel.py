@@ -29,8 +29,8 @@ Initial state: at rest, pressure linear from p_in to p_out.
 
 Diagnostics: ``S_w`` (wetting area / fluid area of the real particles in the porous part, by
 particle volume; Kunz Fig. 9, 15), ``inflow_velocity`` (mean x-velocity of the real fluid particles
-in the inflow channel), ``p_in``, ``p_out``.  There is no analytic reference for the full drainage;
-``reference_errors`` returns the measured end values.
+in the inflow channel), ``p_in``, ``p_out``.  There is no analytic reference for the full drainage,
+so the scene has no ``reference_errors`` (the measured values are the run's final diagnostics).
 """
 
 from __future__ import annotations
@@ -262,10 +262,9 @@ class MicromodelDrainage(SceneBase):
     def diagnostics(self, sim) -> dict[str, float]:
         return self._measure(sim)
 
-    def reference_errors(self, sim) -> dict[str, float]:
-        """No analytic reference for the drainage: the measured saturation and inflow velocity."""
-        d = self._measure(sim)
-        return {"S_w": d["S_w"], "inflow_velocity": d["inflow_velocity"]}
+    # no reference_errors: the drainage has no analytic reference (a scene that overrides it must
+    # have a `porescale validate` case, tests/test_validate.py); the measured S_w and inflow
+    # velocity are the run's final diagnostics
 
 
 @hookimpl
