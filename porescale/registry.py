@@ -42,6 +42,7 @@ BUILTIN_MODULES = (
     "porescale.builtin.scenes_wetting",
     "porescale.builtin.controllers",
     "porescale.builtin.diagnostics_interfaces",
+    "porescale.builtin.scene_micromodel",
 )
 
 
