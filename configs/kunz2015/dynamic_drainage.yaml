@@ -13,7 +13,10 @@
 # 0.25 sqrt(rho h^3 / (2 pi sigma))), so 0.1 s of flow is ~6e4 steps; a step took ~1.3 s on one core
 # (PPE solves ~70 %), i.e. about a day for t_end.  Try it with --set time.max_steps=20 (~30 s), or at
 # particles_across: 40 (dx = 25 um, ~4,500 particles, ~6 steps/s; S_w 1 -> 0.979 in the first 2 ms).
-# Diagnostics: S_w (wetting saturation of the porous part), inflow_velocity, p_in, p_out.
+# Diagnostics: S_w (wetting saturation of the porous part), inflow_velocity, p_in, p_out; and
+# interfacial_areas over the porous part: L_wn_h, A_wn, A_ws, F, a_wn (Eq. 31-36) and p_c at the
+# interfaces of the continuous phases (Sect. 4.2.2).  The run stops at breakthrough (Fig. 9).
+# Post-processing: python -m porescale.analysis.drainage_report OUT_DIR PREFIX (pc-Sw-awn curves).
 scene:
   name: micromodel_drainage
   params: {geometry: random_pillars, seed: 3, length: 2.5e-3, width: 1.0e-3, inflow_length: 0.98e-3,
@@ -32,10 +35,18 @@ models:
   shifting: xu2009
   boundaries: [morris_wall, mirrored_dirichlet]
   dimension_reduction: [hele_shaw, vertical_curvature]
+  diagnostics: [interfacial_areas]
+  controllers: [breakthrough_stop]
   params:
-    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
-    hele_shaw: {depth: 100.0e-6, implicit: true}
+    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape, backend: numba}
+    # the wall-drop reference set: contact-line normals from the wall colours (docs/validation/21)
+    clf: {angle: wall_colour}
+    # explicit drag: exact steady state under a pressure drive (the implicit one over-drives the
+    # flux by 1 + c dt, 0.5 % here; docs/models.md); stable for dt < 2/c = 0.64 ms
+    hele_shaw: {depth: 100.0e-6, implicit: false}
     vertical_curvature: {depth: 100.0e-6, theta0_deg: 45.0}
+    interfacial_areas: {depth: 100.0e-6, theta0: 45.0, region: porous}
+    breakthrough_stop: {boundary: outlet, distance: 3.0}
 time:
   t_end: 0.1
 output:

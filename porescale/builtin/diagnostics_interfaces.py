@@ -290,8 +290,9 @@ class InterfacialAreasParams(BaseModel):
     depth: float = Field(100e-6, gt=0.0, description="depth a of the micro-model [m] (Eq. 33, 35)")
     theta0: float = Field(45.0, gt=0.0, lt=180.0, description="static contact angle through w on the top and "
                                                               "bottom plates [deg] (Eq. 33; Young's law in Eq. 31)")
-    region: tuple[float, float] | None = Field(None, description="x-range [x_lo, x_hi] of the sums [m] (e.g. the "
-                                                                  "porous part); null: all particles")
+    region: tuple[float, float] | Literal["porous"] | None = Field(
+        None, description="x-range [x_lo, x_hi] of the sums [m]; 'porous': the scene's porous part "
+                          "(scene.porous_region(), e.g. micromodel_drainage); null: all particles")
     continuous: Literal["auto", "sides", "largest", "all"] = Field(
         "auto", description="how p_c finds the continuous phases: n reaching x_lo and w reaching x_hi (sides), "
                             "the largest piece of each phase (largest), every piece (all); auto: sides with a "
@@ -302,7 +303,7 @@ class InterfacialAreasParams(BaseModel):
 
     @model_validator(mode="after")
     def _check(self):
-        if self.region is not None and not self.region[0] < self.region[1]:
+        if isinstance(self.region, tuple) and not self.region[0] < self.region[1]:
             raise ValueError("region: x_lo must be below x_hi")
         if not 1 <= self.band[0] <= self.band[1]:
             raise ValueError("band: need 1 <= first <= last (level 0 is the smeared jump itself)")
@@ -317,18 +318,32 @@ class InterfacialAreas(DiagnosticBase):
     requires = ("colour_normal", "solid_gradient")
     scene_needs = ("two_phase",)
 
+    def region(self, sim) -> tuple[float, float] | None:
+        """The x-range of the sums: the configured one, or the scene's porous part for 'porous'."""
+        if self.params.region != "porous":
+            return self.params.region
+        get = getattr(sim.scene, "porous_region", None)
+        if get is None:
+            from porescale.errors import ConfigError
+
+            raise ConfigError([f"models.params.interfacial_areas.region: 'porous' needs a scene with a porous "
+                               f"region; scene {sim.scene.name!r} has none (give [x_lo, x_hi])"])
+        lo, hi = get()
+        return float(lo), float(hi)
+
     def compute(self, sim) -> dict[str, float]:
         P = self.params
+        region = self.region(sim)
         p = sim.particles
         if sim.pairs is None or sim.pairs.ptr.shape[0] - 1 != p.count:
             raise RuntimeError("interfacial_areas: the pair cache does not match the particles "
                                "(compute after sim.update_pairs())")
         real = p.real_fluid_mask
-        if P.region is None:
+        if region is None:
             rows = real
         else:
             x = p.position[:, 0]
-            rows = real & (x >= P.region[0]) & (x <= P.region[1])
+            rows = real & (x >= region[0]) & (x <= region[1])
         vol = p.volume
         wet = rows & (p.phase == Phase.WETTING)
         v_fluid = float(np.sum(vol[rows]))
@@ -356,7 +371,7 @@ class InterfacialAreas(DiagnosticBase):
             "n_interface_particles": float(np.count_nonzero(mag_wn[rows] > 0.0)),
             "n_wetted_wall_particles": float(np.count_nonzero(mag_ws[wet] > 0.0)),
         }
-        out.update(interface_capillary_pressure(sim, P.region, P.continuous, P.link, P.band))
+        out.update(interface_capillary_pressure(sim, region, P.continuous, P.link, P.band))
         return out
 
 
