@@ -55,7 +55,7 @@ def resistance_time(t: np.ndarray, s_w: np.ndarray, pore_volume: float, a: float
     q = volume_flux(t, s_w, pore_volume, smooth=smooth)
     q_mid = 0.5 * (q[1:] + q[:-1])
     dt = np.diff(t)
-    thr = (1e-6 * float(np.max(q)) if q.size and np.max(q) > 0 else 0.0) if min_flux is None else float(min_flux)
+    thr = (1e-2 * float(np.max(q)) if q.size and np.max(q) > 0 else 0.0) if min_flux is None else float(min_flux)
     stretch = np.full(dt.shape, 1.0 + a)
     ok = q_mid > thr
     if b > 0.0 and np.any(ok):

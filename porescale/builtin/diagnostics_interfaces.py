@@ -27,7 +27,8 @@ an area per unit depth in 2D).
 * Eq. 31, ``F`` = A_wn sigma_wn - A_ws (sigma_ns - sigma_ws) with Young's law
   sigma_ns - sigma_ws = sigma_wn cos theta0 (the constant of Eq. 31 left out); sigma_wn is the
   scene's ``sim.setup.sigma`` in N/m, so F is in J.
-* ``a_wn`` = A_wn / (sum_fluid V_i a): the specific interfacial area [1/m] of the pc-Sw-awn curves.
+* ``a_wn`` = A_wn / (sum_fluid V_i a): the specific interfacial area [1/m] of the pc-Sw-awn curves;
+  ``pore_volume`` = sum_fluid V_i a [m^3] (the fluid volume of the region).
 * ``p_c_interfaces``: the capillary pressure from the pressure difference at the interfaces
   between the continuous phases (Kunz Sect. 4.2.2, end); see :func:`interface_capillary_pressure`.
 
@@ -368,6 +369,7 @@ class InterfacialAreas(DiagnosticBase):
             "A_ws": A_ws,
             "F": F,
             "a_wn": A_wn / (v_fluid * P.depth) if v_fluid > 0.0 else 0.0,
+            "pore_volume": v_fluid * P.depth,
             "n_interface_particles": float(np.count_nonzero(mag_wn[rows] > 0.0)),
             "n_wetted_wall_particles": float(np.count_nonzero(mag_ws[wet] > 0.0)),
         }
