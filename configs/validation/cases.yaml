@@ -95,3 +95,11 @@ cases:
     # steps) and 0.141 (10 across, t = 0.03 s: early in the rise the 0.01-s lag weighs more)
     bounds: {h_w_error_over_rise: 0.1}
     quick_bounds: {h_w_error_over_rise: 0.25}
+  - name: throat_entry_pressure
+    title: "Entry pressure of a 160 um throat (Kunz Eq. 29-30): a meniscus held at rest by the PI control"
+    config: ../kunz2015/throat_entry_pressure.yaml
+    quick: [scene.params.particles_across=10, time.t_end=4.0e-3, scene.params.average_after=2.0e-3]
+    # p_c = sigma cos(theta0) (2/b + 2/a) = 1263.95 Pa; measured +1.6 to +1.8 % at 16 across (apparent
+    # in-plane angle 42.5 deg), +0.5 % at 10 across (tests/test_throat_entry_pressure.py); bound 3 %
+    # (an apparent angle within ~4.5 deg of theta0)
+    bounds: {p_c_rel_error: 0.03}
