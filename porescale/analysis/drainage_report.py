@@ -35,7 +35,7 @@ def load(out_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     if missing:
         raise SystemExit(f"error: {out_dir / 'run.h5'} has no {', '.join(missing)}: select the scene "
                          f"micromodel_drainage and the diagnostic interfacial_areas")
-    p_in = d.get("pi_p_in", d.get("p_in"))
+    p_in = d["p_in"]
     cols = {"time": d["time"], "S_w": d["S_w"], "dp": p_in - d["p_out"],
             **{k: d[k] for k in COLUMNS[3:]}}
     cols["pore_volume"] = d["pore_volume"] if "pore_volume" in d else np.full(len(d["time"]), np.nan)

@@ -29,7 +29,8 @@ Initial state: at rest, pressure linear from p_in to p_out.
 
 Diagnostics: ``S_w`` (wetting area / fluid area of the real particles in the porous part, by
 particle volume; Kunz Fig. 9, 15), ``inflow_velocity`` (mean x-velocity of the real fluid particles
-in the inflow channel), ``p_in``, ``p_out``.  There is no analytic reference for the full drainage,
+in the inflow channel), ``p_in``, ``p_out`` (the plane pressures in force: a controller may change
+``p_in``).  There is no analytic reference for the full drainage,
 so the scene has no ``reference_errors`` (the measured values are the run's final diagnostics).
 """
 
@@ -256,8 +257,11 @@ class MicromodelDrainage(SceneBase):
         v_w = float(np.sum(vol[porous & (p.phase == Phase.WETTING)]))
         inflow = f & (x >= 0.0) & (x < self.params.inflow_length)
         u_in = float(np.mean(p.velocity[inflow, 0])) if inflow.any() else 0.0
-        return {"S_w": v_w / v_all if v_all > 0 else 0.0, "inflow_velocity": u_in, "p_in": self.p_in(),
-                "p_out": float(self.params.p_out)}
+        p_in, p_out = self.p_in(), float(self.params.p_out)
+        for b in sim.model_lists.get("boundary", []):  # the pressures in force (a controller may set them)
+            if hasattr(b, "plane") and getattr(b, "planes", None):
+                p_in, p_out = float(b.plane("inlet").pressure), float(b.plane("outlet").pressure)
+        return {"S_w": v_w / v_all if v_all > 0 else 0.0, "inflow_velocity": u_in, "p_in": p_in, "p_out": p_out}
 
     def diagnostics(self, sim) -> dict[str, float]:
         return self._measure(sim)
