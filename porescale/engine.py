@@ -105,6 +105,7 @@ class Simulation:
         self.setup: SceneSetup = self.scene.build(self)
         self.particles = self.setup.particles
         self._leave_out_unneeded_models()
+        self._setup_pressure_offsets()
 
         self.time = 0.0
         self.step = 0
@@ -131,6 +132,37 @@ class Simulation:
         if self._stop_reason is None:
             self._stop_reason = str(reason)
             log.info("stop requested: %s", reason)
+
+    def _setup_pressure_offsets(self) -> None:
+        """Per-phase offsets of the reduced pressure p' = p - offset[phase] that the scheme solves
+        for (``phase_pressure_offsets(sigma)`` of the dimension-reduction terms, e.g. the vertical
+        curvature as a pressure offset of the non-wetting phase).  The scene's initial pressure is
+        physical; it is converted here."""
+        self.pressure_offsets = np.zeros(4)  # indexed by Phase (w, n, solid); 0 where none
+        for d in self.model_lists.get("dimension_reduction", []):
+            get = getattr(d, "phase_pressure_offsets", None)
+            if get is None:
+                continue
+            for phase, value in get(float(self.setup.sigma)).items():
+                self.pressure_offsets[int(phase)] += float(value)
+        if np.any(self.pressure_offsets):
+            p = self.particles
+            p.pressure[:] -= self.pressure_offsets[p.phase]
+            note = ("reduced pressure p' = p - offset[phase] in the projection (offsets: " + ", ".join(
+                f"{name} {self.pressure_offsets[i]:.6g} Pa" for i, name in ((0, "w"), (1, "n"))
+                if self.pressure_offsets[i]) + "); snapshots carry pressure_physical")
+            self.setup.notes.append(note)
+            log.info(note)
+
+    def physical_pressure(self) -> np.ndarray:
+        """The pressure with the per-phase offsets added back (p itself when there are none)."""
+        p = self.particles
+        if not np.any(self.pressure_offsets):
+            return p.pressure
+        out = p.pressure + self.pressure_offsets[p.phase]
+        solid = p.phase == 2
+        out[solid] = p.pressure[solid]  # wall rows extrapolate the reduced pressure
+        return out
 
     #: scene properties a model can declare in ``scene_needs`` (``porescale.interfaces.ModelBase``),
     #: in the order they are checked, with the note written when the scene lacks one
@@ -442,6 +474,8 @@ class Simulation:
     def snapshot_extras(self) -> dict[str, np.ndarray]:
         extras = dict(self.scene.snapshot_fields(self))
         extras["ghost_of"] = self.particles.ghost_of.copy()
+        if np.any(self.pressure_offsets):
+            extras["pressure_physical"] = np.array(self.physical_pressure(), copy=True)
         return extras
 
 

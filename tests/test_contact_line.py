@@ -172,13 +172,16 @@ def test_vertical_curvature_constant():
     assert v.pressure_jump(0.055) == pytest.approx(777.82, abs=0.01)
 
 
-def test_flat_interface_jump_is_vertical_capillary_pressure(tmp_path):
+@pytest.mark.parametrize("treatment", ["pressure_offset", "force"])
+def test_flat_interface_jump_is_vertical_capillary_pressure(tmp_path, treatment):
     """Flat interface at rest (periodic box 1 mm, 40 across, sigma = 0.055 N/m, Fluorinert / water)
     with csf + vertical_curvature: the in-plane curvature is zero, so p_n - p_w = 2 sigma cos(theta)
     / a = 777.8 Pa (MODELS-REFERENCE 11.2 test).  Bound 2 %: the cores where the phase pressures are
     averaged start 2 h from the interface, inside the tail of the smeared pressure rise; measured
     -4.0 % (20 across: cores 1.6 dx wide), -1.0 % (30 across), and at 40 across the value quoted in
-    docs/validation/21-contact-line.md.  A sign error of the offset gives -778 Pa."""
+    docs/validation/21-contact-line.md.  A sign error of the offset gives -778 Pa.  Both treatments:
+    the jump as a CSF force (Kunz) and as a pressure offset of the non-wetting phase (the default;
+    the measured jump is then the physical pressure, reduced pressure plus offset)."""
     import yaml
 
     cfg = {
@@ -189,7 +192,8 @@ def test_flat_interface_jump_is_vertical_capillary_pressure(tmp_path):
         "models": {"kernel": "wendland_c2", "correction": "bonet_lok", "scheme": "dfdi",
                    "pressure_solver": "pyamg_bicgstab", "surface_tension": "csf",
                    "dimension_reduction": ["vertical_curvature"],
-                   "params": {"vertical_curvature": {"depth": 100e-6, "theta0_deg": 45.0}}},
+                   "params": {"vertical_curvature": {"depth": 100e-6, "theta0_deg": 45.0,
+                                                     "treatment": treatment}}},
         "time": {"t_end": 1.0, "max_steps": 5},
         "output": {"dir": str(tmp_path), "every": 100},
     }

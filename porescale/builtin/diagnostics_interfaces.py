@@ -209,7 +209,7 @@ def interface_capillary_pressure(sim, region=None, continuous: str = "auto", lin
        L + 1 supports from the interface.
     4. The bands are the levels ``band[0]..band[1]`` (default 1: one to two supports away) without
        any other-phase neighbour (so a particle inside the smear of an intrusion is left out);
-       the means are volume-weighted over the pressure ``sim.particles.pressure``.
+       the means are volume-weighted over the physical pressure ``sim.physical_pressure()``.
 
     The pressure is whatever the scheme leaves in ``pressure``; with the constant vertical
     curvature of Eq. 30 in the surface force it includes that part.  Empty bands give 0 (and
@@ -261,11 +261,14 @@ def interface_capillary_pressure(sim, region=None, continuous: str = "auto", lin
     _grow_levels(pairs.ptr, pairs.idx, phase, main, level, int(band[1]))
     in_band = main & ~tainted & (level >= band[0]) & (level <= band[1])
     means = {}
+    # the physical pressure: the reduced one plus the phase offsets (vertical curvature as a
+    # pressure offset), so p_c includes the vertical term either way
+    pressure = sim.physical_pressure() if hasattr(sim, "physical_pressure") else p.pressure
     for ph, tag in ((Phase.WETTING, "w"), (Phase.NONWETTING, "n")):
         b = in_band & (phase == ph)
         vol = float(np.sum(p.volume[b]))
         out[f"n_pc_band_{tag}"] = float(np.count_nonzero(b))
-        means[tag] = float(np.sum(p.volume[b] * p.pressure[b]) / vol) if vol > 0.0 else None
+        means[tag] = float(np.sum(p.volume[b] * pressure[b]) / vol) if vol > 0.0 else None
     ok = means["w"] is not None and means["n"] is not None
     out["p_c_interfaces"] = means["n"] - means["w"] if ok else 0.0
     out["p_n_interfaces"] = means["n"] if means["n"] is not None else 0.0

@@ -25,15 +25,32 @@ for water (mu = 1e-3 Pa s, rho = 1000 kg/m^3).
 ``vertical_curvature`` -- Kunz Eq. 29-30: a meniscus spanning the gap with static contact angle
 theta0 on the top and bottom plates has the constant vertical curvature 2 cos(theta0) / a, which
 is added to the in-plane curvature: p_c = sigma kappa_h + 2 sigma cos(theta0)/a (778 Pa for
-sigma = 0.055 N/m, theta0 = 45 deg, a = 100 um).  ``curvature_offset`` returns 2 cos(theta0)/a
-[1/m]; the surface-tension model adds it to kappa.  Sign convention (MODELS-REFERENCE.md
+sigma = 0.055 N/m, theta0 = 45 deg, a = 100 um).  Sign convention (MODELS-REFERENCE.md
 section 11.2): with the interface normal pointing from the wetting into the non-wetting phase and
 kappa = -div(n), kappa_total = kappa_h + offset makes the non-wetting pressure higher.
+
+Two treatments (``treatment``):
+
+* ``force`` (Kunz as written): ``curvature_offset`` returns 2 cos(theta0)/a [1/m] and the
+  surface-tension model adds it to kappa, i.e. the body force sigma kappa_v grad c.  The projection
+  must then build the 778 Pa jump into its pressure, and across a jump the PPE operator (Eq. 18)
+  and the divergence of the pressure force (Eq. 19 of Eq. 6) differ by O(jump / h^2): the
+  corrected velocity is not divergence-free there, and the density-invariance correction moves
+  the particles instead (measured on the coarse micro-model: the water column's velocity -0.8 cm/s
+  while it moved at +1.1 cm/s; docs/validation/30-drainage.md).
+* ``pressure_offset`` (default): since kappa_v is constant, sigma kappa_v grad c = grad(sigma
+  kappa_v c) is a gradient and belongs to the pressure.  The scheme solves for the reduced pressure
+  p' = p - sigma kappa_v [n] (continuous across the interface as far as this term goes): the
+  Dirichlet data of a ghost of the non-wetting phase are p_w - sigma kappa_v, the engine converts
+  the scene's initial pressure, and ``sim.physical_pressure()`` (snapshot field
+  ``pressure_physical``, the interface diagnostics) adds the offset back.  Same continuum model,
+  no jump for the projection to carry.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -96,6 +113,12 @@ class VerticalCurvatureParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     depth: float = Field(100e-6, gt=0.0, description="gap (micromodel depth) a [m]")
     theta0_deg: float = Field(45.0, ge=0.0, le=180.0, description="static contact angle on the top/bottom plates [deg]")
+    treatment: Literal["pressure_offset", "force"] = Field(
+        "pressure_offset",
+        description="'pressure_offset': the constant jump 2 sigma cos(theta0)/a is a pressure offset of the "
+                    "non-wetting phase (exact: sigma kappa_v grad c is a gradient), so the projection never sees "
+                    "it; 'force': it is added to the CSF curvature as Kunz write Eq. 30 (the PPE then has to "
+                    "carry the jump, and the mismatch of Eq. 18 with Eq. 19 across it drives spurious flow)")
 
 
 class VerticalCurvature(DimensionReductionBase):
@@ -103,13 +126,24 @@ class VerticalCurvature(DimensionReductionBase):
 
     name = "vertical_curvature"
     Params = VerticalCurvatureParams
+    scene_needs = ("two_phase",)
 
     def curvature(self) -> float:
         """2 cos(theta0) / a [1/m]; 1.414e4 1/m for theta0 = 45 deg, a = 100 um."""
         return 2.0 * math.cos(math.radians(self.params.theta0_deg)) / self.params.depth
 
     def curvature_offset(self, sim) -> float:
-        return self.curvature()
+        """The curvature the CSF adds to kappa_h: 2 cos(theta0)/a with ``treatment: force``, else 0."""
+        return self.curvature() if self.params.treatment == "force" else 0.0
+
+    def phase_pressure_offsets(self, sigma: float) -> dict[int, float]:
+        """{phase: offset} of the reduced pressure p' = p - offset (``treatment: pressure_offset``):
+        the non-wetting phase carries sigma 2 cos(theta0)/a above the wetting one."""
+        from porescale.particles import Phase
+
+        if self.params.treatment != "pressure_offset":
+            return {}
+        return {int(Phase.NONWETTING): self.pressure_jump(sigma)}
 
     def pressure_jump(self, sigma: float) -> float:
         """sigma * 2 cos(theta0)/a [Pa]: the vertical contribution to p_c (778 Pa in Kunz Eq. 30)."""

@@ -38,6 +38,11 @@ reconstructed in MODELS-REFERENCE 4.3, tagged [U] there and validated here by te
    of step 5.
 
 Cost: two PPE solves and three pair updates per step (``df``: one and one).
+
+Diagnostic ``di_shift_over_advection``: the displacement of step 2 over the advection dt |v^n|,
+summed over the real fluid particles.  It stays small while the divergence-free projection does
+its job; where it approaches one the particles move with the density correction rather than with
+their velocity (docs/validation/30-drainage.md measured it on an under-resolved drainage).
 """
 
 from __future__ import annotations
@@ -57,6 +62,7 @@ class _DensityInvariantMixin:
         self.sigma0 = lattice_number_density(sim.kernel, sim.h, sim.dx)
         self.density_error = 0.0
         self.di_solve = None
+        self.di_shift_ratio = 0.0
 
     def density_source(self, sim, dt: float) -> np.ndarray:
         """(sigma_0 - sigma_i) / (sigma_0 dt^2) per particle at the current pairs; records the
@@ -72,6 +78,8 @@ class _DensityInvariantMixin:
     def diagnostics(self, sim) -> dict[str, float]:
         out = super().diagnostics(sim)
         out["density_error_max"] = float(self.density_error)
+        if self.name == "dfdi":
+            out["di_shift_over_advection"] = float(self.di_shift_ratio)
         r = self.di_solve
         if r is not None:
             out.update({"di_ppe_iterations": float(r.iterations), "di_ppe_residual": float(r.residual)})
@@ -151,6 +159,13 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         acc = pressure_gradient_force(sim.pairs, p.volume, p.density, q, use_corrected=self.params.corrected,
                                       form=self.pressure_form)
         fluid = p.real_fluid_rows
+        # how much of the motion the density-invariance correction makes: sum |dt^2 grad q / rho|
+        # over sum |dt v^n|.  Small (~1e-3) when the projection keeps the velocity divergence-free;
+        # of order one when it cannot (e.g. across an under-resolved pressure jump), and then the
+        # particles move with the correction, not with their velocity
+        adv = float(np.sum(np.hypot(p.velocity[fluid, 0], p.velocity[fluid, 1])))
+        shift = float(np.sum(np.hypot(acc[fluid, 0], acc[fluid, 1]))) * dt
+        self.di_shift_ratio = shift / adv if adv > 0.0 else 0.0
         if corrected_pairs:
             self.drift(sim, dt * dt * acc[fluid])
         else:

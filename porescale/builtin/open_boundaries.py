@@ -162,7 +162,7 @@ class MirroredDirichlet(BoundaryBase):
                     ga.append(near)
                     gb.append(near)
                     gth.append(np.zeros(near.size))
-                    gpw.append(np.full(near.size, float(b.pressure)))
+                    gpw.append(float(b.pressure) - self._offset(sim, near))
                 continue
             # "lattice": continue every lattice slot (row of particles normal to the plane) through
             # the plane with the slot's spacing dx, starting from the slot's particle nearest the
@@ -205,7 +205,7 @@ class MirroredDirichlet(BoundaryBase):
                 ga.append(a_)
                 gb.append(b_)
                 gth.append(th)
-                gpw.append(np.full(m.size, float(b.pressure)))
+                gpw.append(float(b.pressure) - self._offset(sim, src))
         if gpos:
             src = np.concatenate(gsrc)
             s = p.add(np.vstack(gpos), p.phase[src].copy(), p.volume[src].copy(), velocity=p.velocity[src].copy())
@@ -226,6 +226,15 @@ class MirroredDirichlet(BoundaryBase):
             self.ghost_a = np.full(p.count, -1, dtype=np.int64)
             self.ghost_b = np.full(p.count, -1, dtype=np.int64)
             self.ghost_theta = np.zeros(p.count)
+
+    @staticmethod
+    def _offset(sim, src: np.ndarray) -> np.ndarray:
+        """Per ghost, the pressure offset of its phase (``sim.pressure_offsets``): the Dirichlet
+        value of the reduced pressure is p_w - offset[phase] (0 when there are no offsets)."""
+        offsets = getattr(sim, "pressure_offsets", None)
+        if offsets is None:
+            return np.zeros(src.size)
+        return offsets[sim.particles.phase[src]]
 
     def _set_ghost_pressure(self, p) -> None:
         g = np.flatnonzero(p.is_ghost)

@@ -102,7 +102,7 @@ class _DropScene(SceneBase):
         f = p.real_fluid_mask
         pos = p.position[f]
         ph = p.phase[f]
-        pr = p.pressure[f]
+        pr = sim.physical_pressure()[f]
         drop = ph == int(self.drop_phase())
         cx = periodic_mean(pos[drop, 0], P.box)
         cy = periodic_mean(pos[drop, 1], P.box)
@@ -205,7 +205,7 @@ class FlatInterface(SceneBase):
         band = 2.0 * sim.h
         core_n = (y > 0.5 * P.box + band) & (y < P.box - band)
         core_w = (y > band) & (y < 0.5 * P.box - band)
-        pr = p.pressure[f]
+        pr = sim.physical_pressure()[f]
         jump = float(np.mean(pr[core_n]) - np.mean(pr[core_w])) if core_n.any() and core_w.any() else 0.0
         return {"pressure_jump": jump, "max_speed": float(np.max(np.linalg.norm(p.velocity[f], axis=1)))}
 

@@ -102,7 +102,9 @@ def _acts_on_flow(cls, reg) -> bool:
     sim.update_pairs()
     p = sim.particles
     p.velocity[p.real_fluid_mask] = (1.0e-3, 2.0e-4)
-    term = next(m for m in sim.model_lists["dimension_reduction"] if m.name == cls.name)
+    term = next((m for m in sim.model_lists.get("dimension_reduction", []) if m.name == cls.name), None)
+    if term is None:  # left out by the engine: the single-phase duct lacks what it needs (scene_needs)
+        return False
     acc = np.zeros((p.count, 2))
     term.add_acceleration(sim, acc)
     damp = term.implicit_damping(sim)
