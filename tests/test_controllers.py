@@ -136,3 +136,23 @@ def test_quasistatic_protocol_relaxes_after_each_saturation_drop_and_stops():
     window = [v for t, v in written if t1 - 0.2e-3 - sim.dt - 1e-12 <= t <= t1 - sim.dt + 1e-12]
     assert first["p_c"] == pytest.approx(np.mean(window), rel=1e-12)
     assert "relax" in modes and modes.index("relax") > 0
+
+
+def test_implicit_drag_bias_under_a_pressure_drive_and_auto_mode(tmp_path):
+    """The implicit Hele-Shaw drag divides v* by 1 + c dt but not the projection's correction, so
+    at a steady pressure-driven state the pressure force is amplified by 1 + c dt: the PI control
+    then finds a dp smaller by exactly that factor (docs/models.md).  With c = 12 mu/(rho a^2) =
+    1200 1/s and this run's dt the factor is 1/(1 + 0.118); bound 1 % on the ratio (the two runs'
+    discretisation errors are the same to well below that).  ``implicit: auto`` (the default) is
+    explicit at this c dt < 0.5 and must give the explicit answer (to 1e-6: two runs of the same
+    config differ at 3e-9, the AMG set-up is not bit-reproducible)."""
+    ex = Simulation(load_config(POIS, PI_CHANNEL), out_dir=tmp_path / "ex")
+    s_ex = ex.run()
+    im = Simulation(load_config(POIS, PI_CHANNEL + ["models.params.hele_shaw.implicit=true"]), out_dir=tmp_path / "im")
+    s_im = im.run()
+    auto = Simulation(load_config(POIS, PI_CHANNEL + ["models.params.hele_shaw.implicit=auto"]), out_dir=tmp_path / "au")
+    s_au = auto.run()
+    c_dt = 1200.0 * s_ex["final_diagnostics"]["dt"]
+    ratio = s_im["final_diagnostics"]["pi_dp"] / s_ex["final_diagnostics"]["pi_dp"]
+    assert ratio == pytest.approx(1.0 / (1.0 + c_dt), rel=0.01)
+    assert s_au["final_diagnostics"]["pi_dp"] == pytest.approx(s_ex["final_diagnostics"]["pi_dp"], rel=1e-6)

@@ -11,7 +11,10 @@ the gap (Hele-Shaw): each plate exerts the shear 6 mu v / a, so the force per vo
 on every real fluid particle (not on solid or ghost particles).  With a = 100 um: c = 1200 1/s
 for water (mu = 1e-3 Pa s, rho = 1000 kg/m^3).
 
-* ``implicit: true`` (default): ``add_acceleration`` adds nothing and ``implicit_damping`` returns
+* ``implicit: auto`` (default): explicit while c_max dt <= ``auto_limit`` (0.5), which is exact at
+  steady state and well inside the stable range; implicit beyond, where only the implicit form is
+  stable.  Each change of mode is logged.
+* ``implicit: true``: ``add_acceleration`` adds nothing and ``implicit_damping`` returns
   c_i; the scheme's predictor then uses v* = (v^n + dt acc) / (1 + dt c_i) (backward Euler in the
   drag), unconditionally stable.  For a steady state driven by a body force the fixed point
   c v = acc is exact; when a pressure gradient drives the flow the projection step is not damped
@@ -73,7 +76,12 @@ def explicit_drag_max_dt(mu, rho, depth: float) -> float:
 class HeleShawParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     depth: float = Field(100e-6, gt=0.0, description="gap (micromodel depth) a [m]")
-    implicit: bool = Field(True, description="treat the drag implicitly in the predictor (else explicit)")
+    implicit: bool | Literal["auto"] = Field(
+        "auto", description="true: implicit in the predictor (unconditionally stable; under a pressure drive the "
+                            "steady flux is too large by 1 + c dt); false: explicit (exact steady state, stable for "
+                            "dt < 2/c); auto: explicit while c_max dt <= auto_limit, else implicit")
+    auto_limit: float = Field(0.5, gt=0.0, le=1.0, description="c_max dt up to which 'auto' is explicit (1 is the "
+                                                               "monotone limit of forward Euler)")
 
 
 class HeleShaw(DimensionReductionBase):
@@ -90,19 +98,38 @@ class HeleShaw(DimensionReductionBase):
         c[m] = drag_coefficient(p.viscosity[m], p.density[m], self.params.depth)
         return c
 
+    def _implicit_now(self, sim, c: np.ndarray) -> bool:
+        """Whether this step treats the drag implicitly ('auto': when c_max dt > auto_limit); a
+        change of mode is logged."""
+        mode = self.params.implicit
+        if mode != "auto":
+            return bool(mode)
+        cmax = float(np.max(c)) if c.size else 0.0
+        implicit = cmax * float(sim.dt) > self.params.auto_limit
+        if implicit != getattr(self, "_last_implicit", None):
+            import logging
+
+            logging.getLogger("porescale").info(
+                "hele_shaw (auto): %s drag from step %d (c_max dt = %.3g)", "implicit" if implicit else "explicit",
+                sim.step + 1, cmax * float(sim.dt))
+            self._last_implicit = implicit
+        return implicit
+
     def add_acceleration(self, sim, acc: np.ndarray) -> None:
-        if self.params.implicit:
+        c = self.coefficients(sim)
+        if self._implicit_now(sim, c):
             return
-        acc -= self.coefficients(sim)[:, None] * sim.particles.velocity
+        acc -= c[:, None] * sim.particles.velocity
 
     def implicit_damping(self, sim):
-        if not self.params.implicit:
+        c = self.coefficients(sim)
+        if not self._implicit_now(sim, c):
             return None
-        return self.coefficients(sim)
+        return c
 
     def max_dt(self, sim) -> dict[str, float]:
-        """{"hele_shaw_explicit": 2 / max c_i} for the explicit variant; {} when implicit."""
-        if self.params.implicit:
+        """{"hele_shaw_explicit": 2 / max c_i} for the explicit variant; {} when implicit or auto."""
+        if self.params.implicit is not False:
             return {}
         c = self.coefficients(sim)
         cmax = float(np.max(c)) if c.size else 0.0
