@@ -109,7 +109,7 @@ def test_hele_shaw_implicit_and_explicit_agree():
     reg = get_registry()
     ps = _particles()
     sim = _sim_with(ps)
-    implicit = reg.create("dimension_reduction", "hele_shaw", {"depth": A})
+    implicit = reg.create("dimension_reduction", "hele_shaw", {"depth": A, "implicit": True})
     explicit = reg.create("dimension_reduction", "hele_shaw", {"depth": A, "implicit": False})
     c = implicit.implicit_damping(sim)
     expected = np.array([12 * 1e-3 / (1000 * A * A), 12 * 4.7e-3 / (1850 * A * A), 0.0, 0.0])
@@ -132,16 +132,31 @@ def test_hele_shaw_implicit_and_explicit_agree():
     # explicit stability limit dt < 2/c_max; none for the implicit variant
     assert explicit.max_dt(sim)["hele_shaw_explicit"] == pytest.approx(2 / c.max())
     assert implicit.max_dt(sim) == {}
+    # 'auto' (the default): explicit while c_max dt <= 0.5, implicit beyond
+    auto = reg.create("dimension_reduction", "hele_shaw", {"depth": A})
+    sim.step = 0
+    sim.dt = 0.4 / c.max()
+    assert auto.implicit_damping(sim) is None
+    sim.dt = 0.6 / c.max()
+    assert np.allclose(auto.implicit_damping(sim), c, rtol=1e-14)
+    assert auto.max_dt(sim) == {}
 
 
 def test_vertical_curvature_paper_value():
     reg = get_registry()
-    vc = reg.create("dimension_reduction", "vertical_curvature", {"depth": 100e-6, "theta0_deg": 45.0})
+    vc = reg.create("dimension_reduction", "vertical_curvature", {"depth": 100e-6, "theta0_deg": 45.0,
+                                                                  "treatment": "force"})
     k = vc.curvature_offset(None)
     assert k == pytest.approx(2 * math.cos(math.pi / 4) / 100e-6)
     assert k == pytest.approx(778.0 / 0.055, rel=1e-3)  # Kunz Eq. 30: 778 Pa for sigma = 0.055 N/m
     assert vc.pressure_jump(0.055) == pytest.approx(777.8, abs=0.05)
-    assert reg.create("dimension_reduction", "vertical_curvature", {"theta0_deg": 90.0}).curvature_offset(None) == \
+    # the default treatment carries the same jump as a pressure offset of the non-wetting phase
+    # instead of a curvature offset
+    po = reg.create("dimension_reduction", "vertical_curvature", {"depth": 100e-6, "theta0_deg": 45.0})
+    assert po.curvature_offset(None) == 0.0
+    assert po.phase_pressure_offsets(0.055) == {1: pytest.approx(vc.pressure_jump(0.055), rel=1e-15)}
+    assert reg.create("dimension_reduction", "vertical_curvature",
+                      {"theta0_deg": 90.0, "treatment": "force"}).curvature_offset(None) == \
         pytest.approx(0.0, abs=1e-9)
     # neither plugin touches the other's channel
     hs = reg.create("dimension_reduction", "hele_shaw")
