@@ -214,9 +214,9 @@ def test_scene_builds_phases_walls_and_open_planes(tmp_path, across):
     deep = solid_lat[-sc.wall_distance(solid_lat)[0] > R + dx]
     assert (deep.shape[0] > 0) == (across == 48) and not (key(deep) & walls)
     assert len(walls) == int(np.sum(solid))  # no duplicated wall particle
-    # open planes: inlet inflow at p_in, outlet at p_out
+    # open planes: inlet at p_in, outlet at p_out, both reservoirs (either may take in fluid)
     inlet, outlet = sc.open_boundaries(sim)
-    assert inlet.inflow and not outlet.inflow
+    assert inlet.inflow and outlet.inflow
     assert inlet.pressure == pytest.approx(2860.0) and outlet.pressure == pytest.approx(1000.0)
     assert outlet.point[0] == pytest.approx(hi)
     d = sc.diagnostics(sim)

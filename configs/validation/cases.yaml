@@ -103,3 +103,12 @@ cases:
     # in-plane angle 42.5 deg), +0.5 % at 10 across (tests/test_throat_entry_pressure.py); bound 3 %
     # (an apparent angle within ~4.5 deg of theta0)
     bounds: {p_c_rel_error: 0.03}
+  - name: quasistatic_throat
+    title: "Quasistatic protocol (Kunz Sect. 4.2.3) on one throat: every relaxed state at the Eq. 29-30 p_c"
+    config: ../kunz2015/quasistatic_throat.yaml
+    quick: []
+    # two relaxed states after 5 % drainage steps: measured +2.3 % (1292.8 / 1293.8 Pa, 4 ms of
+    # relaxation; +2.8 % after 2 ms). Bound 4 %: the held static meniscus reads up to +1.8 %
+    # (throat_entry_pressure) and the receding one relaxes slowly; the spread between the states
+    # (their S_w differ) must stay below 1 % (measured 0.08 %)
+    bounds: {p_c_relaxed_rel_error_max: 0.04, p_c_relaxed_spread: 0.01}

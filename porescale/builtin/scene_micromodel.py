@@ -16,8 +16,9 @@ Layout along x (y across, walls at y = 0 and y = width):
 * ``inflow_length <= x <= L``: the micro-model (``porescale.micromodel``: random pillars from
   ``seed``/``porosity``/..., or an image), FC-43; L = inflow_length + length rounded to whole
   spacings;
-* inlet plane x = 0 (open, normal (-1, 0), inflow, p_in = p_out + dp) and outlet plane x = L
-  (open, normal (+1, 0), outflow, p_out), by mirrored ghosts (``mirrored_dirichlet``, Eq. 22-23);
+* inlet plane x = 0 (open, normal (-1, 0), p_in = p_out + dp) and outlet plane x = L
+  (open, normal (+1, 0), p_out), both reservoirs that may take in fluid, by mirrored ghosts
+  (``mirrored_dirichlet``, Eq. 22-23);
 * wall particles (Morris no-slip, Sect. 3.4.1): ``wall_layers`` rows above and below (covering the
   kernel support, continued one support plus a spacing beyond both open planes, as in
   ``capillary_rise``) and, in the pillars, only the solid lattice points less than one kernel
@@ -238,12 +239,14 @@ class MicromodelDrainage(SceneBase):
                           contact_angle=P.theta0, notes=notes)
 
     def open_boundaries(self, sim):
-        """Inlet x = 0 (normal (-1, 0), inflow, p_in) and outlet x = L (normal (+1, 0), p_out).  The
-        extent is the range of (r - point) . t with t = (-n_y, n_x): -y at the inlet, y at the outlet."""
+        """Inlet x = 0 (normal (-1, 0), p_in) and outlet x = L (normal (+1, 0), p_out); both are
+        reservoirs that may take in fluid (the controllers of the quasistatic run can reverse the
+        flow for a while).  The extent is the range of (r - point) . t with t = (-n_y, n_x): -y at
+        the inlet, y at the outlet."""
         W = self.width
         L = self.total_length()
         return [OpenBoundary("inlet", (0.0, 0.0), (-1.0, 0.0), (-W, 0.0), self.p_in(), inflow=True),
-                OpenBoundary("outlet", (L, 0.0), (1.0, 0.0), (0.0, W), self.params.p_out, inflow=False)]
+                OpenBoundary("outlet", (L, 0.0), (1.0, 0.0), (0.0, W), self.params.p_out, inflow=True)]
 
     # ---- diagnostics --------------------------------------------------------------------
     def _measure(self, sim) -> dict[str, float]:

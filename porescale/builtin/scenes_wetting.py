@@ -473,6 +473,12 @@ class StaticMeniscus(CapillaryRise):
     def p_bottom(self) -> float:
         return float(self.params.p_bottom) if self.params.p_bottom is not None else 0.0
 
+    def open_boundaries(self, sim):
+        """Both planes are reservoirs: either may take in fluid (the wetting phase below, the
+        non-wetting above), so the meniscus can be pushed either way (imbibition or drainage)."""
+        return [OpenBoundary(b.name, b.point, b.normal, b.extent, b.pressure, inflow=True)
+                for b in super().open_boundaries(sim)]
+
     def p_c_reference(self, sim) -> float:
         """sigma cos(theta0) 2/b + the dimension-reduction terms' pressure jumps (Eq. 29-30)."""
         P = self.params
@@ -509,12 +515,24 @@ class StaticMeniscus(CapillaryRise):
         P = self.params
         ref = self.p_c_reference(sim)
         in_plane_ref = P.sigma * math.cos(math.radians(P.theta0)) * 2.0 / P.gap
+        out = {"p_c_reference": ref, "contact_angle_fit_deg": self._measure(sim)["contact_angle_fit_deg"]}
         n = getattr(self, "_pc_time", 0.0)
-        mean = self._pc_sum / n if n > 0 else float("nan")
-        cos_app = (mean - (ref - in_plane_ref)) * P.gap / (2.0 * P.sigma)
-        return {"p_c_mean": mean, "p_c_reference": ref, "p_c_rel_error": abs(mean - ref) / abs(ref),
-                "p_c_averaged_over_s": n, "apparent_angle_deg": math.degrees(math.acos(max(-1.0, min(1.0, cos_app)))),
-                "contact_angle_fit_deg": self._measure(sim)["contact_angle_fit_deg"]}
+        if n > 0:
+            mean = self._pc_sum / n
+            cos_app = (mean - (ref - in_plane_ref)) * P.gap / (2.0 * P.sigma)
+            out.update({"p_c_mean": mean, "p_c_rel_error": abs(mean - ref) / abs(ref), "p_c_averaged_over_s": n,
+                        "apparent_angle_deg": math.degrees(math.acos(max(-1.0, min(1.0, cos_app))))})
+        # the relaxed states of a quasistatic protocol (controller quasistatic_drainage): in a
+        # straight throat each must carry the same p_c, whatever S_w (|p_c|: the controlled plane
+        # may be either side)
+        for c in getattr(sim, "controllers", []):
+            states = c.summary(sim).get("relaxed_states") if hasattr(c, "summary") else None
+            if states:
+                errs = [abs(abs(r["p_c"]) - ref) / abs(ref) for r in states]
+                out.update({"relaxed_states": float(len(states)), "p_c_relaxed_rel_error_max": max(errs),
+                            "p_c_relaxed_spread": (max(abs(r["p_c"]) for r in states)
+                                                   - min(abs(r["p_c"]) for r in states)) / abs(ref)})
+        return out
 
 
 @hookimpl
