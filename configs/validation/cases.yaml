@@ -110,5 +110,5 @@ cases:
     # two relaxed states after 5 % drainage steps: measured +2.3 % (1292.8 / 1293.8 Pa, 4 ms of
     # relaxation; +2.8 % after 2 ms). Bound 4 %: the held static meniscus reads up to +1.8 %
     # (throat_entry_pressure) and the receding one relaxes slowly; the spread between the states
-    # (their S_w differ) must stay below 1 % (measured 0.08 %)
+    # (their S_w differ) must stay below 1 % (measured 0.08 %; a second run: +2.57 %, 0.23 %)
     bounds: {p_c_relaxed_rel_error_max: 0.04, p_c_relaxed_spread: 0.01}
