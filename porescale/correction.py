@@ -24,6 +24,15 @@ import numba as nb
 import numpy as np
 
 
+@nb.njit(cache=True, inline="always")
+def _zero_row(ptr, i, w_out, grad_out):
+    """Zero corrected kernel values and gradients of row i (no included neighbour)."""
+    for k in range(ptr[i], ptr[i + 1]):
+        w_out[k] = 0.0
+        grad_out[k, 0] = 0.0
+        grad_out[k, 1] = 0.0
+
+
 @nb.njit(cache=True, parallel=True)
 def shepard_kernel(ptr, idx, w, grad_w, volume, include, w_out, grad_out, shepard_out):
     """Fill the Shepard-corrected kernel and gradient (Eq. 13-14); returns nothing.
@@ -58,10 +67,7 @@ def shepard_kernel(ptr, idx, w, grad_w, volume, include, w_out, grad_out, shepar
                     grad_out[k, 0] = 0.0
                     grad_out[k, 1] = 0.0
         else:
-            for k in range(ptr[i], ptr[i + 1]):
-                w_out[k] = 0.0
-                grad_out[k, 0] = 0.0
-                grad_out[k, 1] = 0.0
+            _zero_row(ptr, i, w_out, grad_out)
 
 
 @nb.njit(cache=True, inline="always")
@@ -194,10 +200,7 @@ def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, w_o
                     grad_out[k, 0] = 0.0
                     grad_out[k, 1] = 0.0
         else:
-            for k in range(ptr[i], ptr[i + 1]):
-                w_out[k] = 0.0
-                grad_out[k, 0] = 0.0
-                grad_out[k, 1] = 0.0
+            _zero_row(ptr, i, w_out, grad_out)
         fallback_out[i] = fallback
         matrix_out[i, 0, 0] = l00
         matrix_out[i, 0, 1] = l01

@@ -138,7 +138,9 @@ class Simulation:
         for (``phase_pressure_offsets(sigma)`` of the dimension-reduction terms, e.g. the vertical
         curvature as a pressure offset of the non-wetting phase).  The scene's initial pressure is
         physical; it is converted here."""
-        self.pressure_offsets = np.zeros(4)  # indexed by Phase (w, n, solid); 0 where none
+        from porescale.particles import Phase
+
+        self.pressure_offsets = np.zeros(len(Phase))  # indexed by phase; 0 where none (always on solid)
         for d in self.model_lists.get("dimension_reduction", []):
             get = getattr(d, "phase_pressure_offsets", None)
             if get is None:
@@ -159,10 +161,7 @@ class Simulation:
         p = self.particles
         if not np.any(self.pressure_offsets):
             return p.pressure
-        out = p.pressure + self.pressure_offsets[p.phase]
-        solid = p.phase == 2
-        out[solid] = p.pressure[solid]  # wall rows extrapolate the reduced pressure
-        return out
+        return p.pressure + self.pressure_offsets[p.phase]  # walls: offset 0, they extrapolate p'
 
     #: scene properties a model can declare in ``scene_needs`` (``porescale.interfaces.ModelBase``),
     #: in the order they are checked, with the note written when the scene lacks one

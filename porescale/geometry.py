@@ -28,5 +28,28 @@ def jittered(points: np.ndarray, dx: float, amplitude: float = 0.2, seed: int = 
     return points + rng.uniform(-amplitude * dx, amplitude * dx, size=points.shape)
 
 
+def spacings_across(width: float, dx: float, min_count: int = 2, hint: str = "") -> int:
+    """The whole number of spacings dx across ``width``; a ConfigError on ``resolution.dx`` when dx
+    does not divide it (walls must sit on the lattice) or gives fewer than ``min_count``."""
+    n = int(round(width / dx))
+    if n < min_count or abs(n * dx - width) > 1e-6 * width:
+        from porescale.errors import ConfigError
+
+        raise ConfigError([f"resolution.dx: {dx:g} m does not divide the width {width:g} m into whole spacings "
+                           f"(width/dx = {width / dx:.6g}); use dx = width/N{hint}"])
+    return n
+
+
+def check_wall_layers(layers: int, dx: float, support: float) -> None:
+    """A ConfigError on ``scene.params.wall_layers`` when the layers do not cover the kernel support."""
+    if layers * dx < support * (1.0 - 1e-9):
+        import math
+
+        from porescale.errors import ConfigError
+
+        raise ConfigError([f"scene.params.wall_layers: {layers} layers ({layers * dx:g} m) do not cover the "
+                           f"kernel support {support:g} m; need {math.ceil(support / dx - 1e-9)}"])
+
+
 # the micro-model geometry (Kunz Sect. 2.1) lives in its own module; re-exported here
 from porescale.micromodel import MicroModel, random_micromodel  # noqa: E402,F401

@@ -35,20 +35,10 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from porescale.builtin.open_boundaries import open_boundary_handler
 from porescale.hooks import hookimpl
 from porescale.interfaces import ControllerBase
 from porescale.particles import Phase
-
-
-def _open_boundary_handler(sim):
-    """The selected boundary that owns open planes (``mirrored_dirichlet`` or a third party's)."""
-    from porescale.errors import ConfigError
-
-    for b in sim.model_lists.get("boundary", []):
-        if hasattr(b, "set_pressure") and hasattr(b, "plane"):
-            return b
-    raise ConfigError(["models.controllers: this controller needs an open-boundary handler with set_pressure "
-                       "(e.g. models.boundaries: [..., mirrored_dirichlet])"])
 
 
 def _frame(plane):
@@ -98,7 +88,7 @@ class InletVelocityPI(ControllerBase):
         P = self.params
         if P.p_min >= P.p_max:
             raise ConfigError([f"models.params.{self.name}.p_min: must be below p_max ({P.p_min} >= {P.p_max})"])
-        self.handler = _open_boundary_handler(sim)
+        self.handler = open_boundary_handler(sim)
         self.plane = self.handler.plane(P.boundary)
         self.ref_plane = self.handler.plane(P.reference) if P.reference is not None else None
         self.integral = (self.plane.pressure - self.p_ref()) / P.ki if P.ki > 0 else 0.0
@@ -208,8 +198,9 @@ class BreakthroughStop(ControllerBase):
     Params = BreakthroughStopParams
 
     def setup(self, sim) -> None:
-        self.plane = _open_boundary_handler(sim).plane(self.params.boundary)
+        self.plane = open_boundary_handler(sim).plane(self.params.boundary)
         self.gap = np.inf
+        self.reached = False
 
     def after_step(self, sim) -> None:
         p = sim.particles
@@ -217,6 +208,7 @@ class BreakthroughStop(ControllerBase):
         nw = p.real_fluid_mask & (p.phase == Phase.NONWETTING)
         self.gap = float(np.min(-((p.position[nw] - x0) @ n))) if nw.any() else np.inf
         if self.gap <= self.params.distance * sim.dx:
+            self.reached = True
             sim.request_stop(f"breakthrough: the non-wetting phase reached {self.params.boundary!r} "
                              f"at t = {sim.time:.6g} s")
 
@@ -224,8 +216,7 @@ class BreakthroughStop(ControllerBase):
         return {"nonwetting_gap_to_outlet": self.gap if np.isfinite(self.gap) else -1.0}
 
     def summary(self, sim) -> dict:
-        return {"breakthrough": sim.stop_reason is not None and "breakthrough" in sim.stop_reason,
-                "time": sim.time}
+        return {"breakthrough": self.reached, "time": sim.time}
 
 
 @hookimpl

@@ -98,6 +98,14 @@ class HeleShaw(DimensionReductionBase):
         c[m] = drag_coefficient(p.viscosity[m], p.density[m], self.params.depth)
         return c
 
+    def _step_coefficients(self, sim) -> np.ndarray:
+        """:meth:`coefficients`, computed once per predictor call: ``add_acceleration`` and
+        ``implicit_damping`` of the same step (same time, same particle count) share them."""
+        key = (getattr(sim, "step", None), getattr(sim, "time", None), sim.particles.count)
+        if getattr(self, "_c_key", None) != key:
+            self._c_key, self._c = key, self.coefficients(sim)
+        return self._c
+
     def _implicit_now(self, sim, c: np.ndarray) -> bool:
         """Whether this step treats the drag implicitly ('auto': when c_max dt > auto_limit); a
         change of mode is logged."""
@@ -116,13 +124,13 @@ class HeleShaw(DimensionReductionBase):
         return implicit
 
     def add_acceleration(self, sim, acc: np.ndarray) -> None:
-        c = self.coefficients(sim)
+        c = self._step_coefficients(sim)
         if self._implicit_now(sim, c):
             return
         acc -= c[:, None] * sim.particles.velocity
 
     def implicit_damping(self, sim):
-        c = self.coefficients(sim)
+        c = self._step_coefficients(sim)
         if not self._implicit_now(sim, c):
             return None
         return c

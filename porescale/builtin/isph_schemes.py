@@ -62,7 +62,6 @@ class _DensityInvariantMixin:
         self.sigma0 = lattice_number_density(sim.kernel, sim.h, sim.dx)
         self.density_error = 0.0
         self.di_solve = None
-        self.di_shift_ratio = 0.0
 
     def density_source(self, sim, dt: float) -> np.ndarray:
         """(sigma_0 - sigma_i) / (sigma_0 dt^2) per particle at the current pairs; records the
@@ -78,8 +77,6 @@ class _DensityInvariantMixin:
     def diagnostics(self, sim) -> dict[str, float]:
         out = super().diagnostics(sim)
         out["density_error_max"] = float(self.density_error)
-        if self.name == "dfdi":
-            out["di_shift_over_advection"] = float(self.di_shift_ratio)
         r = self.di_solve
         if r is not None:
             out.update({"di_ppe_iterations": float(r.iterations), "di_ppe_residual": float(r.residual)})
@@ -136,7 +133,13 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
 
     def setup(self, sim) -> None:
         self._setup_number_density(sim)
+        self.di_shift_ratio = 0.0
         super().setup(sim)
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        out = super().diagnostics(sim)
+        out["di_shift_over_advection"] = float(self.di_shift_ratio)
+        return out
 
     def stages(self) -> list[str]:
         return ["half_drift r + dt/2 v^n", "number_density",

@@ -44,6 +44,20 @@ class OpenBoundary:
     inflow: bool = False
 
 
+def open_boundary_handler(sim, required: bool = True):
+    """The selected boundary handler that owns the open planes (``plane(name)``, ``set_pressure``:
+    ``mirrored_dirichlet`` or a third party's), or None when there is none and not ``required``."""
+    for b in sim.model_lists.get("boundary", []):
+        if hasattr(b, "set_pressure") and hasattr(b, "plane"):
+            return b
+    if not required:
+        return None
+    from porescale.errors import ConfigError
+
+    raise ConfigError(["models.controllers: this controller needs an open-boundary handler with set_pressure "
+                       "(e.g. models.boundaries: [..., mirrored_dirichlet])"])
+
+
 class MirroredDirichletParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     ghost_depth: float = Field(2.0, gt=0.0, le=2.0,

@@ -43,6 +43,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from porescale.analysis import duct as duct_ref
 from porescale.builtin.diagnostics import kinetic_energy
 from porescale.engine import SceneSetup
+from porescale.geometry import check_wall_layers, spacings_across
 from porescale.hooks import hookimpl
 from porescale.interfaces import SceneBase
 from porescale.particles import ParticleSet, Phase
@@ -119,20 +120,13 @@ class DuctPermeability(SceneBase):
                                    f"{P.depth:g} m (the reference would not match the simulated model)"])
 
     def build(self, sim) -> SceneSetup:
-        from porescale.errors import ConfigError
-
         P = self.params
         self._check_models(sim)
         dx = sim.dx
         b = P.width
-        ny = int(round(b / dx))
-        if ny < 2 or abs(ny * dx - b) > 1e-6 * b:
-            raise ConfigError([f"resolution.dx: {dx:g} m does not divide the width {b:g} m into whole spacings "
-                               f"(b/dx = {b / dx:.6g}); use dx = b/N"])
+        ny = spacings_across(b, dx)
         support = sim.kernel.support_radius(sim.h) if hasattr(sim, "kernel") else 2.0 * sim.h
-        if P.wall_layers * dx < support * (1.0 - 1e-9):
-            raise ConfigError([f"scene.params.wall_layers: {P.wall_layers} layers ({P.wall_layers * dx:g} m) do not "
-                               f"cover the kernel support {support:g} m; need {math.ceil(support / dx - 1e-9)}"])
+        check_wall_layers(P.wall_layers, dx, support)
         nx_min = int(math.floor(2.0 * support / dx)) + 1
         nx = max(int(round(self.length / dx)), nx_min)
         L = nx * dx

@@ -43,9 +43,10 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from porescale.builtin.open_boundaries import OpenBoundary
+from porescale.builtin.open_boundaries import OpenBoundary, open_boundary_handler
 from porescale.engine import SceneSetup
 from porescale.errors import ConfigError
+from porescale.geometry import check_wall_layers, spacings_across
 from porescale.hooks import hookimpl
 from porescale.interfaces import SceneBase
 from porescale.particles import ParticleSet, Phase
@@ -153,11 +154,7 @@ class MicromodelDrainage(SceneBase):
     # ---- build --------------------------------------------------------------------------
     def _check(self, sim, dx: float, R: float) -> int:
         P = self.params
-        W = self.width
-        ny = int(round(W / dx))
-        if ny < 4 or abs(ny * dx - W) > 1e-6 * W:
-            raise ConfigError([f"resolution.dx: {dx:g} m does not divide the width {W:g} m into whole spacings "
-                               f"(width/dx = {W / dx:.6g}); use dx = width/N or scene.params.particles_across"])
+        spacings_across(self.width, dx, min_count=4, hint=" or scene.params.particles_across")
         mm = self.micromodel()
         if mm.is_image:
             t = mm.throat_widths()
@@ -171,9 +168,7 @@ class MicromodelDrainage(SceneBase):
             raise ConfigError([f"scene.params.inflow_length: {P.inflow_length:g} m is shorter than two kernel "
                                f"supports ({2 * R:g} m): the inlet would act on the interface directly"])
         layers = P.wall_layers if P.wall_layers is not None else int(math.ceil(R / dx + 0.5))
-        if layers * dx < R * (1.0 - 1e-9):
-            raise ConfigError([f"scene.params.wall_layers: {layers} layers ({layers * dx:g} m) do not cover the "
-                               f"kernel support {R:g} m; need {math.ceil(R / dx - 1e-9)}"])
+        check_wall_layers(layers, dx, R)
         self._notes_models(sim)
         return layers
 
@@ -261,9 +256,9 @@ class MicromodelDrainage(SceneBase):
         inflow = f & (x >= 0.0) & (x < self.params.inflow_length)
         u_in = float(np.mean(p.velocity[inflow, 0])) if inflow.any() else 0.0
         p_in, p_out = self.p_in(), float(self.params.p_out)
-        for b in sim.model_lists.get("boundary", []):  # the pressures in force (a controller may set them)
-            if hasattr(b, "plane") and getattr(b, "planes", None):
-                p_in, p_out = float(b.plane("inlet").pressure), float(b.plane("outlet").pressure)
+        handler = open_boundary_handler(sim, required=False)  # the pressures in force (a controller may set them)
+        if handler is not None and getattr(handler, "planes", None):
+            p_in, p_out = float(handler.plane("inlet").pressure), float(handler.plane("outlet").pressure)
         return {"S_w": v_w / v_all if v_all > 0 else 0.0, "inflow_velocity": u_in, "p_in": p_in, "p_out": p_out}
 
     def diagnostics(self, sim) -> dict[str, float]:

@@ -33,7 +33,7 @@ import numba as nb
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from porescale.builtin.open_boundaries import OpenBoundary
+from porescale.builtin.open_boundaries import OpenBoundary, open_boundary_handler
 from porescale.builtin.scenes import box_wall_distance
 from porescale.engine import SceneSetup
 from porescale.geometry import square_lattice
@@ -490,9 +490,9 @@ class StaticMeniscus(CapillaryRise):
         return pc
 
     def _plane_pressures(self, sim) -> tuple[float, float]:
-        for b in sim.model_lists.get("boundary", []):
-            if hasattr(b, "plane"):
-                return float(b.plane("top").pressure), float(b.plane("bottom").pressure)
+        handler = open_boundary_handler(sim, required=False)
+        if handler is not None:
+            return float(handler.plane("top").pressure), float(handler.plane("bottom").pressure)
         return self.params.p_top, self.p_bottom()
 
     def diagnostics(self, sim) -> dict[str, float]:
