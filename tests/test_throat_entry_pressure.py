@@ -17,8 +17,8 @@ def test_meniscus_at_rest_carries_the_eq29_capillary_pressure(tmp_path):
     """A water/FC-43 meniscus in a 160 um throat, a = 100 um, theta0 = 45 deg, 10 across.
 
     Reference (Eq. 29-30): p_c = sigma cos(theta0) (2/b + 2/a) = 1263.95 Pa, 777.8 Pa of it the
-    vertical term.  Measured: 1271 Pa (+0.5 %) at 10 across averaged over 3-5 ms, 1284-1287 Pa
-    (+1.6 to +1.8 %, apparent in-plane angle 42.5 deg) at 16 across; the windowed means scatter
+    vertical term.  Measured: 1271 Pa (+0.5 %) at 10 across averaged over 3-5 ms, 1281-1282 Pa
+    (+1.4 to +1.5 %, apparent in-plane angle 42.8-42.9 deg) at 16 across; the windowed means scatter
     by +-12 Pa (1 %) because the controller and the contact line keep the meniscus moving by
     ~1e-4 m/s.  Bound: 3 % (38 Pa), i.e. an apparent angle within ~4.5 deg of 45 deg on the
     in-plane part; a meniscus without its contact-line force or at 90 deg (778 Pa) is far

@@ -99,8 +99,9 @@ cases:
     title: "Entry pressure of a 160 um throat (Kunz Eq. 29-30): a meniscus held at rest by the PI control"
     config: ../kunz2015/throat_entry_pressure.yaml
     quick: [scene.params.particles_across=10, time.t_end=4.0e-3, scene.params.average_after=2.0e-3]
-    # p_c = sigma cos(theta0) (2/b + 2/a) = 1263.95 Pa; measured +1.6 to +1.8 % at 16 across (apparent
-    # in-plane angle 42.5 deg), +0.5 % at 10 across (tests/test_throat_entry_pressure.py); bound 3 %
+    # p_c = sigma cos(theta0) (2/b + 2/a) = 1263.95 Pa; measured at 16 across +1.4 % (pressure offset,
+    # apparent in-plane angle 42.9 deg) and +1.5 % (treatment force), +0.5 % at 10 across (force;
+    # tests/test_throat_entry_pressure.py; docs/validation/30-drainage.md); bound 3 %
     # (an apparent angle within ~4.5 deg of theta0)
     bounds: {p_c_rel_error: 0.03}
   - name: quasistatic_throat
