@@ -113,3 +113,23 @@ testing:
     assert [again[i].get("resumed", False) for i in ids] == [True, True, True, False]
     assert again[ids[3]]["status"] == "ok" and again[ids[3]]["attempts"] == 3
     assert json.loads((out / "runs" / ids[0] / "summary.json").read_text())["status"] == "finished"
+
+
+def test_task_recomputed_after_its_result_was_lost_does_not_run_again(tmp_path):
+    """Dask recomputes a finished task whose result lived on a worker that then died (the
+    race behind a CI failure: a run counted 2 attempts though it had run once).  A second call
+    of the task under the same submission returns the finished run's row without running it
+    again; a new submission runs it afresh."""
+    import yaml
+
+    from porescale.compare.execute import run_task
+
+    base = yaml.safe_load(DISK.read_text())
+    d = tmp_path / "r"
+    first = run_task(base, "r", ["time.t_end=0.002", "output.every=1000"], str(d), submission="s1")
+    assert first["status"] == "ok" and first["attempts"] == 1
+    mtime = (d / "summary.json").stat().st_mtime_ns
+    again = run_task(base, "r", ["time.t_end=0.002", "output.every=1000"], str(d), submission="s1")
+    assert again["attempts"] == 1 and (d / "summary.json").stat().st_mtime_ns == mtime
+    fresh = run_task(base, "r", ["time.t_end=0.002", "output.every=1000"], str(d), submission="s2")
+    assert fresh["attempts"] == 2 and (d / "summary.json").stat().st_mtime_ns != mtime

@@ -29,6 +29,7 @@ from porescale.compare.matrix import Matrix, RunSpec
 from porescale.hooks import hookimpl
 
 ATTEMPTS_FILE = "attempts"
+SUBMISSION_FILE = "submission"
 FAILURE_FILE = "failure.json"
 
 
@@ -49,6 +50,13 @@ class _KillOwnWorker:
             os.kill(os.getpid(), signal.SIGKILL)
 
 
+def _submission_of(run_dir: Path) -> str | None:
+    try:
+        return (run_dir / SUBMISSION_FILE).read_text().strip()
+    except OSError:
+        return None
+
+
 def _bump_attempts(run_dir: Path) -> int:
     f = run_dir / ATTEMPTS_FILE
     try:
@@ -59,8 +67,14 @@ def _bump_attempts(run_dir: Path) -> int:
     return n
 
 
-def run_task(base: dict, run_id: str, overrides: list[str], run_dir: str, testing: dict | None = None) -> dict:
-    """Run one simulation into ``run_dir`` and return its row (never raises for a failed run)."""
+def run_task(base: dict, run_id: str, overrides: list[str], run_dir: str, testing: dict | None = None,
+             submission: str | None = None) -> dict:
+    """Run one simulation into ``run_dir`` and return its row (never raises for a failed run).
+
+    ``submission`` names the driver's submission of this task.  Dask recomputes a task whose
+    *result* was lost with a dead worker, even though the task itself finished there; a task
+    that finds a complete summary written under its own submission returns that run's row
+    instead of running it again (the attempt counter is not bumped)."""
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     from porescale.config import load_config
     from porescale.engine import Simulation
@@ -74,6 +88,10 @@ def run_task(base: dict, run_id: str, overrides: list[str], run_dir: str, testin
         pass
     d = Path(run_dir)
     d.mkdir(parents=True, exist_ok=True)
+    if submission is not None and _submission_of(d) == submission and valid_summary(d) is not None:
+        return collect_row(d)
+    if submission is not None:
+        (d / SUBMISSION_FILE).write_text(f"{submission}\n")
     for stale in ("summary.json", FAILURE_FILE):
         (d / stale).unlink(missing_ok=True)
     attempt = _bump_attempts(d)
@@ -205,8 +223,9 @@ def run_matrix(matrix: Matrix, out_dir: str | Path, scheduler: str | None = None
             futures = {}
             for spec in todo:
                 base = matrix.base if spec.base is None else spec.base
+                key = f"porescale-run-{spec.run_id}-{time.time_ns()}"
                 fut = client.submit(run_task, base, spec.run_id, spec.overrides, str(runs_dir / spec.run_id),
-                                    spec.testing, key=f"porescale-run-{spec.run_id}-{time.time_ns()}", pure=False)
+                                    spec.testing, key, key=key, pure=False)
                 futures[fut] = spec
             for fut in as_completed(list(futures)):
                 spec = futures[fut]
