@@ -115,14 +115,22 @@ testing:
     assert json.loads((out / "runs" / ids[0] / "summary.json").read_text())["status"] == "finished"
 
 
-def test_task_recomputed_after_its_result_was_lost_does_not_run_again(tmp_path):
+def test_task_recomputed_after_its_result_was_lost_does_not_run_again(tmp_path, monkeypatch):
     """Dask recomputes a finished task whose result lived on a worker that then died (the
     race behind a CI failure: a run counted 2 attempts though it had run once).  A second call
     of the task under the same submission returns the finished run's row without running it
     again; a new submission runs it afresh."""
+    import numba
     import yaml
 
     from porescale.compare.execute import run_task
+
+    # run_task is a worker's task: it pins numba to one thread.  Here it runs in the test
+    # process, so keep the process's NUMBA_NUM_THREADS (numba refuses a changed value once its
+    # threads run) and give the thread count back afterwards.
+    monkeypatch.setenv("NUMBA_NUM_THREADS", str(numba.config.NUMBA_NUM_THREADS))
+    threads = numba.get_num_threads()
+    monkeypatch.setattr(numba, "set_num_threads", lambda n: None)
 
     base = yaml.safe_load(DISK.read_text())
     d = tmp_path / "r"
@@ -133,3 +141,4 @@ def test_task_recomputed_after_its_result_was_lost_does_not_run_again(tmp_path):
     assert again["attempts"] == 1 and (d / "summary.json").stat().st_mtime_ns == mtime
     fresh = run_task(base, "r", ["time.t_end=0.002", "output.every=1000"], str(d), submission="s2")
     assert fresh["attempts"] == 2 and (d / "summary.json").stat().st_mtime_ns != mtime
+    assert numba.get_num_threads() == threads
