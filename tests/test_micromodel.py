@@ -271,3 +271,39 @@ def test_cli_geometry(cli, tmp_path):
         assert key in res.stdout
     bad = cli(["geometry", "micromodel", "--porosity", "1.5"])
     assert bad.returncode == 2 and bad.stderr.strip().splitlines() == ["error: --porosity: 1.5 must lie in (0, 1)"]
+
+
+MINI = ROOT / "configs" / "kunz2015" / "mini_drainage.yaml"
+
+
+def test_pillar_list_geometry_builds_the_stated_layout(tmp_path):
+    """``geometry: pillars`` (the user's own circles): the mini config's five pillars give the
+    porosity of the circle areas, 1 - pi sum r^2 / (L W) = 0.8125 exactly, its narrowest gap is
+    the 70 um top gap of column B, and every fluid particle lies outside every pillar."""
+    sim = Simulation(load_config(MINI, ["time.max_steps=1"]), out_dir=tmp_path / "m")
+    mm = sim.scene.micromodel()
+    r = np.array([100, 60, 55, 65, 55]) * 1e-6
+    assert mm.porosity() == pytest.approx(1.0 - np.pi * np.sum(r ** 2) / (0.8e-3 * 0.5e-3), rel=1e-12)
+    assert mm.min_throat == pytest.approx(70e-6, rel=1e-9)
+    p = sim.particles
+    local = p.position[p.real_fluid_mask] - np.array([0.3e-3, 0.0])
+    gap = np.hypot(local[:, None, 0] - mm.centres[None, :, 0], local[:, None, 1] - mm.centres[None, :, 1]) - mm.radii
+    assert gap.min() > 0.0
+
+
+@pytest.mark.parametrize("pillars, fragment", [
+    ("[[170.0e-6, 250.0e-6, 100.0e-6], [300.0e-6, 250.0e-6, 100.0e-6]]", "overlap"),
+    ("[[170.0e-6, 30.0e-6, 40.0e-6]]", "overlap"),
+    ("[[400.0e-6, 250.0e-6, 240.0e-6]]", "narrowest gap"),
+    ("[[170.0e-6, 250.0e-6, -1.0e-6]]", "radius"),
+    ("[]", "non-empty"),
+])
+def test_pillar_list_mistakes_are_one_line_errors(tmp_path, pillars, fragment):
+    """Overlapping pillars, a pillar through a wall, a 10 um gap (< 2 dx = 20 um), a negative
+    radius, an empty list: one line naming scene.params (.pillars where the list alone is at
+    fault; the empty list is wrong only with geometry: pillars)."""
+    with pytest.raises(ConfigError) as exc:
+        Simulation(load_config(MINI, [f"scene.params.pillars={pillars}", "time.max_steps=1"]),
+                   out_dir=tmp_path / "m")
+    line = exc.value.lines[0]
+    assert len(exc.value.lines) == 1 and line.startswith("scene.params") and "pillar" in line and fragment in line

@@ -41,7 +41,7 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from porescale.builtin.open_boundaries import OpenBoundary, open_boundary_handler
 from porescale.engine import SceneSetup
@@ -57,8 +57,12 @@ KUNZ_DX = 2.9e-6
 
 class MicromodelDrainageParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    geometry: Literal["random_pillars", "image"] = Field(
-        "random_pillars", description="random_pillars (seed, porosity, radii, min_throat) or image (a PNG, solid dark)")
+    geometry: Literal["random_pillars", "pillars", "image"] = Field(
+        "random_pillars", description="random_pillars (seed, porosity, radii, min_throat), pillars (a list of "
+                                      "circles: your own layout) or image (a PNG, solid dark)")
+    pillars: list[tuple[float, float, float]] | None = Field(
+        None, description="geometry: pillars: [x, y, r] of each pillar [m], x from the start of the porous part "
+                          "(0 ... length), y from the bottom wall (0 ... width)")
     length: float = Field(2.5e-3, gt=0.0, description="length of the micro-model (porous part) [m] (random_pillars)")
     width: float = Field(1.0e-3, gt=0.0, description="width between the top and bottom walls [m] (random_pillars)")
     inflow_length: float = Field(0.98e-3, gt=0.0, description="length of the inflow channel before the porous part "
@@ -93,7 +97,17 @@ class MicromodelDrainageParams(BaseModel):
             raise ValueError(f"radius_max: {self.radius_max:g} m is below radius_min {self.radius_min:g} m")
         if self.geometry == "image" and (self.image is None or self.pixel_size is None):
             raise ValueError("image, pixel_size: both are required with geometry: image")
+        if self.geometry == "pillars" and not self.pillars:
+            raise ValueError("pillars: geometry: pillars needs a non-empty list of [x, y, r]")
         return self
+
+    @field_validator("pillars")
+    @classmethod
+    def _positive_radii(cls, v):
+        for k, (_, _, r) in enumerate(v or ()):
+            if r <= 0.0:
+                raise ValueError(f"pillar {k}: radius {r:g} m must be positive")
+        return v
 
 
 class MicromodelDrainage(SceneBase):
@@ -113,6 +127,15 @@ class MicromodelDrainage(SceneBase):
             try:
                 if P.geometry == "image":
                     self._mm = MicroModel.from_png(P.image, P.pixel_size)
+                elif P.geometry == "pillars":
+                    c = np.array([(x, y) for x, y, _ in P.pillars], dtype=float)
+                    r = np.array([r for _, _, r in P.pillars], dtype=float)
+                    mm = MicroModel(length=P.length, width=P.width, centres=c, radii=r)
+                    gap = mm.min_gap()
+                    if gap <= 0.0:
+                        raise GeometryError("pillars", f"pillars overlap each other, a wall or an end of the porous "
+                                                       f"part (smallest gap {gap:g} m)")
+                    self._mm = MicroModel(length=P.length, width=P.width, centres=c, radii=r, min_throat=gap)
                 else:
                     self._mm = random_micromodel(seed=P.seed, length=P.length, width=P.width, porosity=P.porosity,
                                                  radius_min=P.radius_min, radius_max=P.radius_max,
@@ -161,7 +184,10 @@ class MicromodelDrainage(SceneBase):
             if t.size and float(t.min()) < 2.0 * dx:
                 raise ConfigError([f"resolution.dx: {dx:g} m resolves the narrowest throat of the image "
                                    f"({float(t.min()):g} m) with fewer than 2 spacings"])
-        elif P.min_throat < 2.0 * dx:
+        elif P.geometry == "pillars" and mm.min_throat < 2.0 * dx:
+            raise ConfigError([f"scene.params.pillars: the narrowest gap ({mm.min_throat:g} m) is less than "
+                               f"2 dx = {2 * dx:g} m: a throat needs at least two particles across"])
+        elif P.geometry == "random_pillars" and P.min_throat < 2.0 * dx:
             raise ConfigError([f"scene.params.min_throat: {P.min_throat:g} m is less than 2 dx = {2 * dx:g} m: "
                                f"a throat needs at least two particles across"])
         if P.inflow_length < 2.0 * R:
