@@ -249,6 +249,13 @@ class MicroModel:
             return mask_throat_widths(self.mask, self.pixel_size)
         return _pillar_throats(self.centres, self.radii, self.width)
 
+    def throat_segments(self) -> np.ndarray:
+        """The throats of a pillar model as segments (m, 5): x_a, y_a, x_b, y_b, width
+        (:func:`pillar_throat_segments`; not available for an image)."""
+        if self.is_image:
+            raise GeometryError("geometry", "throat segments need a pillar model, not an image")
+        return pillar_throat_segments(self.centres, self.radii, self.width)
+
     def pore_diameters(self, dx: float | None = None) -> np.ndarray:
         """Diameters of the largest disks inscribed in the pore bodies [m], from the image of the
         model (:func:`mask_pore_diameters`) at pixel ``dx``: default min(min_throat, smallest
@@ -362,21 +369,35 @@ def _segment_blocked(a, b, centres, radii, skip) -> bool:
 
 
 def _pillar_throats(centres: np.ndarray, radii: np.ndarray, width: float) -> np.ndarray:
+    """Widths of the pillar model's throats, ascending (see :func:`pillar_throat_segments`)."""
+    seg = pillar_throat_segments(centres, radii, width)
+    return np.sort(seg[:, 4]) if seg.shape[0] else np.array([width])
+
+
+def pillar_throat_segments(centres: np.ndarray, radii: np.ndarray, width: float) -> np.ndarray:
+    """The throats of a pillar model as segments, (m, 5): x_a, y_a, x_b, y_b, width.
+
+    A throat is the segment between two surfaces along the line of centres: two pillars adjacent
+    in the Delaunay triangulation of the centres whose segment no third pillar blocks, or a
+    pillar and a wall where the pillar is a Delaunay neighbour of its own mirror image in that
+    wall (the segment then runs straight to the wall)."""
     from scipy.spatial import Delaunay
 
     k = centres.shape[0]
+    rows = []
     if k == 0:
-        return np.array([width])
+        return np.zeros((0, 5))
+    if k < 2:
+        c, r = centres[0], radii[0]
+        return np.array([[c[0], c[1] - r, c[0], 0.0, c[1] - r],
+                         [c[0], c[1] + r, c[0], width, width - c[1] - r]])
     # the pillars and their mirror images in both walls: a pillar adjacent to its own mirror image
     # has a throat to that wall
     pts = np.vstack([centres, centres * (1, -1), centres * (1, -1) + (0.0, 2.0 * width)])
-    if k < 2:
-        return np.array([centres[0, 1] - radii[0], width - centres[0, 1] - radii[0]])
     tri = Delaunay(pts)
     s = tri.simplices
     edges = np.vstack([s[:, [0, 1]], s[:, [1, 2]], s[:, [0, 2]]])
     edges = np.unique(np.sort(edges, axis=1), axis=0)
-    out = []
     for a, b in edges:
         if a >= k:
             continue  # no real pillar in the edge (a < b)
@@ -387,14 +408,14 @@ def _pillar_throats(centres: np.ndarray, radii: np.ndarray, width: float) -> np.
             pa = ca + radii[a] * ua
             pb = cb - radii[b] * ua
             if not _segment_blocked(pa, pb, centres, radii, (a, b)):
-                out.append(d - radii[a] - radii[b])
+                rows.append((*pa, *pb, d - radii[a] - radii[b]))
         elif b % k == a:  # a pillar and its own mirror: the wall throat
             wall_y = 0.0 if b < 2 * k else width
             pa = np.array([centres[a, 0], centres[a, 1] + (radii[a] if wall_y > 0 else -radii[a])])
             pb = np.array([centres[a, 0], wall_y])
             if not _segment_blocked(pa, pb, centres, radii, (a,)):
-                out.append(abs(centres[a, 1] - wall_y) - radii[a])
-    return np.sort(np.asarray(out))
+                rows.append((*pa, *pb, abs(centres[a, 1] - wall_y) - radii[a]))
+    return np.asarray(rows, dtype=float).reshape(-1, 5)
 
 
 def mask_pore_diameters(mask: np.ndarray, pixel: float) -> np.ndarray:

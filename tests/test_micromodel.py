@@ -307,3 +307,24 @@ def test_pillar_list_mistakes_are_one_line_errors(tmp_path, pillars, fragment):
                    out_dir=tmp_path / "m")
     line = exc.value.lines[0]
     assert len(exc.value.lines) == 1 and line.startswith("scene.params") and "pillar" in line and fragment in line
+
+
+def test_throat_segments_and_occupancy_of_the_initial_state(tmp_path):
+    """The throat segments carry the widths of ``throat_widths`` (same construction), each
+    segment's length is its width (surface to surface), the entry pressure is Eq. 29-30 by hand
+    for the 70 um throat, sigma cos 45 (2/70 um + 2/100 um) = 1889.2 Pa, and in the initial state
+    (water only in the inflow channel) no throat is invaded."""
+    from porescale.analysis.throat_occupancy import occupancy
+
+    sim = Simulation(load_config(MINI, ["time.max_steps=1", "output.every=1"]), out_dir=tmp_path / "m")
+    sim.run()
+    mm = sim.scene.micromodel()
+    seg = mm.throat_segments()
+    assert np.allclose(np.sort(seg[:, 4]), mm.throat_widths(), rtol=0, atol=1e-15)
+    assert np.allclose(np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]), seg[:, 4], rtol=1e-12)
+    r = occupancy(tmp_path / "m", snapshot=0)
+    t = r["throats"]
+    assert len(t) == seg.shape[0] and t[0]["width_um"] == pytest.approx(70.0)
+    assert t[0]["entry_pressure_Pa"] == pytest.approx(0.055 * math.cos(math.pi / 4) * (2 / 70e-6 + 2 / 100e-6), rel=1e-12)
+    assert not t[0]["passable_at_dp"] and t[-1]["passable_at_dp"]  # 1889 Pa > 1860 Pa > 1174 Pa
+    assert all(x["particles"] > 0 and x["nonwetting_fraction"] == 0.0 and not x["invaded"] for x in t)

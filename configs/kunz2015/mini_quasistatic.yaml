@@ -1,0 +1,45 @@
+# Quasistatic drainage (Kunz et al. 2015, Sect. 4.2.3) of the small micro-model of
+# mini_drainage.yaml: the inlet pressure is PI-controlled to a mean inflow velocity of 1e-2 m/s;
+# each time S_w of the porous part has dropped by 5 %, the set point is 0 for t_relax and
+# p_c = p_in - p_out, averaged over the last part of the relaxation, is recorded with S_w
+# (summary.json -> controllers.quasistatic_drainage.relaxed_states).  Kunz relax for 1e-2 s; here
+# 4e-3 s (3,100 steps) to keep a run near an hour: on one throat (quasistatic_throat.yaml) 4 ms
+# relaxed to +2.3 % of Eq. 29-30 and 2 ms to +2.8 %, so the points sit a few per cent high.
+# Gains (docs/models.md, Controllers): R ~ 9e3 Pa s/m (the dynamic run: ~460 Pa above p_c drove
+# 5 cm/s), rho L ~ 1.7 kg/m^2, dt ~ 1.3e-6 s: dt (k_p + R) / (rho L) ~ 0.015; integral time 2 ms.
+# Geometry, fluids and models: mini_drainage.yaml (its header).
+scene:
+  name: micromodel_drainage
+  params: {geometry: pillars, length: 0.8e-3, width: 0.5e-3, inflow_length: 0.3e-3,
+           pillars: [[170.0e-6, 250.0e-6, 100.0e-6], [420.0e-6, 150.0e-6, 60.0e-6], [420.0e-6, 375.0e-6, 55.0e-6],
+                     [650.0e-6, 140.0e-6, 65.0e-6], [650.0e-6, 360.0e-6, 55.0e-6]],
+           dp: 1.0e3, p_out: 1.0e3, sigma: 0.055, theta0: 45.0,
+           rho_w: 1800.0, mu_w: 4.7e-3, rho_n: 1000.0, mu_n: 1.0e-3}
+resolution:
+  dx: 10.0e-6
+  h_over_dx: 2.1
+models:
+  kernel: wendland_c2
+  correction: bonet_lok
+  scheme: dfdi
+  pressure_solver: pyamg_bicgstab
+  surface_tension: csf
+  contact_line: clf
+  shifting: xu2009
+  boundaries: [morris_wall, mirrored_dirichlet]
+  dimension_reduction: [hele_shaw, vertical_curvature]
+  diagnostics: [interfacial_areas]
+  controllers: [quasistatic_drainage]
+  params:
+    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape, backend: numba}
+    clf: {angle: wall_colour}
+    hele_shaw: {depth: 100.0e-6, implicit: false}
+    vertical_curvature: {depth: 100.0e-6, theta0_deg: 45.0}
+    interfacial_areas: {depth: 100.0e-6, theta0: 45.0, region: porous}
+    quasistatic_drainage: {boundary: inlet, reference: outlet, setpoint: 1.0e-2, kp: 1.0e4, ki: 5.0e6,
+                           delta_s: 0.05, t_relax: 4.0e-3, stages: 6}
+time:
+  t_end: 0.2
+output:
+  dir: out/kunz2015/mini_quasistatic
+  every: 500

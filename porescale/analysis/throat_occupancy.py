@@ -1,0 +1,110 @@
+"""Which throats of a pillar micro-model the non-wetting phase holds, against their entry
+pressures (Kunz Eq. 29-30).
+
+    python -m porescale.analysis.throat_occupancy OUT_DIR [--snapshot K] [--dp PA] [--json FILE]
+
+For every throat (``MicroModel.throat_segments``: the segment between two pillar surfaces, or a
+pillar and a wall) it reports the width b, the entry pressure
+
+    p_e = sigma cos(theta0) (2 / b + 2 / a)        (Eq. 29-30, a the depth of the vertical term)
+
+and the non-wetting fraction of the fluid particles within one spacing of the segment in the
+snapshot (the last one unless ``--snapshot``).  A throat counts as invaded when that fraction
+exceeds one half.  Against a pressure difference dp (the scene's, unless ``--dp``), a throat with
+p_e < dp is one the invasion may pass; whether it did also depends on whether the front reached
+it (invasion percolation), so the table is a check to read, not a pass/fail.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def _distance_to_segments(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """(n, m) distance of each point to each segment (x_a, y_a, x_b, y_b, ...)."""
+    a = seg[None, :, 0:2]
+    b = seg[None, :, 2:4]
+    p = points[:, None, :]
+    ab = b - a
+    t = np.clip(np.sum((p - a) * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=2), 1e-300), 0.0, 1.0)
+    q = a + t[..., None] * ab
+    return np.linalg.norm(p - q, axis=2)
+
+
+def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None = None) -> dict:
+    from porescale.config import load_config
+    from porescale.io import open_run
+    from porescale.particles import Phase
+    from porescale.registry import get_registry
+
+    out_dir = Path(out_dir)
+    run = open_run(out_dir / "run.h5")
+    resolved = load_config(raw=run.config)
+    scene_params = resolved.scene_params
+    if resolved.config.scene.name != "micromodel_drainage":
+        raise SystemExit(f"error: {out_dir}: scene {resolved.config.scene.name!r} is not micromodel_drainage")
+    scene = get_registry().get("scene", resolved.config.scene.name)(scene_params)  # its geometry only
+    mm = scene.micromodel()
+    seg = mm.throat_segments().copy()
+    seg[:, [0, 2]] += scene_params.inflow_length
+    k = len(run.snapshots) - 1 if snapshot is None else snapshot
+    s = run.snapshots[k]
+    pos = np.asarray(s["position"])
+    phase = np.asarray(s["phase"])
+    fluid = phase != int(Phase.SOLID)
+    dx = float(resolved.config.resolution.dx) if resolved.config.resolution.dx else scene.default_dx()
+    d = _distance_to_segments(pos[fluid], seg)
+    near = d <= dx
+    nonwet = (phase[fluid] == int(Phase.NONWETTING))[:, None]
+    count = near.sum(axis=0)
+    frac = np.where(count > 0, (near & nonwet).sum(axis=0) / np.maximum(count, 1), np.nan)
+    depth = None
+    for name in ("vertical_curvature", "interfacial_areas"):
+        prm = resolved.model_params.get(name)
+        if prm is not None and getattr(prm, "depth", None):
+            depth = float(prm.depth)
+            break
+    cos0 = math.cos(math.radians(scene_params.theta0))
+    b = seg[:, 4]
+    pe = scene_params.sigma * cos0 * (2.0 / b + (2.0 / depth if depth else 0.0))
+    dp = float(scene_params.dp) if dp is None else float(dp)
+    rows = []
+    for i in np.argsort(b):
+        rows.append({"x_mid_mm": float(0.5 * (seg[i, 0] + seg[i, 2]) * 1e3),
+                     "y_mid_mm": float(0.5 * (seg[i, 1] + seg[i, 3]) * 1e3),
+                     "width_um": float(b[i] * 1e6), "entry_pressure_Pa": float(pe[i]),
+                     "particles": int(count[i]), "nonwetting_fraction": float(frac[i]),
+                     "invaded": bool(frac[i] > 0.5), "passable_at_dp": bool(pe[i] < dp)})
+    return {"run": str(out_dir), "snapshot": int(k), "step": int(s.step), "time_s": float(s.time), "dp_Pa": dp,
+            "depth_m": depth, "throats": rows}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("out_dir")
+    ap.add_argument("--snapshot", type=int, default=None)
+    ap.add_argument("--dp", type=float, default=None, help="pressure difference to compare with [Pa]")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args(argv)
+    r = occupancy(args.out_dir, args.snapshot, args.dp)
+    print(f"{r['run']}: snapshot {r['snapshot']} (step {r['step']}, t = {r['time_s'] * 1e3:.3f} ms), "
+          f"dp = {r['dp_Pa']:.0f} Pa")
+    print("| throat mid (mm) | width (um) | p_e, Eq. 29-30 (Pa) | p_e < dp | particles | non-wetting | invaded |")
+    print("|---|---|---|---|---|---|---|")
+    for t in r["throats"]:
+        print(f"| ({t['x_mid_mm']:.3f}, {t['y_mid_mm']:.3f}) | {t['width_um']:.0f} | {t['entry_pressure_Pa']:.0f} | "
+              f"{'yes' if t['passable_at_dp'] else 'no'} | {t['particles']} | {t['nonwetting_fraction']:.2f} | "
+              f"{'yes' if t['invaded'] else 'no'} |")
+    if args.json:
+        args.json.write_text(json.dumps(r, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
