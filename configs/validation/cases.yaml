@@ -113,3 +113,13 @@ cases:
     # (throat_entry_pressure) and the receding one relaxes slowly; the spread between the states
     # (their S_w differ) must stay below 1 % (measured 0.08 %; a second run: +2.57 %, 0.23 %)
     bounds: {p_c_relaxed_rel_error_max: 0.04, p_c_relaxed_spread: 0.01}
+  - name: mini_drainage
+    title: "Dynamic drainage of a five-pillar micro-model to breakthrough (Kunz Sect. 4.2.2 fluids, dp, depth)"
+    config: ../kunz2015/mini_drainage.yaml
+    # quick: 400 steps at dx = 12.5 um (the front is still in the first pores; volume balance only)
+    quick: [resolution.dx=12.5e-6, time.max_steps=400]
+    # incompressible: the volume in at the inlet equals the volume out at the outlet (measured at
+    # breakthrough, dx = 10 um: 2.2590e-7 vs 2.2580e-7 m^2, 3e-4 of the pore volume; bound 1 %);
+    # no throat whose Eq. 29-30 entry pressure exceeds the largest p_in - p_out may be invaded
+    # (the 70 um throat: 1889 Pa against 1860 Pa; measured: none)
+    bounds: {volume_balance_error: 0.01, invaded_above_entry_pressure: 0.0}

@@ -37,10 +37,24 @@ def _distance_to_segments(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
     return np.linalg.norm(p - q, axis=2)
 
 
+def throat_state(positions: np.ndarray, phase: np.ndarray, seg: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
+    """(non-wetting fraction, particle count) of the fluid particles within ``dx`` of each throat
+    segment (nan fraction where none is)."""
+    from porescale.particles import Phase
+
+    pos = np.asarray(positions)
+    ph = np.asarray(phase)
+    fluid = ph != int(Phase.SOLID)
+    near = _distance_to_segments(pos[fluid], seg) <= dx
+    nonwet = (ph[fluid] == int(Phase.NONWETTING))[:, None]
+    count = near.sum(axis=0)
+    frac = np.where(count > 0, (near & nonwet).sum(axis=0) / np.maximum(count, 1), np.nan)
+    return frac, count
+
+
 def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None = None) -> dict:
     from porescale.config import load_config
     from porescale.io import open_run
-    from porescale.particles import Phase
     from porescale.registry import get_registry
 
     out_dir = Path(out_dir)
@@ -55,15 +69,8 @@ def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None
     seg[:, [0, 2]] += scene_params.inflow_length
     k = len(run.snapshots) - 1 if snapshot is None else snapshot
     s = run.snapshots[k]
-    pos = np.asarray(s["position"])
-    phase = np.asarray(s["phase"])
-    fluid = phase != int(Phase.SOLID)
     dx = float(resolved.config.resolution.dx) if resolved.config.resolution.dx else scene.default_dx()
-    d = _distance_to_segments(pos[fluid], seg)
-    near = d <= dx
-    nonwet = (phase[fluid] == int(Phase.NONWETTING))[:, None]
-    count = near.sum(axis=0)
-    frac = np.where(count > 0, (near & nonwet).sum(axis=0) / np.maximum(count, 1), np.nan)
+    frac, count = throat_state(s["position"], s["phase"], seg, dx)
     depth = None
     for name in ("vertical_curvature", "interfacial_areas"):
         prm = resolved.model_params.get(name)

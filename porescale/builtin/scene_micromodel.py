@@ -31,8 +31,18 @@ Initial state: at rest, pressure linear from p_in to p_out.
 Diagnostics: ``S_w`` (wetting area / fluid area of the real particles in the porous part, by
 particle volume; Kunz Fig. 9, 15), ``inflow_velocity`` (mean x-velocity of the real fluid particles
 in the inflow channel), ``p_in``, ``p_out`` (the plane pressures in force: a controller may change
-``p_in``).  There is no analytic reference for the full drainage,
-so the scene has no ``reference_errors`` (the measured values are the run's final diagnostics).
+``p_in``).
+
+There is no analytic reference for the whole drainage.  ``reference_errors`` are two checks that
+must hold whatever the layout:
+
+* ``volume_balance_error``: |net volume in at the inlet - net volume out at the outlet| over the
+  pore volume of the porous part (incompressible flow: what enters must leave);
+* ``invaded_above_entry_pressure`` (pillar models only): the number of throats invaded at the end
+  (non-wetting fraction > 1/2 within one spacing of the throat segment,
+  ``porescale.analysis.throat_occupancy``) whose Eq. 29-30 entry pressure
+  sigma cos(theta0) (2/b + 2/a) exceeds the largest p_in - p_out of the run: no such throat can be
+  invaded (a = the depth of the ``vertical_curvature`` term; without it the in-plane term alone).
 """
 
 from __future__ import annotations
@@ -288,11 +298,49 @@ class MicromodelDrainage(SceneBase):
         return {"S_w": v_w / v_all if v_all > 0 else 0.0, "inflow_velocity": u_in, "p_in": p_in, "p_out": p_out}
 
     def diagnostics(self, sim) -> dict[str, float]:
-        return self._measure(sim)
+        m = self._measure(sim)
+        self._dp_max = max(getattr(self, "_dp_max", -math.inf), m["p_in"] - m["p_out"])
+        return m
 
-    # no reference_errors: the drainage has no analytic reference (a scene that overrides it must
-    # have a `porescale validate` case, tests/test_validate.py); the measured S_w and inflow
-    # velocity are the run's final diagnostics
+    # ---- checks (the module docstring) --------------------------------------------------
+    def entry_pressures(self, sim, widths: np.ndarray) -> np.ndarray:
+        """Eq. 29-30 entry pressure of throats of width ``widths`` with this run's sigma, theta0
+        and the depth of the vertical-curvature term (in-plane term alone without it)."""
+        depth = None
+        for m in getattr(sim, "model_lists", {}).get("dimension_reduction", []):
+            if getattr(m.params, "depth", None) and hasattr(m, "pressure_jump"):
+                depth = float(m.params.depth)
+        c = self.params.sigma * math.cos(math.radians(self.params.theta0))
+        return c * (2.0 / np.asarray(widths) + (2.0 / depth if depth else 0.0))
+
+    def invaded_throats(self, positions: np.ndarray, phase: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
+        """(widths, invaded) of the pillar model's throats for a particle state."""
+        from porescale.analysis.throat_occupancy import throat_state
+
+        seg = self.micromodel().throat_segments().copy()
+        seg[:, [0, 2]] += self.params.inflow_length
+        frac, _ = throat_state(positions, phase, seg, dx)
+        return seg[:, 4], frac > 0.5
+
+    def reference_errors(self, sim) -> dict[str, float]:
+        p = sim.particles
+        lo, hi = self.porous_region()
+        W = self.width
+        mm = self.micromodel()
+        pore = mm.porosity() * mm.length * W
+        out = {}
+        handler = open_boundary_handler(sim, required=False)
+        if handler is not None:
+            d = handler.diagnostics(sim)
+            v_in = d["inlet_inserted_volume"] - d["inlet_removed_volume"]
+            v_out = d["outlet_removed_volume"] - d["outlet_inserted_volume"]
+            out["volume_balance_error"] = abs(v_in - v_out) / pore
+        if not mm.is_image:
+            widths, invaded = self.invaded_throats(p.position, p.phase, sim.dx)
+            dp = getattr(self, "_dp_max", self.p_in() - self.params.p_out)
+            pe = self.entry_pressures(sim, widths)
+            out["invaded_above_entry_pressure"] = float(np.sum(invaded & (pe > dp)))
+        return out
 
 
 @hookimpl
