@@ -284,9 +284,24 @@ _u = nb.uint64
 
 
 @nb.njit(cache=True, inline="always")
+def _pair_mean_density(rhoi, rhoj):
+    """(rho_i + rho_j) / 2, where a NaN density (a wall particle, see :func:`wall_pair_density`)
+    takes its partner's: a fluid particle then sees the wall with its own density, as in a
+    single-phase flow.  Two NaNs (a wall-wall pair) give 1; such rows are replaced by the walls'
+    own equations."""
+    if rhoj != rhoj:
+        rhoj = rhoi
+    if rhoi != rhoi:
+        rhoi = rhoj
+    if rhoi != rhoi:
+        return 1.0
+    return 0.5 * (rhoi + rhoj)
+
+
+@nb.njit(cache=True, inline="always")
 def _coef(rx, ry, gx, gy, r, vj, rhoi, rhoj, eta2):
-    """a_ij of Eq. 18."""
-    return vj * (4.0 / (rhoi + rhoj)) * (rx * gx + ry * gy) / (r * r + eta2)
+    """a_ij of Eq. 18 (4 / (rho_i + rho_j) = 2 / the pair mean)."""
+    return vj * (2.0 / _pair_mean_density(rhoi, rhoj)) * (rx * gx + ry * gy) / (r * r + eta2)
 
 
 @nb.njit(cache=True)
@@ -562,12 +577,12 @@ def _pressure_force(ptr, idx, grad, volume, density, p, pair_density, out):
         for q in range(_u(ptr[i]), _u(ptr[i + 1])):
             j = _u(idx[q])
             if pair_density:
-                s = volume[j] * (p[j] - pi) * 2.0 / (ri + density[j])
+                s = volume[j] * (p[j] - pi) / _pair_mean_density(ri, density[j])
             else:
                 s = volume[j] * (pi + p[j])
             ax += s * grad[q, 0]
             ay += s * grad[q, 1]
-        scale = 1.0 if pair_density else 1.0 / ri
+        scale = 1.0 if pair_density else (1.0 / ri if ri == ri else 0.0)  # NaN: a wall row (unused)
         out[i, 0] = -ax * scale
         out[i, 1] = -ay * scale
 
@@ -857,6 +872,20 @@ def divergence(pairs, volume, velocity, use_corrected: bool = False, out: np.nda
     out = np.empty(n) if out is None else out
     _divergence(pairs.ptr, pairs.idx, np.ascontiguousarray(_gradient(pairs, use_corrected)),
                 _per_particle(volume, n, "volume"), vel, out)
+    return out
+
+
+def wall_pair_density(density: np.ndarray, solid: np.ndarray) -> np.ndarray:
+    """The density array for the pair coefficients of Eq. 18 and of the pair-density pressure
+    force, with NaN at the wall particles: in a fluid-wall pair the wall then takes the fluid
+    particle's density (``_pair_mean_density``).  With the wall particles' own density (the
+    scene assigns them one of the fluids'), a fluid of another density sees its wall through
+    2 / (rho_f + rho_wall) instead of 1 / rho_f.  Measured on the five-pillar drainage at rest
+    (water 1000, FC-43 and the walls 1800): the pressure-increment map of the incremental
+    projection then has a mode growing by 1.0224 a step along the plates in the water, against
+    1.0003 with this array (docs/validation/30-drainage.md, section 5)."""
+    out = np.array(density, dtype=np.float64, copy=True)
+    out[np.asarray(solid, dtype=bool)] = np.nan
     return out
 
 

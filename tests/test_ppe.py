@@ -334,3 +334,40 @@ def test_periodic_pure_neumann_system_zero_mean(name):
     # without the gauge fix the matrix is singular (A 1 = 0)
     raw = assemble_ppe(pairs, vol, RHO, h, gauge="none")
     assert raw.pinned == -1 and np.abs(raw.matrix @ np.ones(n)).max() < 1e-10 * raw.matrix.diagonal().max()
+
+
+def test_wall_pair_density_gives_each_fluid_its_single_phase_wall():
+    """``wall_pair_density`` (NaN at the walls): in a fluid-wall pair the wall takes the fluid
+    particle's density.  On a jittered block whose bottom rows are 'wall' (density 1800) under two
+    fluids (1000 left, 1800 right), every fluid row of the Eq. 18 matrix and of the pair-density
+    pressure force equals the one built with the walls at that row's own density, to round-off
+    (the pair mean (rho + rho) / 2 is exact); fluid-fluid pairs are bitwise unchanged."""
+    from porescale.ppe import pressure_gradient_force, wall_pair_density
+
+    pts, pairs, dx, h, _ = _block(14, jitter=0.1, seed=2)
+    solid = pts[:, 1] < -0.5 + 3 * dx
+    rho = np.where(pts[:, 0] < 0.0, 1000.0, 1800.0)
+    rho[solid] = 1800.0
+    vol = np.full(len(pts), dx * dx)
+    nan_rho = wall_pair_density(rho, solid)
+    A = assemble_ppe(pairs, vol, nan_rho, h, gauge="none").matrix.tocsr()
+    p = 1.0 + pts[:, 0] ** 2 + 0.3 * pts[:, 1]
+    f = pressure_gradient_force(pairs, vol, nan_rho, p, use_corrected=False, form="pair_density")
+    for own in (1000.0, 1800.0):
+        r = rho.copy()
+        r[solid] = own
+        B = assemble_ppe(pairs, vol, r, h, gauge="none").matrix.tocsr()
+        g = pressure_gradient_force(pairs, vol, r, p, use_corrected=False, form="pair_density")
+        rows = np.flatnonzero(~solid & (rho == own))
+        assert np.allclose(A[rows].toarray(), B[rows].toarray(), rtol=1e-14, atol=0.0)
+        assert np.allclose(f[rows], g[rows], rtol=1e-13, atol=1e-13 * np.abs(g[rows]).max())
+    # where a row has no wall neighbour both arrays give the same numbers exactly
+    B = assemble_ppe(pairs, vol, rho, h, gauge="none").matrix.tocsr()
+    far = np.flatnonzero(pts[:, 1] > -0.5 + 3 * dx + 2.2 * h)
+    assert (A[far] != B[far]).nnz == 0
+    # and with the wall at the other fluid's density the rows differ (the effect is real)
+    r = rho.copy()
+    r[solid] = 1800.0
+    B = assemble_ppe(pairs, vol, r, h, gauge="none").matrix.tocsr()
+    near_water = np.flatnonzero(~solid & (rho == 1000.0) & (pts[:, 1] < -0.5 + 3 * dx + h))
+    assert np.abs(A[near_water] - B[near_water]).max() > 1e-3 * np.abs(B[near_water]).max()

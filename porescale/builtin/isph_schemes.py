@@ -159,8 +159,8 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         q = p.ensure_field("density_multiplier")  # kept per particle: the warm start of the next step
         self.solve_pressure(sim, source, dt, out=q, auxiliary=True)
         self.di_solve = self.last_solve
-        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, q, use_corrected=self.params.corrected,
-                                      form=self.pressure_form)
+        acc = pressure_gradient_force(sim.pairs, p.volume, self.pair_density(p), q,
+                                      use_corrected=self.params.corrected, form=self.pressure_form)
         fluid = p.real_fluid_rows
         # how much of the motion the density-invariance correction makes: sum |dt^2 grad q / rho|
         # over sum |dt v^n|.  Small (~1e-3) when the projection keeps the velocity divergence-free;

@@ -71,6 +71,14 @@ class DFParams(BaseModel):
         "auto", description="pressure acceleration: Kunz Eq. 6, or with the Eq. 18 pair density 2/(rho_i + rho_j) "
                             "(consistent with the PPE across a density jump); 'auto': Eq. 6 when all fluid particles "
                             "have one density, else pair_density (porescale.ppe.pressure_gradient_force)")
+    wall_density: Literal["particle", "fluid"] = Field(
+        "particle", description="density of a wall particle in the pair coefficients of Eq. 18 and of the pair-density "
+                                "pressure force: 'particle' (the density the scene gave it, one of the fluids') or "
+                                "'fluid' (the fluid partner's own, so that each fluid sees its wall as in a "
+                                "single-phase flow; porescale.ppe.wall_pair_density). 'fluid' removes the fastest "
+                                "growing mode of the incremental projection next to walls (1.0224 -> 1.0007 a step, "
+                                "docs/validation/30-drainage.md section 5) but does not make it stable; in the "
+                                "standard projection the two agree within run-to-run scatter (throat p_c)")
     viscous_time: Literal["euler", "ab2"] = Field(
         "euler", description="time integration of the viscous acceleration in the predictor: 'euler' (Eq. 20 as "
                              "printed, first order: a decaying mode loses (nu k^2 dt)^2 / 2 a step) or 'ab2' "
@@ -139,6 +147,15 @@ class DivergenceFree(SchemeBase):
             out.update(m.max_dt(sim))  # the capillary limit
         return out
 
+    def pair_density(self, p) -> np.ndarray:
+        """The density array of the PPE and pressure-force pair coefficients (``wall_density``)."""
+        if self.params.wall_density == "particle":
+            return p.density
+        from porescale.particles import Phase
+        from porescale.ppe import wall_pair_density
+
+        return wall_pair_density(p.density, p.phase == Phase.SOLID)
+
     # -- the step ------------------------------------------------------------------------
     def predictor(self, sim, dt: float) -> np.ndarray:
         """v* of Eq. 20 for real fluid particles; 0 for walls; ghosts copy their real particle."""
@@ -186,7 +203,7 @@ class DivergenceFree(SchemeBase):
         if incremental:
             from porescale.ppe import pressure_gradient_force
 
-            acc = pressure_gradient_force(sim.pairs, p.volume, p.density, p.pressure,
+            acc = pressure_gradient_force(sim.pairs, p.volume, self.pair_density(p), p.pressure,
                                           use_corrected=self.params.corrected, form=self.pressure_form)
             fluid = p.real_fluid_mask
             v_src = v_star.copy()
@@ -222,8 +239,8 @@ class DivergenceFree(SchemeBase):
         from porescale.ppe import pressure_gradient_force
 
         p = sim.particles
-        acc = pressure_gradient_force(sim.pairs, p.volume, p.density, pressure, use_corrected=self.params.corrected,
-                                      form=self.pressure_form)
+        acc = pressure_gradient_force(sim.pairs, p.volume, self.pair_density(p), pressure,
+                                      use_corrected=self.params.corrected, form=self.pressure_form)
         fluid = p.real_fluid_rows
         p.velocity[fluid] = v_star[fluid] + dt * acc[fluid]
 
@@ -266,7 +283,7 @@ class DivergenceFree(SchemeBase):
             system = cached[1]
             system.rhs_offset = offset
         else:
-            system = assemble_ppe(pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
+            system = assemble_ppe(pairs, terms.assembly_volume, self.pair_density(p), sim.h, unknown=terms.unknown,
                                   p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(),
                                   use_corrected=self.params.corrected, gauge="none", column_order="pairs")
             apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
