@@ -51,3 +51,29 @@ def test_stalled_intervals_keep_the_rsp_stretch():
     s = np.where(t < 0.5, 1.0 - 0.1 * t, 0.95)
     t_mod = resistance_time(t, s, 1.0, a=1.0, b=1e-3, c=2.0)
     assert np.allclose(np.diff(t_mod)[-3:], 2.0 * 0.1)
+
+
+def test_relaxed_states_rebuilt_from_diagnostics():
+    """A synthetic quasistatic record as the engine writes it, dt = 1: the relaxation starts at the
+    end of step 10 (qs_relaxing = 1 from step 10), the state is recorded at step 29 (stage 0 -> 1,
+    relaxing 0 again; t_relax = 19); the second relaxation runs from step 40 to the state at 59.
+    With average_fraction 0.25 the controller samples at steps with t - t0 >= 14.25, i.e. 25-29
+    and 55-59, the plane pressure before its update: the diagnostics' dp one step earlier
+    (100 + step for the first relaxation, 300 for the second)."""
+    from porescale.analysis.drainage import relaxed_states_from_diagnostics
+
+    n = 70
+    t = np.arange(n, dtype=float)
+    relaxing = np.zeros(n)
+    relaxing[10:29] = 1.0
+    relaxing[40:59] = 1.0
+    stage = np.zeros(n)
+    stage[29:] = 1.0
+    stage[59:] = 2.0
+    s_w = np.linspace(1.0, 0.8, n)
+    dp = 100.0 + t
+    dp[39:60] = 300.0
+    out = relaxed_states_from_diagnostics(t, stage, relaxing, s_w, dp, t_relax=19.0, average_fraction=0.25)
+    assert [o["stage"] for o in out] == [1, 2]
+    assert out[0]["p_c"] == pytest.approx(np.mean(100.0 + np.arange(24, 29)))
+    assert out[1]["p_c"] == pytest.approx(300.0) and out[1]["S_w"] == pytest.approx(s_w[59])

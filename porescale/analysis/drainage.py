@@ -63,3 +63,33 @@ def resistance_time(t: np.ndarray, s_w: np.ndarray, pore_volume: float, a: float
         inv_mod = inv_rsp + b * inv_rsp ** c
         stretch[ok] = (q_mid[ok] / flux_unit) * inv_mod
     return np.concatenate([[t[0]], t[0] + np.cumsum(dt * stretch)])
+
+
+def relaxed_states_from_diagnostics(time: np.ndarray, stage: np.ndarray, relaxing: np.ndarray, s_w: np.ndarray,
+                                    dp: np.ndarray, t_relax: float, average_fraction: float) -> list[dict]:
+    """The relaxed states of a ``quasistatic_drainage`` run rebuilt from its per-step diagnostics
+    (``qs_stage``, ``qs_relaxing``, ``qs_S_w``, p_in - p_out), for a run that ended before writing
+    its summary.  The engine records a step's diagnostics after the controllers' ``after_step``:
+    the first step with ``qs_relaxing`` = 1 is the one whose end started the relaxation
+    (t0 = its time), and a state is recorded at the step where ``qs_stage`` increments.  The
+    controller samples the plane pressure before it updates it, i.e. the value the diagnostics
+    show one step earlier; p_c is the dt-weighted mean of those samples over the steps with
+    t - t0 >= (1 - average_fraction) t_relax, as in ``QuasistaticDrainage.after_step``."""
+    time = np.asarray(time, dtype=float)
+    stage = np.asarray(stage, dtype=float)
+    relaxing = np.asarray(relaxing, dtype=float) > 0.5
+    dp = np.asarray(dp, dtype=float)
+    dts = np.diff(time, prepend=time[0])
+    out = []
+    for k in np.flatnonzero(np.diff(stage) > 0.5) + 1:
+        j = k - 1
+        while j > 0 and relaxing[j - 1]:
+            j -= 1
+        t0 = time[j]
+        m = np.arange(j + 1, k + 1)
+        m = m[time[m] - t0 >= (1.0 - average_fraction) * t_relax]
+        w = dts[m]
+        pc = float(np.sum(w * dp[m - 1]) / np.sum(w)) if m.size and np.sum(w) > 0 else float(dp[k - 1])
+        out.append({"stage": int(stage[k]), "time": float(time[k]), "S_w": float(s_w[k]), "p_c": pc,
+                    "rebuilt_from_diagnostics": True})
+    return out

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from porescale.analysis.drainage import resistance_time
+from porescale.analysis.drainage import relaxed_states_from_diagnostics, resistance_time
 
 COLUMNS = ("time", "S_w", "dp", "p_c_interfaces", "L_wn_h", "A_wn", "a_wn", "A_ws", "F")
 
@@ -39,6 +39,14 @@ def load(out_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     cols = {"time": d["time"], "S_w": d["S_w"], "dp": p_in - d["p_out"],
             **{k: d[k] for k in COLUMNS[3:]}}
     cols["pore_volume"] = d["pore_volume"] if "pore_volume" in d else np.full(len(d["time"]), np.nan)
+    if "qs_stage" in d:
+        for k in ("qs_stage", "qs_relaxing", "qs_S_w"):
+            cols[k] = d[k]
+        from porescale.builtin.controllers import QuasistaticDrainageParams
+
+        q = (run.config.get("models", {}).get("params", {}) or {}).get("quasistatic_drainage", {}) or {}
+        qp = QuasistaticDrainageParams(**q)
+        cols["qs_params"] = (float(qp.t_relax), float(qp.average_fraction))
     summ = out_dir / "summary.json"
     summary = json.loads(summ.read_text()) if summ.exists() else {}
     return cols, summary
@@ -56,6 +64,9 @@ def report(out_dir, prefix, a: float = 1.75, b: float = 7.8e-3, c: float = 2.5) 
     header = ",".join(COLUMNS + ("time_RSP", "time_RSP_RCL"))
     np.savetxt(prefix.with_suffix(".csv"), data, delimiter=",", header=header, comments="")
     relaxed = summary.get("controllers", {}).get("quasistatic_drainage", {}).get("relaxed_states", [])
+    if not relaxed and "qs_stage" in cols:  # the run ended without its summary: rebuild the states
+        relaxed = relaxed_states_from_diagnostics(t, cols["qs_stage"], cols["qs_relaxing"], cols["qs_S_w"],
+                                                  cols["dp"], *cols["qs_params"])
     info = {"run": str(out_dir), "status": summary.get("status"), "stop_reason": summary.get("stop_reason"),
             "steps": summary.get("steps"), "time_s": float(t[-1]), "S_w_start": float(s[0]), "S_w_end": float(s[-1]),
             "pore_volume_m3": vp, "dp_mean_Pa": float(np.mean(cols["dp"])),
