@@ -324,10 +324,8 @@ class MicromodelDrainage(SceneBase):
 
     def reference_errors(self, sim) -> dict[str, float]:
         p = sim.particles
-        lo, hi = self.porous_region()
-        W = self.width
         mm = self.micromodel()
-        pore = mm.porosity() * mm.length * W
+        pore = mm.porosity() * mm.length * self.width
         out = {}
         handler = open_boundary_handler(sim, required=False)
         if handler is not None:
@@ -336,7 +334,8 @@ class MicromodelDrainage(SceneBase):
             v_out = d["outlet_removed_volume"] - d["outlet_inserted_volume"]
             out["volume_balance_error"] = abs(v_in - v_out) / pore
         if not mm.is_image:
-            widths, invaded = self.invaded_throats(p.position, p.phase, sim.dx)
+            real = ~p.is_ghost
+            widths, invaded = self.invaded_throats(p.position[real], p.phase[real], sim.dx)
             dp = getattr(self, "_dp_max", self.p_in() - self.params.p_out)
             pe = self.entry_pressures(sim, widths)
             out["invaded_above_entry_pressure"] = float(np.sum(invaded & (pe > dp)))
