@@ -129,7 +129,8 @@ class SolveResult:
     ``residual`` is the final relative residual ``||b - A x|| / ||b||`` (recomputed from ``x``,
     0 for ``b = 0``); ``converged`` is ``residual <= tol``; ``iterations`` counts Krylov
     iterations, AMG cycles or LU solves; ``setup_time`` is the preconditioner / hierarchy /
-    factorisation time of this call (0 when reused), ``solve_time`` the rest.
+    factorisation time of this call (0 when reused), ``solve_time`` the rest; ``fallback`` is
+    True when the iterative solve missed its tolerance and a direct solve gave ``x``.
     """
 
     x: np.ndarray
@@ -139,6 +140,7 @@ class SolveResult:
     setup_time: float = 0.0
     solve_time: float = 0.0
     reused_hierarchy: bool = False
+    fallback: bool = False
 
 
 @dataclass

@@ -371,3 +371,19 @@ def test_wall_pair_density_gives_each_fluid_its_single_phase_wall():
     B = assemble_ppe(pairs, vol, r, h, gauge="none").matrix.tocsr()
     near_water = np.flatnonzero(~solid & (rho == 1000.0) & (pts[:, 1] < -0.5 + 3 * dx + h))
     assert np.abs(A[near_water] - B[near_water]).max() > 1e-3 * np.abs(B[near_water]).max()
+
+
+def test_direct_fallback_when_the_iterative_solve_misses_its_tolerance():
+    """``fallback: direct``: with maxiter = 1 and tol = 1e-12 BiCGStab cannot converge; the solve
+    is then redone by sparse LU, whose residual (~1e-15 on this well-conditioned Dirichlet
+    problem) meets the tolerance, and the result says so.  Without the fallback the same call
+    reports non-convergence."""
+    pts, _, sysm = _dirichlet_problem(16)
+    A, b = sysm.matrix, sysm.rhs(np.zeros(len(pts)))
+    strict = {"tol": 1e-12, "maxiter": 1}
+    plain = PyamgBicgstab(strict).solve(A, b)
+    assert not plain.converged and not plain.fallback
+    res = PyamgBicgstab(dict(strict, fallback="direct")).solve(A, b)
+    assert res.converged and res.fallback and res.residual < 1e-12
+    x = sp.linalg.spsolve(A.tocsc(), b)
+    assert np.allclose(res.x, x, rtol=1e-10, atol=1e-12 * np.abs(x).max())

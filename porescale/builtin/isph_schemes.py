@@ -80,6 +80,8 @@ class _DensityInvariantMixin:
         r = self.di_solve
         if r is not None:
             out.update({"di_ppe_iterations": float(r.iterations), "di_ppe_residual": float(r.residual)})
+            if self.direct_fallback:
+                out["di_ppe_fallback"] = float(getattr(r, "fallback", False))
         return out
 
 

@@ -401,7 +401,14 @@ class DivergenceFree(SchemeBase):
         if r is not None:
             out.update({"ppe_iterations": float(r.iterations), "ppe_residual": float(r.residual),
                         "ppe_setup_time": float(r.setup_time), "ppe_solve_time": float(r.solve_time)})
+            if self.direct_fallback:
+                out["ppe_fallback"] = float(getattr(r, "fallback", False))
         return out
+
+    @property
+    def direct_fallback(self) -> bool:
+        """Whether the PPE solver falls back to a direct solve (its ``fallback: direct``)."""
+        return getattr(getattr(getattr(self, "solver", None), "params", None), "fallback", "none") == "direct"
 
 
 def _pin_first(system, fluid_mask: np.ndarray) -> int:

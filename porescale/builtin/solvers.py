@@ -95,6 +95,10 @@ class ReuseParams(SolverParams):
     rebuild_factor: float = Field(
         2.0, gt=1.0, description="rebuild once a reused setup needs more than this factor times the "
                                  "iterations per decade measured right after setup")
+    fallback: Literal["none", "direct"] = Field(
+        "none", description="what to do when a solve misses tol even with a fresh setup: 'none' (report it; the "
+                            "scheme's max_ppe_failures decides) or 'direct' (solve that system once with scipy's "
+                            "sparse LU and report the LU residual; the result says fallback=True)")
 
 
 class AmgParams(ReuseParams):
@@ -276,9 +280,22 @@ class _ReusingSolver(PressureSolverBase):
             self._record_rate(extra, r0, res, fresh=True)
         else:
             self._record_rate(iterations, r0, res, fresh=not reused)
+        fallback = False
+        if res > prm.tol and prm.fallback == "direct":
+            ts = time.perf_counter()
+            try:
+                y = sla.splu(A.tocsc()).solve(b)
+            except RuntimeError:  # exactly singular: keep the iterative result, reported as not converged
+                y = None
+            setup_time += time.perf_counter() - ts
+            ry = _rel_residual(A, b, y, normb) if y is not None else math.inf
+            if math.isfinite(ry) and ry < res:
+                x, res, fallback = y, ry, True
+            self.fallbacks = getattr(self, "fallbacks", 0) + 1
         total = time.perf_counter() - t0
         return SolveResult(x=x, iterations=int(iterations), residual=float(res), converged=bool(res <= prm.tol),
-                           setup_time=setup_time, solve_time=max(total - setup_time, 0.0), reused_hierarchy=reused)
+                           setup_time=setup_time, solve_time=max(total - setup_time, 0.0), reused_hierarchy=reused,
+                           fallback=fallback)
 
     def _explicit_residual(self, A, b, x, normb) -> float:
         """||b - A x|| / ||b||; an ``_iterate`` that has just computed it for this ``x`` leaves it in
