@@ -40,7 +40,9 @@ models:
   diagnostics: [interfacial_areas]
   controllers: [breakthrough_stop]
   params:
-    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape, backend: numba}
+    # fallback: a PPE that a fresh AMG + BiCGStab leaves above tol is solved once by sparse LU
+    # (the five-pillar drainage at dx = 8.33 um stopped at step 4284 without it; docs/validation/30-drainage.md)
+    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape, backend: numba, fallback: direct}
     clf: {angle: wall_colour}
     hele_shaw: {depth: 100.0e-6, implicit: false}
     vertical_curvature: {depth: 100.0e-6, theta0_deg: 45.0}
