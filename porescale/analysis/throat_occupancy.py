@@ -10,7 +10,8 @@ pillar and a wall) it reports the width b, the entry pressure
 
 and the non-wetting fraction of the fluid particles within one spacing of the segment in the
 snapshot (the last one unless ``--snapshot``).  A throat counts as invaded when that fraction
-exceeds one half.  Against a pressure difference dp (the scene's, unless ``--dp``), a throat with
+exceeds one half.  Against a pressure difference dp (the largest p_in - p_out of the run, unless
+``--dp``), a throat with
 p_e < dp is one the invasion may pass; whether it did also depends on whether the front reached
 it (invasion percolation), so the table is a check to read, not a pass/fail.
 """
@@ -80,7 +81,9 @@ def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None
     cos0 = math.cos(math.radians(scene_params.theta0))
     b = seg[:, 4]
     pe = scene_params.sigma * cos0 * (2.0 / b + (2.0 / depth if depth else 0.0))
-    dp = float(scene_params.dp) if dp is None else float(dp)
+    if dp is None:  # the largest drive of the run (a controller may have changed p_in), else the scene's
+        d = run.diagnostics
+        dp = float(np.nanmax(d["p_in"] - d["p_out"])) if "p_in" in d and len(d["p_in"]) else float(scene_params.dp)
     rows = []
     for i in np.argsort(b):
         rows.append({"x_mid_mm": float(0.5 * (seg[i, 0] + seg[i, 2]) * 1e3),
