@@ -52,7 +52,11 @@ def load(out_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     return cols, summary
 
 
-def report(out_dir, prefix, a: float = 1.75, b: float = 7.8e-3, c: float = 2.5) -> dict:
+def _with(prefix: Path, suffix: str) -> Path:
+    return prefix.parent / (prefix.name + suffix)
+
+
+def report(out_dir, prefix, a: float = 1.75, b: float = 7.8e-3, c: float = 2.5, every: int = 1) -> dict:
     cols, summary = load(out_dir)
     prefix = Path(prefix)
     prefix.parent.mkdir(parents=True, exist_ok=True)
@@ -62,7 +66,9 @@ def report(out_dir, prefix, a: float = 1.75, b: float = 7.8e-3, c: float = 2.5) 
     t_rcl = resistance_time(t, s, vp, a=a, b=b, c=c, smooth=max(1, len(t) // 200)) if len(t) > 2 else t
     data = np.column_stack([cols[k] for k in COLUMNS] + [t_rsp, t_rcl])
     header = ",".join(COLUMNS + ("time_RSP", "time_RSP_RCL"))
-    np.savetxt(prefix.with_suffix(".csv"), data, delimiter=",", header=header, comments="")
+    # PREFIX + suffix (not with_suffix: a prefix like "run_dx12.5" keeps its dot); every
+    # ``every``-th step in the CSV (the JSON and the figure use all of them)
+    np.savetxt(_with(prefix, ".csv"), data[::max(1, int(every))], delimiter=",", header=header, comments="")
     relaxed = summary.get("controllers", {}).get("quasistatic_drainage", {}).get("relaxed_states", [])
     if not relaxed and "qs_stage" in cols:  # the run ended without its summary: rebuild the states
         relaxed = relaxed_states_from_diagnostics(t, cols["qs_stage"], cols["qs_relaxing"], cols["qs_S_w"],
@@ -78,8 +84,8 @@ def report(out_dir, prefix, a: float = 1.75, b: float = 7.8e-3, c: float = 2.5) 
                             # Eq. 38 diverges at a vanishing flux: meaningless before any displacement
                             "time_RSP_RCL_end_s": float(t_rcl[-1]) if s[0] - s.min() > 0.01 else None},
             "relaxed_states": relaxed}
-    prefix.with_suffix(".json").write_text(json.dumps(info, indent=2) + "\n")
-    _figure(prefix.with_suffix(".png"), cols, t_rsp, t_rcl, relaxed)
+    _with(prefix, ".json").write_text(json.dumps(info, indent=2) + "\n")
+    _figure(_with(prefix, ".png"), cols, t_rsp, t_rcl, relaxed)
     return info
 
 
@@ -127,8 +133,9 @@ def main(argv=None) -> int:
     ap.add_argument("--a", type=float, default=1.75)
     ap.add_argument("--b", type=float, default=7.8e-3)
     ap.add_argument("--c", type=float, default=2.5)
+    ap.add_argument("--every", type=int, default=1, help="write every N-th step to the CSV")
     args = ap.parse_args(argv)
-    info = report(args.out_dir, args.prefix, args.a, args.b, args.c)
+    info = report(args.out_dir, args.prefix, args.a, args.b, args.c, args.every)
     print(json.dumps({k: v for k, v in info.items() if k != "relaxed_states"}, indent=1))
     return 0
 
