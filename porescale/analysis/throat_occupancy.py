@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -65,22 +64,14 @@ def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None
     if resolved.config.scene.name != "micromodel_drainage":
         raise SystemExit(f"error: {out_dir}: scene {resolved.config.scene.name!r} is not micromodel_drainage")
     scene = get_registry().get("scene", resolved.config.scene.name)(scene_params)  # its geometry only
-    mm = scene.micromodel()
-    seg = mm.throat_segments().copy()
-    seg[:, [0, 2]] += scene_params.inflow_length
+    seg = scene.throat_segments()
     k = len(run.snapshots) - 1 if snapshot is None else snapshot
     s = run.snapshots[k]
     dx = float(resolved.config.resolution.dx) if resolved.config.resolution.dx else scene.default_dx()
     frac, count = throat_state(s["position"], s["phase"], seg, dx)
-    depth = None
-    for name in ("vertical_curvature", "interfacial_areas"):
-        prm = resolved.model_params.get(name)
-        if prm is not None and getattr(prm, "depth", None):
-            depth = float(prm.depth)
-            break
-    cos0 = math.cos(math.radians(scene_params.theta0))
+    depth = scene.vertical_depth(resolved.model_params)
     b = seg[:, 4]
-    pe = scene_params.sigma * cos0 * (2.0 / b + (2.0 / depth if depth else 0.0))
+    pe = scene.entry_pressures(b, depth)
     if dp is None:  # the largest drive of the run (a controller may have changed p_in), else the scene's
         d = run.diagnostics
         dp = float(np.nanmax(d["p_in"] - d["p_out"])) if "p_in" in d and len(d["p_in"]) else float(scene_params.dp)

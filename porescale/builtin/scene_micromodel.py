@@ -303,22 +303,29 @@ class MicromodelDrainage(SceneBase):
         return m
 
     # ---- checks (the module docstring) --------------------------------------------------
-    def entry_pressures(self, sim, widths: np.ndarray) -> np.ndarray:
-        """Eq. 29-30 entry pressure of throats of width ``widths`` with this run's sigma, theta0
-        and the depth of the vertical-curvature term (in-plane term alone without it)."""
-        depth = None
-        for m in getattr(sim, "model_lists", {}).get("dimension_reduction", []):
-            if getattr(m.params, "depth", None) and hasattr(m, "pressure_jump"):
-                depth = float(m.params.depth)
+    def entry_pressures(self, widths: np.ndarray, depth: float | None) -> np.ndarray:
+        """Eq. 29-30 entry pressure sigma cos(theta0) (2/b + 2/a) of throats of width ``widths``;
+        ``depth`` a of the vertical-curvature term (None: the in-plane term alone)."""
         c = self.params.sigma * math.cos(math.radians(self.params.theta0))
         return c * (2.0 / np.asarray(widths) + (2.0 / depth if depth else 0.0))
+
+    @staticmethod
+    def vertical_depth(model_params: dict) -> float | None:
+        """The depth of the ``vertical_curvature`` term among ``model_params`` (name -> params), or None."""
+        prm = model_params.get("vertical_curvature")
+        return float(prm.depth) if prm is not None and getattr(prm, "depth", None) else None
+
+    def throat_segments(self) -> np.ndarray:
+        """The pillar model's throat segments (``MicroModel.throat_segments``) in domain coordinates."""
+        seg = self.micromodel().throat_segments().copy()
+        seg[:, [0, 2]] += self.params.inflow_length
+        return seg
 
     def invaded_throats(self, positions: np.ndarray, phase: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
         """(widths, invaded) of the pillar model's throats for a particle state."""
         from porescale.analysis.throat_occupancy import throat_state
 
-        seg = self.micromodel().throat_segments().copy()
-        seg[:, [0, 2]] += self.params.inflow_length
+        seg = self.throat_segments()
         frac, _ = throat_state(positions, phase, seg, dx)
         return seg[:, 4], frac > 0.5
 
@@ -337,7 +344,8 @@ class MicromodelDrainage(SceneBase):
             real = ~p.is_ghost
             widths, invaded = self.invaded_throats(p.position[real], p.phase[real], sim.dx)
             dp = getattr(self, "_dp_max", self.p_in() - self.params.p_out)
-            pe = self.entry_pressures(sim, widths)
+            dim_red = getattr(sim, "model_lists", {}).get("dimension_reduction", [])
+            pe = self.entry_pressures(widths, self.vertical_depth({m.name: m.params for m in dim_red}))
             out["invaded_above_entry_pressure"] = float(np.sum(invaded & (pe > dp)))
         return out
 
