@@ -291,7 +291,6 @@ class _ReusingSolver(PressureSolverBase):
             ry = _rel_residual(A, b, y, normb) if y is not None else math.inf
             if math.isfinite(ry) and ry < res:
                 x, res, fallback = y, ry, True
-            self.fallbacks = getattr(self, "fallbacks", 0) + 1
         total = time.perf_counter() - t0
         return SolveResult(x=x, iterations=int(iterations), residual=float(res), converged=bool(res <= prm.tol),
                            setup_time=setup_time, solve_time=max(total - setup_time, 0.0), reused_hierarchy=reused,
