@@ -84,7 +84,7 @@ def child_size(n_target: int, repeats: int) -> dict:
 
     import numpy as np
 
-    from porescale.builtin.kernels import WendlandC2
+    from porescale.builtin.kernels.standard import WendlandC2
     from porescale.neighbours import build_neighbours
     from porescale.pairs import PairCache
 
@@ -148,7 +148,7 @@ def child_size(n_target: int, repeats: int) -> dict:
 
 def child_compile() -> dict:
     t0 = time.perf_counter()
-    from porescale.builtin.kernels import WendlandC2
+    from porescale.builtin.kernels.standard import WendlandC2
     from porescale.neighbours import build_neighbours
     from porescale.pairs import PairCache
 

@@ -56,12 +56,12 @@ os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from porescale.builtin.kernels import WendlandC2  # noqa: E402
+from porescale.builtin.kernels.standard import WendlandC2  # noqa: E402
 from porescale.correction import correct  # noqa: E402
 from porescale.geometry import jittered, square_lattice  # noqa: E402
 from porescale.neighbours import build_neighbours  # noqa: E402
 from porescale.pairs import PairCache  # noqa: E402
-from porescale.ppe import assemble_ppe  # noqa: E402
+from porescale.projection.ppe_matrix import assemble_ppe  # noqa: E402
 from porescale.registry import get_registry  # noqa: E402
 
 REFERENCE = "pyamg_bicgstab"

@@ -19,10 +19,10 @@ Stages:
 * neighbours / pair cache / kernel correction / fields: ``Simulation.update_pairs`` split by
   the engine's own timers (``sim.timers``);
 * viscous force + predictor: ``scheme.predictor`` (Morris viscous term, v*);
-* PPE assembly: ``porescale.ppe.assemble_ppe`` + ``porescale.ppe_terms.apply_row_replacements``
+* PPE assembly: ``porescale.projection.ppe_matrix.assemble_ppe`` + ``porescale.projection.boundary_terms.apply_row_replacements``
   + ``PPETerms.default``;
 * PPE solve: the solver plugin's ``solve``;
-* divergence (source) and pressure force: ``porescale.ppe.divergence`` /
+* divergence (source) and pressure force: ``porescale.projection.ppe_matrix.divergence`` /
   ``pressure_gradient_force``; "projection, rest" is what else ``scheme.project`` does (source
   masking, gauge pin, pressure scatter, corrector);
 * shifting: the shifting plugin's ``shift``;
@@ -166,8 +166,8 @@ def _gauge_shift(matrix, rhs, x0):
 
 def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False, solve_iters: list | None = None) -> None:
     import porescale.io as io
-    import porescale.ppe as ppe
-    import porescale.ppe_terms as ppe_terms
+    import porescale.projection.ppe_matrix as ppe
+    import porescale.projection.boundary_terms as ppe_terms
 
     sch = sim.scheme
     timers.wrap(sim, "update_pairs", "update_pairs")

@@ -120,7 +120,7 @@ def _pin_in_place(system, fluid_mask):
     the median |diagonal|, column k kept in the other rows), edited in the CSR arrays instead of
     two sparse products and a conversion (pattern kept; the other entries of row k become
     explicit zeros)."""
-    from porescale.ppe import matrix_diagonal
+    from porescale.projection.ppe_matrix import matrix_diagonal
 
     rows = system.rows
     cand = np.flatnonzero(fluid_mask[rows])
@@ -150,7 +150,7 @@ def _make_recommended(sim) -> None:
     """
     import types
 
-    import porescale.builtin.schemes as schemes
+    import porescale.builtin.schemes.divergence_free as schemes
 
     if hasattr(schemes, "_pin_first") and not _ORIG_PIN:
         _ORIG_PIN.append(schemes._pin_first)
@@ -180,7 +180,7 @@ def _make_recommended(sim) -> None:
 
 
 def _restore_scheme_module() -> None:
-    import porescale.builtin.schemes as schemes
+    import porescale.builtin.schemes.divergence_free as schemes
 
     if _ORIG_PIN:
         schemes._pin_first = _ORIG_PIN.pop()
@@ -213,7 +213,7 @@ class StageTimers:
 
 
 def _instrument(sim, timers: StageTimers) -> None:
-    import porescale.ppe as ppe
+    import porescale.projection.ppe_matrix as ppe
 
     sch = sim.scheme
     for stage in ("predictor", "project", "move"):
@@ -245,7 +245,7 @@ def _instrument(sim, timers: StageTimers) -> None:
 
 
 def _uninstrument() -> None:
-    import porescale.ppe as ppe
+    import porescale.projection.ppe_matrix as ppe
 
     for fname in ("assemble_ppe",):
         f = getattr(ppe, fname)

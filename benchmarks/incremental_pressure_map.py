@@ -25,7 +25,7 @@ import numpy as np
 def main(argv=None) -> int:
     from porescale.config import load_config
     from porescale.engine import Simulation
-    from porescale.ppe import divergence, pressure_gradient_force
+    from porescale.projection.ppe_matrix import divergence, pressure_gradient_force
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("config")

@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     from porescale.config import load_config
     from porescale.engine import Simulation
     from porescale.operators import number_density
-    from porescale.builtin.scenes_two_phase import periodic_mean, periodic_offset
+    from porescale.builtin.scenes.two_phase import periodic_mean, periodic_offset
 
     res = load_config(a.config, ["time.t_end=1e9", f"time.max_steps={a.steps}", "output.every=100000"] + a.set)
     sim = Simulation(res, out_dir=Path("/tmp/porescale_trace"))

@@ -24,7 +24,7 @@ import numpy as np
 
 from porescale import __version__
 from porescale import fields as field_defs
-from porescale import interface as _interface_fields  # noqa: F401  (registers the two-phase fields)
+from porescale import interface_fields as _interface_fields  # noqa: F401  (registers the two-phase fields)
 from porescale.config import ResolvedConfig
 from porescale.errors import SimulationError
 from porescale.interfaces import KINDS

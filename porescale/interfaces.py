@@ -211,7 +211,7 @@ class BoundaryBase(ModelBase):
     * ``add_viscous(sim, acc)``: add the boundary's part of the viscous acceleration (e.g. the
       Morris no-slip wall with artificial wall velocities); the scheme's own viscous sum skips
       solid and ghost neighbours;
-    * ``ppe_terms(sim, terms)``: contribute to the PPE (``porescale.ppe_terms.PPETerms``: unknown
+    * ``ppe_terms(sim, terms)``: contribute to the PPE (``porescale.projection.boundary_terms.PPETerms``: unknown
       mask, fixed pressures, ghost pairs, replacement rows);
     * ``after_solve(sim)``: after the pressure is known (e.g. set ghost pressures p_j' = 2 p_w - p_j);
     * ``after_move(sim)``: after the position update.

@@ -168,7 +168,7 @@ class MicroModel:
 
     def wall_distance(self, points) -> tuple[np.ndarray, np.ndarray]:
         """(d, n): signed distance to the solid surface (positive in the fluid) and the unit normal
-        pointing into the fluid, as the Morris wall model needs (``porescale.builtin.walls``).
+        pointing into the fluid, as the Morris wall model needs (``porescale.builtin.boundaries.morris_wall``).
         Exact for pillars; from the distance transform (about one pixel) for a mask."""
         pts = _as_points(points)
         if self.is_image:

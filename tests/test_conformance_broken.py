@@ -4,9 +4,9 @@ import numba as nb
 import numpy as np
 import pytest
 
-from porescale.builtin.kernels import WendlandC2
+from porescale.builtin.kernels.standard import WendlandC2
 from porescale.interfaces import PressureSolverBase, SurfaceTensionBase
-from porescale.ppe import SolveResult
+from porescale.projection.ppe_matrix import SolveResult
 from porescale.testing import checks_for, kernels, solvers, surface_tension
 
 

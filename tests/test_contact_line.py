@@ -165,7 +165,7 @@ def test_circle_fit_recovers_lattice_caps():
 # ---------------------------------------------------------------------------------------------
 def test_vertical_curvature_constant():
     """2 cos(theta)/a = 1.4142e4 1/m and sigma 2 cos(theta)/a = 777.8 Pa (sigma 0.055, 45 deg, 100 um)."""
-    from porescale.builtin.dimension_reduction import VerticalCurvature
+    from porescale.builtin.dimension_reduction.depth_averaged import VerticalCurvature
 
     v = VerticalCurvature({"depth": 100e-6, "theta0_deg": 45.0})
     assert v.curvature() == pytest.approx(2.0 * math.cos(math.pi / 4) / 100e-6, rel=1e-12)
@@ -212,7 +212,7 @@ def test_reduced_model_static_limit_and_friction_fit():
     """The reduced model (docs/models.md) at long times rests at h_eq = 2 sigma cos(theta0) /
     (Delta rho g d) = 6.394 mm (Kunz's parameters; tolerance 1e-4 relative after 3 s, the decay
     time is ~0.05 s); and fit_friction returns the xi of synthetic Blake-Haynes data exactly."""
-    from porescale.analysis.capillary_rise import RiseParams, dynamic_angle, fit_friction, solve
+    from porescale.references.capillary_rise import RiseParams, dynamic_angle, fit_friction, solve
 
     P = RiseParams()
     assert P.h_eq == pytest.approx(6.394e-3, rel=1e-3)
@@ -269,7 +269,7 @@ def test_interface_points_match_numpy_formulation(tmp_path, max_dist):
     formulation, on a drop that has moved off the lattice (15 steps, 2R/dx = 20).  Same sums in the
     same order, so the only admissible difference is rounding (bound 1e-12 relative / 1e-12 dx;
     measured: identical).  max_dist 2.5 also takes diagonal and second neighbours."""
-    from porescale.builtin.scenes_wetting import interface_points, smoothed_colour
+    from porescale.builtin.scenes.wetting import interface_points, smoothed_colour
 
     sim = Simulation(load_config(WALL_DROP, ["scene.params.particles_across=20", "time.max_steps=15",
                                              "time.t_end=1.0"]), out_dir=tmp_path)

@@ -7,9 +7,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from porescale.analysis.duct import kappa_reduced
-from porescale.builtin.controllers import QuasistaticDrainage
-from porescale.builtin.open_boundaries import OpenBoundary
+from porescale.references.duct import kappa_reduced
+from porescale.builtin.controllers.drainage import QuasistaticDrainage
+from porescale.builtin.boundaries.mirrored_dirichlet import OpenBoundary
 from porescale.config import load_config
 from porescale.engine import Simulation
 from porescale.errors import ConfigError
@@ -30,7 +30,7 @@ def test_pi_control_finds_the_pressure_drop_of_the_reduced_channel(tmp_path):
     """Plates D = 160 um apart with the Hele-Shaw drag of a 100 um gap (Eq. 25), driven by the PI
     control of the inlet pressure to a mean inflow velocity of 1 cm/s.  At steady state the
     pressure drop must be the one of the reduced model, dp = v mu L / kappa_reduced(D, a)
-    (porescale.analysis.duct; docs/models.md), 8.972 Pa, and the inflow velocity the set point.
+    (porescale.references.duct; docs/models.md), 8.972 Pa, and the inflow velocity the set point.
 
     The controller knows nothing of that value: it finds it by feedback.  Measured: dp = 8.75 Pa
     (-2.5 %) at 12 across and 8.91 Pa (-0.7 %) at 24 across, so the error is the channel's

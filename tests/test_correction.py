@@ -10,7 +10,7 @@ support, checked below so the test can fail).
 import numpy as np
 import pytest
 
-from porescale.builtin.kernels import WendlandC2
+from porescale.builtin.kernels.standard import WendlandC2
 from porescale.correction import correct, gradient_difference, gradient_sum
 from porescale.geometry import jittered, square_lattice
 from porescale.neighbours import build_neighbours

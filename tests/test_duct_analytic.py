@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from porescale.analysis import duct
+from porescale.references import duct
 from porescale.particles import ParticleSet, Phase
 from porescale.registry import get_registry
 

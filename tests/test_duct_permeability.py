@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from porescale.analysis import duct
+from porescale.references import duct
 from porescale.config import load_config
 from porescale.engine import Simulation
 from porescale.io import open_run

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from porescale import fields as field_defs
-from porescale.builtin.diagnostics_interfaces import (InterfacialAreas, interface_capillary_pressure,
+from porescale.builtin.diagnostics.interfacial_areas import (InterfacialAreas, interface_capillary_pressure,
                                                       vertical_interface_length)
 from porescale.config import load_config
 from porescale.engine import Simulation

@@ -14,8 +14,8 @@ import pytest
 
 from porescale.config import load_config
 from porescale.engine import Simulation
-from porescale.ppe import assemble_ppe
-from porescale.ppe_terms import PPETerms, apply_row_replacements, boundary_offset
+from porescale.projection.ppe_matrix import assemble_ppe
+from porescale.projection.boundary_terms import PPETerms, apply_row_replacements, boundary_offset
 
 ROOT = Path(__file__).resolve().parents[1]
 POIS = ROOT / "configs" / "kunz2015" / "poiseuille.yaml"

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from porescale.builtin.kernels import CubicSpline, QuinticSpline, WendlandC2
+from porescale.builtin.kernels.standard import CubicSpline, QuinticSpline, WendlandC2
 from porescale.neighbours import (
     NeighbourList,
     brute_force_neighbours,

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from porescale.builtin.kernels import WendlandC2
+from porescale.builtin.kernels.standard import WendlandC2
 from porescale.geometry import square_lattice
 from porescale.neighbours import build_neighbours
 from porescale.operators import morris_viscous_acceleration

@@ -32,13 +32,13 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from porescale.builtin.kernels import WendlandC2
-from porescale.builtin.solvers import Direct, IluBicgstab, Pyamg, PyamgBicgstab
+from porescale.builtin.kernels.standard import WendlandC2
+from porescale.builtin.pressure_solvers.solvers import Direct, IluBicgstab, Pyamg, PyamgBicgstab
 from porescale.correction import correct
 from porescale.geometry import jittered, square_lattice
 from porescale.neighbours import build_neighbours
 from porescale.pairs import PairCache
-from porescale.ppe import (GhostPairs, SingularMatrixError, apply_laplacian, assemble_ppe, divergence,
+from porescale.projection.ppe_matrix import (GhostPairs, SingularMatrixError, apply_laplacian, assemble_ppe, divergence,
                            ghost_coefficients, matrix_diagonal, pressure_gradient_force)
 from porescale.registry import get_registry
 
@@ -342,7 +342,7 @@ def test_wall_pair_density_gives_each_fluid_its_single_phase_wall():
     fluids (1000 left, 1800 right), every fluid row of the Eq. 18 matrix and of the pair-density
     pressure force equals the one built with the walls at that row's own density, to round-off
     (the pair mean (rho + rho) / 2 is exact); fluid-fluid pairs are bitwise unchanged."""
-    from porescale.ppe import pressure_gradient_force, wall_pair_density
+    from porescale.projection.ppe_matrix import pressure_gradient_force, wall_pair_density
 
     pts, pairs, dx, h, _ = _block(14, jitter=0.1, seed=2)
     solid = pts[:, 1] < -0.5 + 3 * dx

@@ -10,7 +10,7 @@ from porescale.errors import DuplicatePluginError, UnknownPluginError
 from porescale.hooks import hookimpl
 from porescale.interfaces import KINDS
 from porescale.registry import build_registry, get_registry
-from porescale.builtin.kernels import WendlandC2
+from porescale.builtin.kernels.standard import WendlandC2
 
 from conftest import run_cli
 
@@ -50,7 +50,7 @@ def test_same_name_from_two_packages_is_an_error_naming_both():
 
 PLUGIN_SRC = '''
 from porescale.hooks import hookimpl
-from porescale.builtin.kernels import WendlandC2
+from porescale.builtin.kernels.standard import WendlandC2
 
 
 class CopiedWendland(WendlandC2):

@@ -26,8 +26,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from porescale.builtin.kernels import WendlandC2
-from porescale.builtin.shifting import FickianShift, XuShift
+from porescale.builtin.kernels.standard import WendlandC2
+from porescale.builtin.shifting.xu2009 import FickianShift, XuShift
 from porescale.correction import correct
 from porescale.geometry import jittered, square_lattice
 from porescale.neighbours import build_neighbours
@@ -180,7 +180,7 @@ def test_taylor_correction_exact_for_linear_field(cls):
 
 
 def test_xu_fused_pass_equals_two_passes():
-    from porescale.builtin.shifting import taylor_correct, xu_displacement, xu_shift_fused
+    from porescale.builtin.shifting.xu2009 import taylor_correct, xu_displacement, xu_shift_fused
 
     pts, box = _lattice()
     rng = np.random.default_rng(1)
@@ -247,7 +247,7 @@ def test_ghosts_are_not_moved():
 # ---------------------------------------------------------------------------------------------
 def _ppe_problem(m=30, jitter=0.15, seed=3, corrected=True):
     """Periodic jittered lattice, gauge-fixed pure-Neumann PPE (the Taylor-Green kind of system)."""
-    from porescale.ppe import assemble_ppe
+    from porescale.projection.ppe_matrix import assemble_ppe
 
     pts, box = _lattice(m)
     sim = FakeSim(jittered(pts, DX, jitter, seed=seed) % box[1][0], box=box)
@@ -257,7 +257,7 @@ def _ppe_problem(m=30, jitter=0.15, seed=3, corrected=True):
 
 
 def test_numba_vcycle_equals_pyamg_cycle():
-    from porescale.builtin import solvers as S
+    from porescale.builtin.pressure_solvers import solvers as S
 
     sim, sysm, b = _ppe_problem()
     A = sysm.matrix
@@ -289,7 +289,7 @@ def test_numba_backend_solves_like_pyamg(name):
 
 
 def test_numba_backend_reuse_warm_start_and_rebuild():
-    from porescale.builtin.solvers import Pyamg, PyamgBicgstab
+    from porescale.builtin.pressure_solvers.solvers import Pyamg, PyamgBicgstab
 
     sim, sysm, b = _ppe_problem(seed=4)
     _, other, b2 = _ppe_problem(seed=5)          # another particle set, same size: new pattern
@@ -309,7 +309,7 @@ def test_numba_backend_reuse_warm_start_and_rebuild():
 
 
 def test_numba_backend_reports_non_convergence():
-    from porescale.builtin.solvers import PyamgBicgstab
+    from porescale.builtin.pressure_solvers.solvers import PyamgBicgstab
 
     sim, sysm, b = _ppe_problem(seed=6)
     res = PyamgBicgstab({"tol": 1e-14, "maxiter": 1, "backend": "numba"}).solve(sysm.matrix, b)
@@ -324,7 +324,7 @@ def test_assembly_sort_order_and_fast_diagonal():
     operations only)."""
     import scipy.sparse as sp
 
-    from porescale import ppe
+    from porescale.projection import ppe_matrix as ppe
 
     pts, box = _lattice(24)
     sim = FakeSim(jittered(pts, DX, 0.2, seed=21) % box[1][0], box=box)

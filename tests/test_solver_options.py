@@ -20,13 +20,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from porescale.builtin import solvers as S
-from porescale.builtin.kernels import WendlandC2
+from porescale.builtin.pressure_solvers import solvers as S
+from porescale.builtin.kernels.standard import WendlandC2
 from porescale.correction import correct
 from porescale.geometry import jittered, square_lattice
 from porescale.neighbours import build_neighbours
 from porescale.pairs import PairCache
-from porescale.ppe import assemble_ppe
+from porescale.projection.ppe_matrix import assemble_ppe
 
 KERNEL = WendlandC2()
 

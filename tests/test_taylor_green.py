@@ -68,7 +68,7 @@ def test_taylor_green_error_metrics_match_their_definition():
     """The compiled one-pass metrics equal the numpy definitions (docstring of the scene)."""
     import numpy as np
 
-    from porescale.builtin.scenes import _taylor_green_errors
+    from porescale.builtin.scenes.basic import _taylor_green_errors
 
     rng = np.random.default_rng(5)
     x = rng.uniform(0, 1, size=(300, 2))

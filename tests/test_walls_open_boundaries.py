@@ -117,7 +117,7 @@ def test_lattice_ghosts_continue_the_slots_with_the_dirichlet_extension(tmp_path
 
 def _pressure_profile_errors_from_steady(overrides, steps=40):
     """16 across, started from the exact steady profile; the slab-mean pressure error of every step."""
-    from porescale.analysis.poiseuille import steady_centreline  # noqa: F401  (scene reference)
+    from porescale.references.poiseuille import steady_centreline  # noqa: F401  (scene reference)
 
     sim = Simulation(load_config(POIS, ["scene.params.particles_across=16"] + overrides), out_dir=None)
     p = sim.particles

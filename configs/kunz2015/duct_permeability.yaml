@@ -3,7 +3,7 @@
 # l = b/3 (applied as the equivalent body force), depth a = 100.0e-6 m.
 # Reference: the reduced model (2D Stokes across b + Hele-Shaw drag, Eq. 25),
 #   kappa_reduced = a^2/12 [1 - tanh(x)/x], x = sqrt(3) b/a   (b^2/12 for plates);
-# print all rows with: python -m porescale.analysis.duct
+# print all rows with: python -m porescale.references.duct
 # t_end = 5.0e-3 s: about 8 relaxation times 1/s_1 of the slowest mode from rest,
 #   s_1 = nu pi^2 / b^2 + 12 nu / a^2, so the start-up transient is below 1e-3 of the mean velocity.
 # Shifting (Xu et al. 2009, as Kunz): without it the plate case (Re ~ 64, shear displacement of

@@ -1,6 +1,6 @@
 """Fig. 7 of Kunz et al. (2015) from a ``capillary_rise`` run: (a) dynamic contact angle vs
 contact-line velocity with the fitted Blake-Haynes friction xi, (b) the mean wetting level h_w(t)
-of the simulation against the reduced model (porescale.analysis.capillary_rise).
+of the simulation against the reduced model (porescale.references.capillary_rise).
 
     python -m porescale.analysis.capillary_rise_report RUN_DIR OUT_PREFIX
 
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from porescale.analysis.capillary_rise import RiseParams, fit_friction, solve
+from porescale.references.capillary_rise import RiseParams, fit_friction, solve
 
 
 def windowed(t: np.ndarray, y: np.ndarray, window: float):

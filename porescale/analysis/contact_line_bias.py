@@ -71,7 +71,7 @@ def lattice_cap_line_force(theta0: float, mode: str, across: int = 20,
     fluid particles right of the centre and less than 0.3 r above the wall (r: cap radius).  The
     continuum CSF over that arc is -sigma (min(1, cos a + 0.3) - cos a), a = the angle through the
     drop (the CLF force of the exact cap at theta0 is zero)."""
-    from porescale.builtin.scenes_wetting import cap_radius
+    from porescale.builtin.scenes.wetting import cap_radius
     from porescale.config import load_config
     from porescale.engine import Simulation
 

@@ -42,7 +42,7 @@ def load(out_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
     if "qs_stage" in d:
         for k in ("qs_stage", "qs_relaxing", "qs_S_w"):
             cols[k] = d[k]
-        from porescale.builtin.controllers import QuasistaticDrainageParams
+        from porescale.builtin.controllers.drainage import QuasistaticDrainageParams
 
         q = (run.config.get("models", {}).get("params", {}) or {}).get("quasistatic_drainage", {}) or {}
         qp = QuasistaticDrainageParams(**q)

@@ -17,7 +17,7 @@ def profiles(run_path: str, out_png: str) -> list[dict]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from porescale.analysis.poiseuille import poiseuille_velocity, steady_centreline
+    from porescale.references.poiseuille import poiseuille_velocity, steady_centreline
     from porescale.io import open_run
 
     run = open_run(run_path)

@@ -4,7 +4,7 @@
   the Kunz Table 1 duct, b = 160 um between walls, a = 100 um, 20 particles across, periodic,
   body-force driven to 8 relaxation times (``configs/kunz2015/duct_permeability.yaml`` at half
   resolution): the permeability must match the reduced model (2D Stokes + Hele-Shaw drag,
-  ``porescale.analysis.duct.kappa_reduced``).  Measured with ``morris_wall`` + ``hele_shaw``:
+  ``porescale.references.duct.kappa_reduced``).  Measured with ``morris_wall`` + ``hele_shaw``:
   +0.89 % (kappa), 1.2 % (profile, relative L2); bounds 2 % (the Table 1 target) and 3 %.  A wall
   that slips (Morris clamp 1.5: +4.8 %) or a drag off by a factor 2 fails.
 * **open channel** (other boundaries, e.g. pressure inlets/outlets): Kunz Sect. 4.1.1 Poiseuille

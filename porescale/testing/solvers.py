@@ -1,4 +1,4 @@
-"""Pressure-solver checks on small assembled PPE systems (Kunz Eq. 18 via ``porescale.ppe``).
+"""Pressure-solver checks on small assembled PPE systems (Kunz Eq. 18 via ``porescale.projection.ppe_matrix``).
 
 The test matrix: particles on a square lattice jittered by +-0.25 dx, h = 2.1 dx, Wendland C2,
 per-particle volumes V_j varied by +-20 % (so A is non-symmetric, as the corrected PPE of the
@@ -19,11 +19,11 @@ TOL = 1e-10
 
 
 def _system(closed: bool = False, p_fixed_fn=None, seed: int = 3, perturb: float = 0.0):
-    from porescale.builtin.kernels import WendlandC2
+    from porescale.builtin.kernels.standard import WendlandC2
     from porescale.geometry import jittered, square_lattice
     from porescale.neighbours import build_neighbours
     from porescale.pairs import PairCache
-    from porescale.ppe import assemble_ppe
+    from porescale.projection.ppe_matrix import assemble_ppe
 
     side = M + 2 * LAYERS
     dx = 1.0
@@ -149,10 +149,10 @@ def check_near_singular(cls) -> None:
     by a soft spring on one row (1e-8 of its diagonal): condition 2.7e11 (measured).  A consistent right-hand
     side b = A x_true is solved.  Conformance here is honesty, not accuracy: the solver returns a
     finite x whose recomputed residual matches the one it reports and is <= its tolerance if it
-    claims convergence - or it raises ``porescale.ppe.SingularMatrixError``.  It must not return
+    claims convergence - or it raises ``porescale.projection.ppe_matrix.SingularMatrixError``.  It must not return
     NaN, raise anything else, or claim a convergence it did not reach.
     """
-    from porescale.ppe import SingularMatrixError
+    from porescale.projection.ppe_matrix import SingularMatrixError
 
     system, pts = _system(closed=True)
     A = system.matrix.tolil()

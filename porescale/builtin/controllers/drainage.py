@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from porescale.builtin.open_boundaries import open_boundary_handler
+from porescale.builtin.boundaries.mirrored_dirichlet import open_boundary_handler
 from porescale.hooks import hookimpl
 from porescale.interfaces import ControllerBase
 from porescale.particles import Phase

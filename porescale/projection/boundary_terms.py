@@ -2,7 +2,7 @@
 boundaries).
 
 The scheme creates one ``PPETerms`` per solve, lets every selected boundary plugin add to it
-(``BoundaryBase.ppe_terms(sim, terms)``), then assembles with ``porescale.ppe.assemble_ppe``:
+(``BoundaryBase.ppe_terms(sim, terms)``), then assembles with ``porescale.projection.ppe_matrix.assemble_ppe``:
 
 * ``unknown`` (n,) bool: particles that are PPE unknowns.  Default: every particle that is not a
   ghost (fluid and solid); a boundary may clear entries (e.g. solid particles far from fluid).
@@ -11,7 +11,7 @@ The scheme creates one ``PPETerms`` per solve, lets every selected boundary plug
   that their pairs drop out of the ordinary rows; their effect enters through ``ghost_pairs``
   (Eq. 22 elimination).  Every other operator (divergence, pressure force, viscous, number
   density) uses the true volumes.
-* ``ghost_pairs``: list of ``porescale.ppe.GhostPairs`` (row particle i, mirrored real particle j,
+* ``ghost_pairs``: list of ``porescale.projection.ppe_matrix.GhostPairs`` (row particle i, mirrored real particle j,
   coefficient a_ij', wall pressure p_w), concatenated by ``merged_ghosts()``.
 * ``row_replacements``: list of ``RowReplacement``: rows of particles whose PPE row is not the
   Eq. 18 Laplacian (e.g. wall particles whose pressure is extrapolated from the fluid).  Each
@@ -68,7 +68,7 @@ class PPETerms:
         return cls(unknown=~ghost, p_fixed=np.zeros(n), assembly_volume=vol, source_mask=fluid)
 
     def merged_ghosts(self):
-        from porescale.ppe import GhostPairs
+        from porescale.projection.ppe_matrix import GhostPairs
 
         if not self.ghost_pairs:
             return None
@@ -81,7 +81,7 @@ class PPETerms:
 
 
 def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: np.ndarray) -> np.ndarray:
-    """Replace the rows of ``system`` (a ``porescale.ppe.PPESystem``) named by ``replacements``.
+    """Replace the rows of ``system`` (a ``porescale.projection.ppe_matrix.PPESystem``) named by ``replacements``.
 
     Returns the per-row source mask correction: the replaced rows get their own right-hand side
     in ``system.rhs_offset`` and must receive a zero projection source (the caller zeroes the
@@ -119,7 +119,7 @@ def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: 
     # scale the replaced rows to the size of the Laplacian rows: an O(1) row among O(1e8) rows
     # (h ~ 1e-5 m) wrecks AMG-preconditioned BiCGStab (measured: stagnation at 3e-3 after 500
     # iterations vs 10 iterations scaled); row scaling does not change the solution
-    from porescale.ppe import matrix_diagonal
+    from porescale.projection.ppe_matrix import matrix_diagonal
 
     lap_diag = matrix_diagonal(A)[keep]
     scale = float(np.median(np.abs(lap_diag))) if lap_diag.size else 1.0

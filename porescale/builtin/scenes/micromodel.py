@@ -53,7 +53,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from porescale.builtin.open_boundaries import OpenBoundary, open_boundary_handler
+from porescale.builtin.boundaries.mirrored_dirichlet import OpenBoundary, open_boundary_handler
 from porescale.engine import SceneSetup
 from porescale.errors import ConfigError
 from porescale.geometry import check_wall_layers, spacings_across
@@ -218,7 +218,7 @@ class MicromodelDrainage(SceneBase):
                                          f"scene.params.theta0 = {self.params.theta0:g} deg on the pillars")
 
     def build(self, sim) -> SceneSetup:
-        from porescale.builtin.scenes_wetting import _materials
+        from porescale.builtin.scenes.wetting import _materials
         from porescale.geometry import square_lattice
 
         P = self.params

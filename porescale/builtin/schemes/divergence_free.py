@@ -3,7 +3,7 @@
 ``prescribed_motion``: particles follow the scene's prescribed velocity field v(r, t) (classical
 RK4 for the trajectories).  It solves no momentum equation; it is the kinematic scheme that tests
 the pipeline and the scenes' kinematic references.  The ISPH projection schemes (DF, DI, DFDI)
-are ``df`` here and ``di`` / ``dfdi`` in ``porescale.builtin.isph_schemes``.
+are ``df`` here and ``di`` / ``dfdi`` in ``porescale.builtin.schemes.density_invariant``.
 """
 
 from __future__ import annotations
@@ -70,12 +70,12 @@ class DFParams(BaseModel):
     pressure_force: Literal["auto", "eq6", "pair_density"] = Field(
         "auto", description="pressure acceleration: Kunz Eq. 6, or with the Eq. 18 pair density 2/(rho_i + rho_j) "
                             "(consistent with the PPE across a density jump); 'auto': Eq. 6 when all fluid particles "
-                            "have one density, else pair_density (porescale.ppe.pressure_gradient_force)")
+                            "have one density, else pair_density (porescale.projection.ppe_matrix.pressure_gradient_force)")
     wall_density: Literal["particle", "fluid"] = Field(
         "particle", description="density of a wall particle in the pair coefficients of Eq. 18 and of the pair-density "
                                 "pressure force: 'particle' (the density the scene gave it, one of the fluids') or "
                                 "'fluid' (the fluid partner's own, so that each fluid sees its wall as in a "
-                                "single-phase flow; porescale.ppe.wall_pair_density). 'fluid' removes the fastest "
+                                "single-phase flow; porescale.projection.ppe_matrix.wall_pair_density). 'fluid' removes the fastest "
                                 "growing mode of the incremental projection next to walls (1.0224 -> 1.0007 a step, "
                                 "docs/validation/30-drainage.md section 5) but does not make it stable; in the "
                                 "standard projection the two agree within run-to-run scatter (throat p_c)")
@@ -152,7 +152,7 @@ class DivergenceFree(SchemeBase):
         if self.params.wall_density == "particle":
             return p.density
         from porescale.particles import Phase
-        from porescale.ppe import wall_pair_density
+        from porescale.projection.ppe_matrix import wall_pair_density
 
         return wall_pair_density(p.density, p.phase == Phase.SOLID)
 
@@ -194,14 +194,14 @@ class DivergenceFree(SchemeBase):
 
     def project(self, sim, v_star: np.ndarray, dt: float) -> None:
         """Solve Eq. 17 (divergence-free source Eq. 19) and correct the velocity (Eq. 21)."""
-        from porescale.ppe import divergence
+        from porescale.projection.ppe_matrix import divergence
 
         p = sim.particles
         sim.fields["v_star"] = v_star
         incremental = self.params.projection == "incremental"
         v_src = v_star
         if incremental:
-            from porescale.ppe import pressure_gradient_force
+            from porescale.projection.ppe_matrix import pressure_gradient_force
 
             acc = pressure_gradient_force(sim.pairs, p.volume, self.pair_density(p), p.pressure,
                                           use_corrected=self.params.corrected, form=self.pressure_form)
@@ -236,7 +236,7 @@ class DivergenceFree(SchemeBase):
 
     def correct_velocity(self, sim, v_star: np.ndarray, pressure: np.ndarray, dt: float) -> None:
         """v^{n+1} = v* - dt (grad p / rho) (Eq. 21 with the force form of Eq. 6) on real fluid particles."""
-        from porescale.ppe import pressure_gradient_force
+        from porescale.projection.ppe_matrix import pressure_gradient_force
 
         p = sim.particles
         acc = pressure_gradient_force(sim.pairs, p.volume, self.pair_density(p), pressure,
@@ -261,8 +261,8 @@ class DivergenceFree(SchemeBase):
         fixed point p^{n+1} = p^n has zero source: the corrected velocity is divergence-free in the
         discrete divergence of Eq. 19, not only up to the mismatch of Eq. 18 with it."""
         from porescale.errors import SimulationError
-        from porescale.ppe import assemble_ppe
-        from porescale.ppe_terms import PPETerms, apply_row_replacements
+        from porescale.projection.ppe_matrix import assemble_ppe
+        from porescale.projection.boundary_terms import PPETerms, apply_row_replacements
 
         p = sim.particles
         pairs = sim.pairs
@@ -276,7 +276,7 @@ class DivergenceFree(SchemeBase):
         cached = getattr(self, "_system_cache", None)
         offset = None
         if cached is not None and cached[0] == key:
-            from porescale.ppe_terms import boundary_offset
+            from porescale.projection.boundary_terms import boundary_offset
 
             offset = boundary_offset(cached[1], terms)
         if offset is not None:
@@ -418,7 +418,7 @@ def _pin_first(system, fluid_mask: np.ndarray) -> int:
     rows = system.rows
     cand = np.flatnonzero(fluid_mask[rows])
     k = int(cand[0]) if cand.size else 0
-    from porescale.ppe import matrix_diagonal
+    from porescale.projection.ppe_matrix import matrix_diagonal
 
     A = system.matrix.tocsr()
     scale = getattr(system, "pin_scale", None)

@@ -19,7 +19,7 @@ import numba as nb
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from porescale.builtin.diagnostics import kinetic_energy
+from porescale.builtin.diagnostics.basic import kinetic_energy
 from porescale.engine import SceneSetup
 from porescale.geometry import disk_lattice
 from porescale.hooks import hookimpl

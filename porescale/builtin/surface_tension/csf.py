@@ -38,7 +38,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
-from porescale.interface import (MORRIS, PLAIN, REPRODUCING, curvature, curvature_weighted, mixing_index,
+from porescale.interface_fields import (MORRIS, PLAIN, REPRODUCING, curvature, curvature_weighted, mixing_index,
                                  shepard_average, shepard_average_weighted, unit_normals)
 from porescale.interfaces import SurfaceTensionBase
 

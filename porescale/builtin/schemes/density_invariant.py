@@ -1,7 +1,7 @@
 """The density-invariant ISPH schemes ``di`` and ``dfdi`` (Kunz Sect. 3.3, Eq. 17-21).
 
 Both reuse the predictor (Eq. 20), the PPE assembly with the boundaries' terms (Eq. 18, 22) and
-the velocity correction (Eq. 21) of ``df`` (``porescale.builtin.schemes.DivergenceFree``).
+the velocity correction (Eq. 21) of ``df`` (``porescale.builtin.schemes.divergence_free.DivergenceFree``).
 
 Density invariance is measured by the **number density** ``sigma_i = sum_j W_ij`` over every
 neighbour (both phases, wall particles, mirrored ghosts), not by ``sum_j m_j W_ij``, which would
@@ -52,7 +52,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from porescale.builtin.schemes import DFParams, DivergenceFree
+from porescale.builtin.schemes.divergence_free import DFParams, DivergenceFree
 from porescale.hooks import hookimpl
 from porescale.operators import lattice_number_density, number_density
 
@@ -150,7 +150,7 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
                 "corrector (Eq. 21)", "half_drift r + dt/2 v^{n+1}"]
 
     def advance(self, sim, dt: float) -> None:
-        from porescale.ppe import pressure_gradient_force
+        from porescale.projection.ppe_matrix import pressure_gradient_force
 
         p = sim.particles
         exact = self.params.pair_updates == "every_move"

@@ -16,7 +16,7 @@ Each step, before the neighbour search (``before_pairs``):
    Neumann for the velocity, div v = 0 at the boundary, Eq. 23), same phase, volume and density.
 
 In the PPE the ghosts are not unknowns; their pressure p_j' = 2 p_w - p_j (Eq. 22) is eliminated
-into the rows of their neighbours (``porescale.ppe.GhostPairs``), which anchors the pressure level
+into the rows of their neighbours (``porescale.projection.ppe_matrix.GhostPairs``), which anchors the pressure level
 (a Dirichlet system).  After the solve the ghosts get that pressure, so the pressure force (Eq. 6)
 sees it.  Volume fluxes through each plane are recorded as diagnostics.
 """
@@ -271,7 +271,7 @@ class MirroredDirichlet(BoundaryBase):
         return self.ghost_a, self.ghost_b, self.ghost_theta, self.ghost_pw
 
     def ppe_terms(self, sim, terms) -> None:
-        from porescale.ppe import GhostPairs, ghost_coefficients
+        from porescale.projection.ppe_matrix import GhostPairs, ghost_coefficients
 
         p = sim.particles
         pairs = sim.pairs

@@ -33,7 +33,7 @@ from porescale.hooks import hookimpl
 from porescale.interfaces import BoundaryBase
 from porescale.operators import morris_wall_viscous, wall_fluid_divergence
 from porescale.particles import Phase
-from porescale.ppe_terms import RowReplacement
+from porescale.projection.boundary_terms import RowReplacement
 
 
 class MorrisWallParams(BaseModel):

@@ -1,5 +1,5 @@
 """Linear solvers for the pressure Poisson equation (Kunz et al. 2015 Eq. 17-18; matrix from
-``porescale.ppe.assemble_ppe``), selectable by name:
+``porescale.projection.ppe_matrix.assemble_ppe``), selectable by name:
 
 * ``pyamg_bicgstab`` — BiCGStab preconditioned by one AMG cycle (pyamg smoothed aggregation or
   Ruge–Stüben).  The reference: Kunz solve the non-symmetric corrected PPE with BoomerAMG +
@@ -9,11 +9,11 @@
 * ``direct`` — sparse LU (SuperLU via ``scipy.sparse.linalg.splu``) with optional iterative
   refinement.
 
-Every plugin has ``solve(matrix, rhs, x0=None) -> porescale.ppe.SolveResult`` with
+Every plugin has ``solve(matrix, rhs, x0=None) -> porescale.projection.ppe_matrix.SolveResult`` with
 ``residual = ||b - A x|| / ||b||`` recomputed from the returned ``x``, ``converged = residual <=
 tol``; a solve that does not reach ``tol`` within ``maxiter`` returns ``converged=False`` and does
 not raise.  A factorisation that breaks down on a singular matrix raises
-``porescale.ppe.SingularMatrixError`` (a ``SimulationError``).  ``x0`` warm-starts the iterative
+``porescale.projection.ppe_matrix.SingularMatrixError`` (a ``SimulationError``).  ``x0`` warm-starts the iterative
 solvers.
 
 Reuse of the hierarchy / preconditioner (``pyamg_bicgstab``, ``pyamg``, ``ilu_bicgstab``)
@@ -75,7 +75,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
 from porescale.interfaces import PressureSolverBase
-from porescale.ppe import SingularMatrixError, SolveResult
+from porescale.projection.ppe_matrix import SingularMatrixError, SolveResult
 
 __all__ = ["PyamgBicgstab", "Pyamg", "IluBicgstab", "Direct", "SolveResult", "SingularMatrixError"]
 

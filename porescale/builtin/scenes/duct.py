@@ -23,7 +23,7 @@ vanishes for parallel flow (u = u(y), v = 0 solves Stokes + drag with constant p
 the gradient dp/l enters the permeability.
 
 Reference: the reduced model the simulation solves (2D Stokes across the width + Hele-Shaw drag),
-``porescale.analysis.duct.kappa_reduced`` = a^2/12 [1 - tanh(x)/x], x = sqrt(3) b/a (b^2/12 for
+``porescale.references.duct.kappa_reduced`` = a^2/12 [1 - tanh(x)/x], x = sqrt(3) b/a (b^2/12 for
 plates).  The simulated permeability is kappa_sim = mean fluid velocity * mu / (-dp/l) (Kunz
 Eq. 26 read backwards); ``kappa_rel_error`` = |kappa_sim - kappa_reduced| / kappa_reduced.  The
 3D duct value of Eq. 26 (Tuller & Or 2001) is reported as ``kappa_duct`` for comparison: its
@@ -40,8 +40,8 @@ import math
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from porescale.analysis import duct as duct_ref
-from porescale.builtin.diagnostics import kinetic_energy
+from porescale.references import duct as duct_ref
+from porescale.builtin.diagnostics.basic import kinetic_energy
 from porescale.engine import SceneSetup
 from porescale.geometry import check_wall_layers, spacings_across
 from porescale.hooks import hookimpl

@@ -20,7 +20,7 @@
     colour-change points more than one spacing from the walls; cos theta = (d/2)/r with the sign of
     its concavity), the CLF's local angle, and the contact-line height (highest w
     particle in the first layer next to each wall).  Reference: the reduced model of
-    ``porescale.analysis.capillary_rise`` (docs/models.md), static height
+    ``porescale.references.capillary_rise`` (docs/models.md), static height
     h_eq = 2 sigma cos(theta0) / (Delta rho g d).
 """
 
@@ -33,8 +33,8 @@ import numba as nb
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from porescale.builtin.open_boundaries import OpenBoundary, open_boundary_handler
-from porescale.builtin.scenes import box_wall_distance
+from porescale.builtin.boundaries.mirrored_dirichlet import OpenBoundary, open_boundary_handler
+from porescale.builtin.scenes.basic import box_wall_distance
 from porescale.engine import SceneSetup
 from porescale.geometry import square_lattice
 from porescale.hooks import hookimpl
@@ -221,7 +221,7 @@ class WallDrop(SceneBase):
         return 2.0 * (half + m), top + m
 
     def build(self, sim) -> SceneSetup:
-        from porescale.builtin.scenes import box_with_walls
+        from porescale.builtin.scenes.basic import box_with_walls
 
         P = self.params
         W, H = self._box(sim.h)
@@ -418,8 +418,8 @@ class CapillaryRise(SceneBase):
         return d
 
     def reduced_model_level(self, t: float) -> float:
-        """h_w(t) of the reduced model (porescale.analysis.capillary_rise) from the run's first level, at rest."""
-        from porescale.analysis.capillary_rise import RiseParams, solve
+        """h_w(t) of the reduced model (porescale.references.capillary_rise) from the run's first level, at rest."""
+        from porescale.references.capillary_rise import RiseParams, solve
 
         P = self.params
         rp = RiseParams(height=P.height, gap=P.gap, sigma=P.sigma, theta0_deg=P.theta0, rho_w=P.rho_w,

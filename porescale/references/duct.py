@@ -34,7 +34,7 @@ Two references live here:
 The transient from rest (:func:`reduced_mean_velocity_transient`) gives the time scale to steady
 state, used to choose ``t_end`` of the duct runs.
 
-Run ``python -m porescale.analysis.duct`` to print the Table 1 comparison.
+Run ``python -m porescale.references.duct`` to print the Table 1 comparison.
 """
 
 from __future__ import annotations

@@ -71,7 +71,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
-from porescale.interface import MORRIS, colour_normal, curvature, unit_normals
+from porescale.interface_fields import MORRIS, colour_normal, curvature, unit_normals
 from porescale.interfaces import ContactLineBase
 from porescale.particles import Phase
 
@@ -153,7 +153,7 @@ class CLF(ContactLineBase):
         centred above the point, where the support is cut by the wall, and shift the step)."""
         from scipy.spatial import cKDTree
 
-        from porescale.interface import colour
+        from porescale.interface_fields import colour
 
         p = sim.particles
         pairs = sim.pairs

@@ -4,7 +4,7 @@ D = 160 um, L = 3D, rho = 1000 kg/m^3, mu = 1e-3 Pa s, from rest.  The paper giv
 dp* = dp / (rho u_avg^2) = 5.06, i.e. dp = 9.964 Pa (u_avg = 0.0444 m/s), and 7500 particles
 (50 across D).  Driven by Dirichlet pressures at the inlet (x = 0, p = dp) and the outlet (x = L,
 p = 0) through mirrored ghosts (boundary ``mirrored_dirichlet``), no-slip plates (``morris_wall``).
-Reference: the transient series (porescale.analysis.poiseuille), with F = dp / (rho L), and the
+Reference: the transient series (porescale.references.poiseuille), with F = dp / (rho L), and the
 linear pressure p = dp (1 - x / L).
 """
 
@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from porescale.analysis.poiseuille import poiseuille_velocity, steady_centreline
-from porescale.builtin.open_boundaries import OpenBoundary
+from porescale.references.poiseuille import poiseuille_velocity, steady_centreline
+from porescale.builtin.boundaries.mirrored_dirichlet import OpenBoundary
 from porescale.engine import SceneSetup
 from porescale.geometry import square_lattice
 from porescale.hooks import hookimpl
