@@ -1,4 +1,4 @@
-"""Peer comparison: PySPH's periodic equilibrium rod (issue 4).
+"""Peer comparison: PySPH's periodic equilibrium rod.
 
 Case: unit periodic box, 50 x 50 particles, a rod (drop) of R = 0.25 of the non-wetting phase,
 sigma = 1, rho = 1 and nu = 0.05 in both phases; 2D Laplace jump sigma / R = 4.0; to t = 2.
@@ -11,7 +11,7 @@ clock starts so that no compilation is timed), steps, the pressure jump over t i
     PYTHONPATH=. .venv/bin/python benchmarks/bench_rod.py [--threads N] [--t-end 2.0] [--json PATH]
 
 PySPH 1.0b2 (its Morris CSF, weakly compressible) on the same case, as measured on this machine
-kind for issue 4: 81 ms per step, 5926 steps to t = 2 (about 480 s), the jump averaged over
+kind: 81 ms per step, 5926 steps to t = 2 (about 480 s), the jump averaged over
 t in [1, 2] within 0.5 % of 4.0 but swinging between 3.0 and 5.1, spurious speed ~2e-2 at t = 2.
 """
 
@@ -46,23 +46,14 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     res = load_config(args.config, [f"time.t_end={args.t_end}", "output.every=100000"] + args.set)
     sim = Simulation(res, out_dir=Path("/tmp/porescale_bench_rod"))
-    sim.update_pairs()
     # one step outside the clock: loads / compiles every numba function the loop uses
-    sim.dt = sim.choose_dt()
-    sim.scheme.advance(sim, sim.dt)
-    sim.time += sim.dt
-    sim.step += 1
+    sim.step()
     setup_s = time.perf_counter() - t0
     times, jumps = [], []
     cpu0 = time.process_time()
     w0 = time.perf_counter()
-    while sim.time < args.t_end * (1 - 1e-12):
-        sim.dt = sim.choose_dt()
-        sim.scheme.advance(sim, sim.dt)
-        sim.time += sim.dt
-        sim.step += 1
-        sim._wrap_and_check()
-        d = sim.scene._measure(sim)
+    while sim.finished() is None:
+        d = sim.step()
         times.append(sim.time)
         jumps.append(d["pressure_jump"])
     loop_s = time.perf_counter() - w0
@@ -70,10 +61,10 @@ def main(argv=None) -> int:
     t = np.asarray(times)
     j = np.asarray(jumps)
     late = t >= 0.5
-    final = sim.scene._measure(sim)
+    final = sim.last_diagnostics
     out = {
-        "steps": sim.step, "time_loop_s": loop_s, "cpu_s": cpu_s, "setup_and_first_step_s": setup_s,
-        "ms_per_step": 1e3 * loop_s / max(sim.step - 1, 1),
+        "steps": sim.step_count, "time_loop_s": loop_s, "cpu_s": cpu_s, "setup_and_first_step_s": setup_s,
+        "ms_per_step": 1e3 * loop_s / max(sim.step_count - 1, 1),
         "jump_mean_t>=0.5": float(j[late].mean()), "jump_min_t>=0.5": float(j[late].min()),
         "jump_max_t>=0.5": float(j[late].max()),
         "jump_max_rel_dev_t>=0.5": float(np.max(np.abs(j[late] - 4.0)) / 4.0),

@@ -18,13 +18,14 @@ Stages:
 
 * neighbours / pair cache / kernel correction / fields: ``Simulation.update_pairs`` split by
   the engine's own timers (``sim.timers``);
-* viscous force + predictor: ``scheme.predictor`` (Morris viscous term, v*);
+* viscous force + predictor: ``scheme.predictor.velocity`` (Morris viscous term, v*; ``porescale.predictor``);
 * PPE assembly: ``porescale.projection.ppe_matrix.assemble_ppe`` + ``porescale.projection.boundary_terms.apply_row_replacements``
   + ``PPETerms.default``;
 * PPE solve: the solver plugin's ``solve``;
 * divergence (source) and pressure force: ``porescale.projection.ppe_matrix.divergence`` /
-  ``pressure_gradient_force``; "projection, rest" is what else ``scheme.project`` does (source
-  masking, gauge pin, pressure scatter, corrector);
+  ``pressure_gradient_force``; "projection, rest" is what else the core projection
+  (``porescale.projection.PressureProjection``: ``project`` and ``solve``) does (source masking,
+  gauge pin, pressure scatter, corrector);
 * shifting: the shifting plugin's ``shift``;
 * boundaries: every method of the boundary plugins;
 * diagnostics: ``Simulation.compute_diagnostics``; output: ``RunWriter.append_diagnostics`` and
@@ -140,16 +141,16 @@ class Window:
 
     @hookimpl
     def porescale_after_step(self, sim):
-        if sim.step == self.warmup:
+        if sim.step_count == self.warmup:
             self.pairs_at_open = dict(sim.timers)
             self.timers.on = True
             self.t0, self.c0 = time.perf_counter(), time.process_time()
-        elif sim.step == self.last:
+        elif sim.step_count == self.last:
             self.t1, self.c1 = time.perf_counter(), time.process_time()
             self.timers.on = False
             self.pairs_at_close = dict(sim.timers)
-            cl = sim.models.get("contact_line")  # after the window: is there a contact line doing work?
-            self.contact_line = cl.diagnostics(sim) if cl is not None else None
+            cl = sim.selected("contact_line")  # after the window: is there a contact line doing work?
+            self.contact_line = cl[0].diagnostics(sim) if cl else None
 
 
 def _gauge_shift(matrix, rhs, x0):
@@ -166,19 +167,19 @@ def _gauge_shift(matrix, rhs, x0):
 
 def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False, solve_iters: list | None = None) -> None:
     import porescale.io as io
-    import porescale.projection.ppe_matrix as ppe
-    import porescale.projection.boundary_terms as ppe_terms
+    import porescale.projection.core as core
 
     sch = sim.scheme
     timers.wrap(sim, "update_pairs", "update_pairs")
-    timers.wrap(sch, "predictor", "viscous force + predictor")
-    timers.wrap(sch, "project", "projection, rest")
-    timers.wrap(ppe, "assemble_ppe", "PPE assembly")
-    timers.wrap(ppe_terms, "apply_row_replacements", "PPE assembly")
-    timers.wrap(ppe_terms.PPETerms, "default", "PPE assembly")
-    timers.wrap(ppe, "divergence", "divergence (PPE source)")
-    timers.wrap(ppe, "pressure_gradient_force", "pressure force")
-    solver = getattr(sch, "solver", None)
+    timers.wrap(sch.predictor, "velocity", "viscous force + predictor")
+    timers.wrap(sch.projection, "project", "projection, rest")
+    timers.wrap(sch.projection, "solve", "projection, rest")
+    timers.wrap(core, "assemble_ppe", "PPE assembly")
+    timers.wrap(core, "apply_row_replacements", "PPE assembly")
+    timers.wrap(core.PPETerms, "default", "PPE assembly")
+    timers.wrap(core, "divergence", "divergence (PPE source)")
+    timers.wrap(core, "pressure_gradient_force", "pressure force")
+    solver = sch.projection.solver
     if solver is not None:
         timers.wrap(solver, "solve", "PPE solve")
         timed_solve = solver.solve
@@ -200,17 +201,15 @@ def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False, sol
             return res
 
         solver.solve = solve_with_r0
-    shifting = sim.models.get("shifting")
-    if shifting is not None:
+    for shifting in sim.selected("shifting"):
         timers.wrap(shifting, "shift", "shifting")
     for kind, label in (("surface_tension", "surface tension"), ("contact_line", "contact line")):
-        model = sim.models.get(kind)
-        if model is not None:
+        for model in sim.selected(kind):
             timers.wrap(model, "add_acceleration", label)
-    for m, label in (("density_source", "number density (DI source)"), ("drift", "drift (dfdi / di)")):
-        if hasattr(sch, m):
-            timers.wrap(sch, m, label)
-    for b in sim.model_lists.get("boundary", []):
+    if sch.name in ("di", "dfdi"):
+        timers.wrap(sch, "density_source", "number density (DI source)")
+    timers.wrap(sim, "move_fluid", "drift (move_fluid)")
+    for b in sim.selected("boundary"):
         for m in ("before_pairs", "after_move", "ppe_terms", "add_viscous", "after_solve", "adjust_divergence",
                   "diagnostics"):
             timers.wrap(b, m, "boundaries")
@@ -246,12 +245,12 @@ def run(args) -> dict:
         instrument(sim, timers, residuals, args.gauge_x0, solve_iters)
         iters: list[int] = []
         rebuilds = [0]
-        solver = getattr(sim.scheme, "solver", None)
+        solver = sim.scheme.projection.solver
 
         class Counter:
             @hookimpl
             def porescale_after_step(self, sim):
-                r = getattr(sim.scheme, "last_solve", None)
+                r = sim.scheme.projection.last.get("ppe")
                 if timers.on and r is not None:
                     iters.append(int(r.iterations))
                     rebuilds[0] += int(not r.reused_hierarchy)

@@ -1,4 +1,4 @@
-"""Taylor–Green vortex, ISPH ``df`` + particle shifting, against PySPH's ISPH (issue 3).
+"""Taylor–Green vortex, ISPH with particle shifting, against PySPH's ISPH.
 
 Case: periodic unit box, U = 1, Re = 100, 50 x 50 particles, dt = 0.005, 400 steps to t = 2
 (``configs/validation/taylor_green.yaml`` + ``models.shifting=xu2009``).  Reference:
@@ -20,16 +20,12 @@ Timed, in this process:
 * ``time loop``: ``Simulation.run()`` of a fresh run: all 400 steps, per-step diagnostics and the
   HDF5 output (every ``output.every`` steps), what a user waits for;
 * per-stage times inside the loop from ``sim.timers`` (neighbours, pair cache, kernel correction)
-  and from wrappers the benchmark puts around the scheme's stages and the solver (no change to
-  what they compute).
+  and from wrappers the benchmark puts around the predictor, the projection, the solver, the
+  moves and the shifting (no change to what they compute).
 
-Rows (``--rows``, default all): ``config`` runs the config as it is (since session 3: ``dfdi``
-with the incremental projection and the AB2 viscous predictor; before: ``df``); ``solver`` the same scheme with the recommended solver settings
-(``FAST_SOLVER``); ``recommended`` also applies the scheme changes recommended in
-docs/performance.md ("Taylor–Green against PySPH") to this run's scheme instance (never to the
-repository's class).  If the repository's scheme does not call the shifting model, the benchmark
-adds the call it is meant to make at the end of each step (``shift(sim, dt)``, then
-``sim.update_pairs()``).
+Rows (``--rows``, default all): ``config`` runs the config as it is (``dfdi`` with the
+incremental projection and the AB2 viscous predictor); ``solver`` the same scheme with the
+recommended solver settings (``FAST_SOLVER``).
 
 ``--pysph PYTHON`` also runs PySPH's own example (pysph/examples/taylor_green.py, ``--scheme isph``,
 Xu shifting with and/or without its velocity correction, --nx 50 --re 100 --tf 2, dt = 0.005 from
@@ -80,110 +76,11 @@ FAST_SOLVER = [
     "models.params.pyamg_bicgstab.backend=numba",
 ]
 
-#: the rows of the comparison table: (label, scheme variant, extra overrides)
+#: the rows of the comparison table: (label, extra overrides)
 ROWS = {
-    "config": ("the config as is (its scheme and solver settings)", "as_is", []),
-    "solver": ("df as in the repository, recommended solver settings", "as_is", FAST_SOLVER),
-    "recommended": ("df with the recommended changes, recommended solver settings", "recommended", FAST_SOLVER),
+    "config": ("the config as is (its scheme and solver settings)", []),
+    "solver": ("the config's scheme, recommended solver settings", FAST_SOLVER),
 }
-
-
-# ---------------------------------------------------------------------------------------------
-# scheme variants (subclasses live here, never in the repository's scheme)
-# ---------------------------------------------------------------------------------------------
-def _scheme_calls_shifting(scheme) -> bool:
-    """True when the repository's df scheme already applies the selected shifting model."""
-    import inspect
-
-    src = inspect.getsource(type(scheme))
-    return "shift(sim" in src or ".shift(" in src
-
-
-def _add_shifting_call(sim) -> None:
-    """Make the scheme call ``shift(sim, dt)`` + ``update_pairs()`` at the end of each step."""
-    scheme = sim.scheme
-    shifting = sim.models.get("shifting")
-    if shifting is None or _scheme_calls_shifting(scheme):
-        return
-    advance = scheme.advance
-
-    def advance_with_shift(sim_, dt):
-        advance(sim_, dt)
-        shifting.shift(sim_, dt)
-        sim_.update_pairs()
-
-    scheme.advance = advance_with_shift
-
-
-def _pin_in_place(system, fluid_mask):
-    """Recommended replacement of ``schemes._pin_first``: the same gauge (row k -> s p_k = 0 with s
-    the median |diagonal|, column k kept in the other rows), edited in the CSR arrays instead of
-    two sparse products and a conversion (pattern kept; the other entries of row k become
-    explicit zeros)."""
-    from porescale.projection.ppe_matrix import matrix_diagonal
-
-    rows = system.rows
-    cand = np.flatnonzero(fluid_mask[rows])
-    k = int(cand[0]) if cand.size else 0
-    A = system.matrix
-    s, e = int(A.indptr[k]), int(A.indptr[k + 1])
-    hit = np.flatnonzero(A.indices[s:e] == k)
-    if not hit.size:  # no stored diagonal: the scheme's own version
-        return _ORIG_PIN[0](system, fluid_mask)
-    d = np.abs(matrix_diagonal(A))
-    scale = float(np.median(d[d > 0])) if np.any(d > 0) else 1.0
-    A.data[s:e] = 0.0
-    A.data[s + int(hit[0])] = scale
-    return k
-
-
-_ORIG_PIN: list = []
-
-
-def _make_recommended(sim) -> None:
-    """The recommended scheme changes (docs/performance.md), applied to this run only:
-
-    1. the closed-system pin edits the CSR row in place (``_pin_in_place``);
-    2. shifting is applied right after the projection, with the pair cache of the step's start
-       positions (current at that moment), and the position update follows, so one
-       ``update_pairs`` per step serves the next step instead of two.
-    """
-    import types
-
-    import porescale.builtin.schemes.divergence_free as schemes
-
-    if hasattr(schemes, "_pin_first") and not _ORIG_PIN:
-        _ORIG_PIN.append(schemes._pin_first)
-        schemes._pin_first = _pin_in_place
-    scheme = sim.scheme
-    shifting = sim.models.get("shifting")
-    if not all(hasattr(scheme, m) for m in ("predictor", "project", "move")):
-        _add_shifting_call(sim)  # an unknown scheme layout: only add the shifting call
-        return
-
-    def advance(self, sim_, dt):
-        p = sim_.particles
-        fluid = p.real_fluid_mask
-        v_old = p.velocity[fluid].copy()
-        v_star = self.predictor(sim_, dt)
-        self.project(sim_, v_star, dt)
-        if shifting is not None:
-            shifting.shift(sim_, dt)  # pairs of the start-of-step positions are current here
-        kept = getattr(self, "shifting", None)
-        self.shifting = None  # move() must not shift (and update the pairs) a second time
-        try:
-            self.move(sim_, v_old, dt)
-        finally:
-            self.shifting = kept
-
-    scheme.advance = types.MethodType(advance, scheme)
-
-
-def _restore_scheme_module() -> None:
-    import porescale.builtin.schemes.divergence_free as schemes
-
-    if _ORIG_PIN:
-        schemes._pin_first = _ORIG_PIN.pop()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -213,68 +110,57 @@ class StageTimers:
 
 
 def _instrument(sim, timers: StageTimers) -> None:
-    import porescale.projection.ppe_matrix as ppe
+    import porescale.projection.core as core
 
     sch = sim.scheme
-    for stage in ("predictor", "project", "move"):
-        timers.wrap(sch, stage, f"scheme.{stage}")
-    timers.wrap(sch.solver, "solve", "ppe solve (solver plugin)")
-    if sim.models.get("shifting") is not None:
-        timers.wrap(sim.models["shifting"], "shift", "shifting.shift")
+    timers.wrap(sch.predictor, "velocity", "predictor (Eq. 20)")
+    timers.wrap(sch.projection, "project", "projection.project")
+    timers.wrap(sch.projection, "solve", "projection.solve (all solves)")
+    timers.wrap(sch.projection.solver, "solve", "ppe solve (solver plugin)")
+    if sch.shifting is not None:
+        timers.wrap(sch.shifting, "shift", "shifting.shift")
+    timers.wrap(sim, "move_fluid", "move_fluid (+ update_pairs)")
     timers.wrap(sim, "update_pairs", "update_pairs (all calls)")
     timers.wrap(sim, "compute_diagnostics", "diagnostics")
-    # module-level functions the scheme imports at call time
-    for fname in ("assemble_ppe",):
-        orig = getattr(ppe, fname)
-        if getattr(orig, "_bench_wrapped", False):
-            continue
-
-        def make(orig=orig, label=f"ppe.{fname}"):
-            def timed(*a, **k):
-                t0 = time.perf_counter()
-                try:
-                    return orig(*a, **k)
-                finally:
-                    timers.t[label] = timers.t.get(label, 0.0) + time.perf_counter() - t0
-                    timers.n[label] = timers.n.get(label, 0) + 1
-            timed._bench_wrapped = True
-            timed._orig = orig
-            return timed
-
-        setattr(ppe, fname, make())
+    orig = core.assemble_ppe
+    if not getattr(orig, "_bench_wrapped", False):
+        def timed(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return orig(*a, **k)
+            finally:
+                label = "assemble_ppe"
+                timers.t[label] = timers.t.get(label, 0.0) + time.perf_counter() - t0
+                timers.n[label] = timers.n.get(label, 0) + 1
+        timed._bench_wrapped = True
+        timed._orig = orig
+        core.assemble_ppe = timed
 
 
 def _uninstrument() -> None:
-    import porescale.projection.ppe_matrix as ppe
+    import porescale.projection.core as core
 
-    for fname in ("assemble_ppe",):
-        f = getattr(ppe, fname)
-        if getattr(f, "_bench_wrapped", False):
-            setattr(ppe, fname, f._orig)
+    f = core.assemble_ppe
+    if getattr(f, "_bench_wrapped", False):
+        core.assemble_ppe = f._orig
 
 
 # ---------------------------------------------------------------------------------------------
 # our run
 # ---------------------------------------------------------------------------------------------
-def _build(overrides, variant, out_dir):
-    resolved = load_config(CONFIG, overrides)
-    sim = Simulation(resolved, get_registry(), out_dir=out_dir)
-    if variant == "recommended":
-        _make_recommended(sim)
-    else:
-        _add_shifting_call(sim)
-    return sim
+def _build(overrides, out_dir):
+    return Simulation(load_config(CONFIG, overrides), get_registry(), out_dir=out_dir)
 
 
-def run_ours(overrides: list[str], variant: str, stages: bool = True, profile: str | None = None) -> dict:
+def run_ours(overrides: list[str], stages: bool = True, profile: str | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="bench_tg_") as tmp:
         t0 = time.perf_counter()
-        warm = _build(overrides + ["time.max_steps=2"], variant, Path(tmp) / "warm")
+        warm = _build(overrides + ["time.max_steps=2"], Path(tmp) / "warm")
         warm.run()
         startup = time.perf_counter() - t0
         del warm
         t0 = time.perf_counter()
-        sim = _build(overrides, variant, Path(tmp) / "run")
+        sim = _build(overrides, Path(tmp) / "run")
         build = time.perf_counter() - t0
         timers = StageTimers()
         if stages:
@@ -292,8 +178,7 @@ def run_ours(overrides: list[str], variant: str, stages: bool = True, profile: s
             prof.disable()
             prof.dump_stats(profile)
         _uninstrument()
-        _restore_scheme_module()
-    shifting = sim.models.get("shifting")
+    shifting = sim.scheme.shifting
     diag = summary["final_diagnostics"]
     p = sim.particles
     ve = sim.scene.exact_velocity(p.position, sim.time)
@@ -302,7 +187,6 @@ def run_ours(overrides: list[str], variant: str, stages: bool = True, profile: s
     dp = (p.pressure - p.pressure.mean()) - (pe - pe.mean())
     return {
         "code": "porescale",
-        "variant": variant,
         "status": summary["status"],
         "steps": summary["steps"],
         "t": summary["time"],
@@ -390,7 +274,7 @@ def _print_result(r: dict) -> None:
     if r.get("status") == "failed":
         print(f"{r['code']}: FAILED\n{r.get('error', '')}")
         return
-    print(f"{r['code']} [{r.get('label', r.get('variant', ''))}]: {r['steps']} steps to t = {r['t']:.4g}, "
+    print(f"{r['code']} [{r.get('label', '')}]: {r['steps']} steps to t = {r['t']:.4g}, "
           f"{r['particles']} particles")
     print(f"  time loop {r['time_loop_s']:.2f} s ({r['steps'] / r['time_loop_s']:.1f} steps/s); "
           f"startup/compile {r['startup_s']:.2f} s")
@@ -400,8 +284,8 @@ def _print_result(r: dict) -> None:
           f"{100 * r.get('energy_error', float('nan')):+.3f} %")
     st = r.get("stage_timers_s")
     if st:
-        print("  inside the loop (s; nested: project contains solve and assembly, move contains update_pairs "
-              "and shifting):")
+        print("  inside the loop (s; nested: project contains solve and assembly, move_fluid contains "
+              "update_pairs):")
         for k, v in sorted(st.items(), key=lambda kv: -kv[1]):
             print(f"    {k:<32s} {v:7.3f}  ({r['stage_calls'][k]} calls)")
         et = r["engine_timers_s"]
@@ -434,11 +318,11 @@ def main(argv=None) -> int:
     print(f"import porescale + registry: {t_import:.2f} s")
     results = []
     for row in args.rows:
-        label, variant, extra = ROWS[row]
+        label, extra = ROWS[row]
         overrides = DEFAULT_SET + extra + args.set
         best = None
         for _ in range(max(args.repeat, 1)):
-            r = run_ours(overrides, variant, stages=not args.no_stages, profile=args.profile)
+            r = run_ours(overrides, stages=not args.no_stages, profile=args.profile)
             if best is None or r["time_loop_s"] < best["time_loop_s"]:
                 best = r
         best["import_s"] = t_import

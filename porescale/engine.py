@@ -27,29 +27,12 @@ from porescale import fields as field_defs
 from porescale import interface_fields as _interface_fields  # noqa: F401  (registers the two-phase fields)
 from porescale.config import ResolvedConfig
 from porescale.errors import SimulationError
-from porescale.interfaces import KINDS
+from porescale.interfaces import KINDS, SCENE_NEEDS, SceneSetup  # noqa: F401  (SceneSetup: the contract's)
 from porescale.neighbours import build_neighbours
 from porescale.pairs import PairCache
 from porescale.particles import ParticleSet
 
 log = logging.getLogger("porescale")
-
-
-@dataclass
-class SceneSetup:
-    """What a scene's ``build`` returns."""
-
-    particles: ParticleSet
-    box_lo: tuple[float, float]
-    box_hi: tuple[float, float]
-    periodic: tuple[bool, bool] = (False, False)
-    gravity: tuple[float, float] = (0.0, 0.0)
-    requires: tuple[str, ...] = ()
-    notes: list[str] = field(default_factory=list)
-    #: surface tension sigma_wn [N/m] between the wetting and the non-wetting phase (0: none)
-    sigma: float = 0.0
-    #: static contact angle theta_0 through the wetting phase [deg] (None: the scene has no wetting walls)
-    contact_angle: float | None = None
 
 
 @dataclass
@@ -108,18 +91,72 @@ class Simulation:
         self._setup_pressure_offsets()
 
         self.time = 0.0
-        self.step = 0
+        self.step_count = 0
         self.dt = 0.0
         self.dt_limits: dict[str, float] = {}
+        self.last_diagnostics: dict[str, float] = {}
         self.nlist = None
         self.pairs: PairCache | None = None
         self.fields: dict[str, np.ndarray] = {}
         self.counters: dict[str, int] = {"correction_fallbacks": 0, "pair_updates": 0}
         self.timers: dict[str, float] = {}
         self.plan = self._build_plan()
+        self._setup_boundaries()
         self.scheme.setup(self)
+        for b in self.selected("boundary"):
+            b.before_pairs(self)
+        self.update_pairs()
         for c in self.controllers:
             c.setup(self)
+
+    # ---- what plugins read (porescale.interfaces.SimulationView) ----------------------------
+    def selected(self, kind: str) -> list:
+        """Every selected model of ``kind`` (after the scene's needs left some out), in config order."""
+        one = self.models.get(kind)
+        return ([one] if one is not None else []) + list(self.model_lists.get(kind, []))
+
+    @property
+    def gradient(self) -> np.ndarray:
+        """The configured gradient of the current pairs: corrected when the scheme uses it."""
+        return self.pairs.grad_corr if self.scheme.uses_corrected_gradient else self.pairs.grad_w
+
+    @property
+    def viscous_regulariser(self) -> float:
+        """eta^2 [m^2] of the Morris viscous term (the scheme's)."""
+        return float(self.scheme.viscous_regulariser(self.h))
+
+    @property
+    def open_boundary_handler(self):
+        """The selected boundary that owns the open planes and their pressures, or None."""
+        return next((b for b in self.selected("boundary") if b.capabilities.open_boundary_pressures), None)
+
+    def _setup_boundaries(self) -> None:
+        from porescale.errors import ConfigError
+        from porescale.particles import Phase
+
+        boundaries = self.selected("boundary")
+        if np.any(self.particles.phase == Phase.SOLID) and not any(b.capabilities.handles_walls for b in boundaries):
+            walls = [e.name for e in self.registry.entries("boundary") if e.cls.capabilities.handles_walls]
+            raise ConfigError([f"models.boundaries: scene {self.scene.name!r} has wall particles; select a wall "
+                               f"boundary (available: {', '.join(walls) or 'none'})"])
+        for b in boundaries:
+            b.setup(self)
+
+    def move_fluid(self, displacement: np.ndarray, new_pairs: bool = True) -> None:
+        """Move the real fluid particles by ``displacement`` (rows of the real fluid mask) and wrap
+        the periodic directions; with ``new_pairs`` the boundaries then act (``after_move``,
+        ``before_pairs``: outflow, inflow, ghosts) and the pairs of the new positions are made."""
+        p = self.particles
+        p.position[p.real_fluid_rows] += displacement
+        self.wrap_periodic()
+        if not new_pairs:
+            return
+        boundaries = self.selected("boundary")
+        for b in boundaries:
+            b.after_move(self)
+        for b in boundaries:
+            b.before_pairs(self)
+        self.update_pairs()
 
     @property
     def stop_reason(self) -> str | None:
@@ -141,11 +178,8 @@ class Simulation:
         from porescale.particles import Phase
 
         self.pressure_offsets = np.zeros(len(Phase))  # indexed by phase; 0 where none (always on solid)
-        for d in self.model_lists.get("dimension_reduction", []):
-            get = getattr(d, "phase_pressure_offsets", None)
-            if get is None:
-                continue
-            for phase, value in get(float(self.setup.sigma)).items():
+        for d in self.selected("dimension_reduction"):
+            for phase, value in d.phase_pressure_offsets(float(self.setup.sigma)).items():
                 self.pressure_offsets[int(phase)] += float(value)
         if np.any(self.pressure_offsets):
             p = self.particles
@@ -163,15 +197,10 @@ class Simulation:
             return p.pressure
         return p.pressure + self.pressure_offsets[p.phase]  # walls: offset 0, they extrapolate p'
 
-    #: scene properties a model can declare in ``scene_needs`` (``porescale.interfaces.ModelBase``),
-    #: in the order they are checked, with the note written when the scene lacks one
-    SCENE_NEEDS: dict[str, str] = {"two_phase": "the scene has one fluid phase",
-                                   "walls": "the scene has no walls"}
-
     def _leave_out_unneeded_models(self) -> None:
         """Drop selected models the scene cannot use, each with a note in the run log and metadata.
 
-        A model declares what it needs in ``scene_needs`` ("two_phase": both fluid phases present
+        A model declares what it needs in ``capabilities.scene_needs`` ("two_phase": both fluid phases present
         at the start; "walls": solid particles): surface tension and the interface diagnostics need
         two phases, the contact line two phases and walls.  Single models and list entries
         (boundaries, diagnostics, ...) alike; the fields only they require then never enter the plan."""
@@ -182,12 +211,12 @@ class Simulation:
                 "walls": Phase.SOLID in phases}
 
         def missing(m) -> str | None:
-            for need in getattr(m, "scene_needs", ()):
-                if need not in self.SCENE_NEEDS:
+            for need in m.capabilities.scene_needs:
+                if need not in SCENE_NEEDS:
                     raise ValueError(f"{m.kind} {m.name!r}: unknown scene_needs entry {need!r}; "
-                                     f"known: {', '.join(self.SCENE_NEEDS)}")
+                                     f"known: {', '.join(SCENE_NEEDS)}")
                 if not have[need]:
-                    return self.SCENE_NEEDS[need]
+                    return SCENE_NEEDS[need]
             return None
 
         notes = []
@@ -226,7 +255,7 @@ class Simulation:
             Stage("pair_cache", self.kernel.name, f"r_ij, W_ij, grad W_ij; h = {self.h:.4g} m"),
             Stage("kernel_correction", self.correction.name),
         ]
-        if self.correction.name == "none":
+        if not self.correction.capabilities.corrects_kernel:
             plan.pop()
         plan += [Stage(f"field:{f.name}", "porescale.fields", f.description) for f in self._field_order]
         for name in self.scheme.stages():
@@ -279,7 +308,9 @@ class Simulation:
     # ---- time step ----------------------------------------------------------------------
     def choose_dt(self) -> float:
         cfg = self.config.time
-        limits = dict(self.scheme.max_dt(self))
+        limits: dict[str, float] = {}
+        for m in self.all_models():
+            limits.update(m.max_dt(self))
         self.dt_limits = limits
         # the advective limit h / |v|max is scaled by the CFL number; every other limit comes
         # with its own coefficient from the scheme (viscous 0.125 h^2/nu, body 0.25 sqrt(h/g), ...)
@@ -291,28 +322,28 @@ class Simulation:
             self.dt_limits = scaled
             dt = dt_limit
         else:
-            raise SimulationError("no time-step limit is known: set time.dt", self.step, self.time, "no dt")
-        if self.step == 0 or not hasattr(self, "_dt_first"):
+            raise SimulationError("no time-step limit is known: set time.dt", self.step_count, self.time, "no dt")
+        if self.step_count == 0 or not hasattr(self, "_dt_first"):
             self._dt_first = dt
             self._dt_limit_first = dt_limit
         which = min(scaled, key=scaled.get) if scaled else "fixed"
         if np.isfinite(dt) and dt < cfg.min_dt_ratio * self._dt_first:
             raise SimulationError(
-                f"step {self.step}, t = {self.time:.6g} s: time step collapsed to {dt:.3g} s "
+                f"step {self.step_count}, t = {self.time:.6g} s: time step collapsed to {dt:.3g} s "
                 f"({cfg.min_dt_ratio:g} of the first, {self._dt_first:.3g} s; limiting: {which}) - "
-                f"a CFL breach: the velocities have blown up", self.step, self.time, "CFL breach")
+                f"a CFL breach: the velocities have blown up", self.step_count, self.time, "CFL breach")
         if cfg.dt is not None and np.isfinite(self._dt_limit_first) and (
                 np.isnan(dt_limit) or dt_limit < cfg.min_dt_ratio * self._dt_limit_first):
             # a fixed time.dt hides the collapse of the limits: check the limits themselves
             raise SimulationError(
-                f"step {self.step}, t = {self.time:.6g} s: the stable time step ({which}) collapsed to "
+                f"step {self.step_count}, t = {self.time:.6g} s: the stable time step ({which}) collapsed to "
                 f"{dt_limit:.3g} s, {cfg.min_dt_ratio:g} of its first value {self._dt_limit_first:.3g} s, "
                 f"under the fixed time.dt = {dt:.3g} s - a CFL breach: the velocities have blown up",
-                self.step, self.time, "CFL breach")
+                self.step_count, self.time, "CFL breach")
         if not (np.isfinite(dt) and dt > 0.0):
             lim = ", ".join(f"{k} = {v:.3g} s" for k, v in limits.items())
-            raise SimulationError(f"step {self.step}, t = {self.time:.6g} s: time step {dt} is not a positive "
-                                  f"number (limits: {lim})", self.step, self.time, "invalid time step")
+            raise SimulationError(f"step {self.step_count}, t = {self.time:.6g} s: time step {dt} is not a positive "
+                                  f"number (limits: {lim})", self.step_count, self.time, "invalid time step")
         rem = cfg.t_end - self.time
         if rem <= 1e-12 * cfg.t_end:
             return dt
@@ -324,7 +355,8 @@ class Simulation:
         return rem / k if k <= 10 else dt
 
     # ---- checks -------------------------------------------------------------------------
-    def _wrap_periodic(self) -> None:
+    def wrap_periodic(self) -> None:
+        """Map the positions of the periodic directions back into the box."""
         pos = self.particles.position
         for d in range(2):
             if self.setup.periodic[d]:
@@ -334,7 +366,7 @@ class Simulation:
     def _wrap_and_check(self) -> None:
         lo = np.asarray(self.setup.box_lo)
         hi = np.asarray(self.setup.box_hi)
-        self._wrap_periodic()
+        self.wrap_periodic()
         pos = self.particles.position
         self._check_finite()
         margin = 2.0 * self.support_radius
@@ -345,9 +377,9 @@ class Simulation:
             if np.any(out):
                 k = int(np.flatnonzero(out)[0])
                 raise SimulationError(
-                    f"step {self.step}, t = {self.time:.6g} s: particle {k} escaped the domain "
+                    f"step {self.step_count}, t = {self.time:.6g} s: particle {k} escaped the domain "
                     f"({'xy'[d]} = {pos[k, d]:.6g} m outside [{lo[d]:.6g}, {hi[d]:.6g}])",
-                    self.step, self.time, "particle escape")
+                    self.step_count, self.time, "particle escape")
 
     def _check_finite(self) -> None:
         p = self.particles
@@ -356,22 +388,34 @@ class Simulation:
             if not np.all(np.isfinite(arr)):
                 bad = int(np.flatnonzero(~np.isfinite(arr).reshape(arr.shape[0], -1).all(axis=1))[0])
                 raise SimulationError(
-                    f"step {self.step}, t = {self.time:.6g} s: non-finite {name} (first at particle {bad})",
-                    self.step, self.time, f"non-finite {name}")
+                    f"step {self.step_count}, t = {self.time:.6g} s: non-finite {name} (first at particle {bad})",
+                    self.step_count, self.time, f"non-finite {name}")
 
     # ---- diagnostics --------------------------------------------------------------------
+    def all_models(self) -> list:
+        """Every selected model: the scheme first, then by kind in the contract's order
+        (``porescale.interfaces.KINDS``), the scene among them."""
+        out = [self.scheme]
+        for kind in KINDS:
+            if kind == "scheme":
+                continue
+            out += [self.scene] if kind == "scene" else self.selected(kind)
+        return out
+
     def compute_diagnostics(self) -> dict[str, float]:
+        """The scalars of the last step: dt, the particle count, the kernel-correction fallbacks and
+        every model's ``diagnostics`` (the scheme's, the projection's included)."""
         values = {"dt": float(self.dt), "particles": float(self.particles.count),
                   "correction_fallbacks": float(self.fields.get("n_correction_fallback", 0))}
-        values.update(self.scheme.diagnostics(self))
-        values.update(self.scene.diagnostics(self))
-        for d in self.diagnostics:
-            values.update(d.compute(self))
-        for c in self.controllers:
-            values.update(c.diagnostics(self))
+        for m in self.all_models():
+            values.update(m.diagnostics(self))
         return values
 
-    # ---- the loop -----------------------------------------------------------------------
+    def check_finite(self) -> None:
+        """Stop with a ``SimulationError`` (step, time, first bad particle) on a non-finite state."""
+        self._check_finite()
+
+    # ---- one step and the loop ----------------------------------------------------------
     def metadata(self) -> dict:
         from porescale.io import git_revision
 
@@ -389,83 +433,100 @@ class Simulation:
             "notes": list(self.setup.notes),
         }
 
+    def step(self) -> dict[str, float]:
+        """Advance the run by one time step and return its diagnostics.
+
+        ``before_step`` hooks and controllers -> ``dt`` (:meth:`choose_dt`) -> ``scheme.advance``
+        -> time and step count -> periodic wrap, finite-state and escape checks -> controllers'
+        ``after_step`` -> diagnostics of every model -> ``after_step`` hooks (the observers: HDF5
+        output, progress) -> finite-state check.  A failed check raises ``SimulationError``."""
+        if self.pairs is None:
+            self.update_pairs()
+        self.pm.hook.porescale_before_step(sim=self)
+        for c in self.controllers:
+            c.before_step(self)
+        self.dt = self.choose_dt()
+        self.scheme.advance(self, self.dt)
+        self.time += self.dt
+        self.step_count += 1
+        self._wrap_and_check()
+        for c in self.controllers:
+            c.after_step(self)
+        diag = self.compute_diagnostics()
+        for key, value in diag.items():
+            if not np.isfinite(value):
+                raise SimulationError(f"step {self.step_count}, t = {self.time:.6g} s: diagnostic {key} is non-finite",
+                                      self.step_count, self.time, f"non-finite {key}")
+        self.last_diagnostics = diag
+        self.pm.hook.porescale_after_step(sim=self)
+        self._check_finite()  # observers and controllers may have changed the state
+        return diag
+
+    def finished(self) -> str | None:
+        """Why the loop ends now ("finished": t_end reached, "max_steps", "stopped": a controller's
+        request), or None while it runs on."""
+        cfg = self.config.time
+        if self._stop_reason is not None:
+            return "stopped"
+        if self.time >= cfg.t_end * (1 - 1e-12):
+            return "finished"
+        if cfg.max_steps is not None and self.step_count >= cfg.max_steps:
+            return "max_steps"
+        return None
+
     def run(self, progress=None) -> dict:
-        from porescale.io import RunWriter, write_summary
+        """The loop of :meth:`step` until :meth:`finished`, with the HDF5 output (``run.h5``) and
+        ``progress`` (a ``porescale.progress.Progress``, optional) as lifecycle observers; writes
+        ``summary.json`` and returns the summary.  A failed step raises its ``SimulationError``
+        after the summary is written; the outputs up to the last good step stay readable."""
+        from porescale.io import write_summary
+        from porescale.observers import HDF5Output, ProgressDisplay
 
         cfg = self.config
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        h5_path = self.out_dir / "run.h5"
+        output = HDF5Output(self.out_dir / "run.h5", every=cfg.output.every, times=cfg.output.times,
+                            diagnostics_buffer=cfg.output.diagnostics_buffer)
+        run_observers = [output] + ([ProgressDisplay(progress)] if progress is not None else [])
         wall0 = _time.perf_counter()
         status, failure = "finished", None
-        last_diag: dict[str, float] = {}
-        with RunWriter(h5_path, self.resolved.to_dict(), self.metadata(),
-                       diagnostics_buffer=cfg.output.diagnostics_buffer) as writer:
+        for obs in run_observers:
+            self.pm.register(obs)
+        try:
             self.update_pairs()
-            last_diag = self.compute_diagnostics()
-            writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
-            writer.append_diagnostics(self.time, self.step, last_diag)
-            pending_times = sorted(cfg.output.times)
+            self.last_diagnostics = self.compute_diagnostics()
+            self.pm.hook.porescale_start(sim=self)
             try:
-                while self.time < cfg.time.t_end * (1 - 1e-12):
-                    if cfg.time.max_steps is not None and self.step >= cfg.time.max_steps:
-                        status = "max_steps"
-                        break
-                    self.pm.hook.porescale_before_step(sim=self)
-                    for c in self.controllers:
-                        c.before_step(self)
-                    self.dt = self.choose_dt()
-                    self.scheme.advance(self, self.dt)
-                    self.time += self.dt
-                    self.step += 1
-                    self._wrap_and_check()
-                    for c in self.controllers:
-                        c.after_step(self)
-                    last_diag = self.compute_diagnostics()
-                    for key, value in last_diag.items():
-                        if not np.isfinite(value):
-                            raise SimulationError(
-                                f"step {self.step}, t = {self.time:.6g} s: diagnostic {key} is non-finite",
-                                self.step, self.time, f"non-finite {key}")
-                    writer.append_diagnostics(self.time, self.step, last_diag)
-                    self.pm.hook.porescale_after_step(sim=self)
-                    self._check_finite()  # observers and controllers may have changed the state
-                    due = [t for t in pending_times if self.time >= t * (1 - 1e-12)]
-                    if due:
-                        pending_times = [t for t in pending_times if t not in due]
-                    if self.step % cfg.output.every == 0 or due:
-                        writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
-                    if progress is not None:
-                        progress.update(self)
-                    if self._stop_reason is not None:
-                        status = "stopped"
-                        break
-                if self.step % cfg.output.every != 0:
-                    writer.write_snapshot(self.time, self.step, self.particles, self.snapshot_extras())
+                while (reason := self.finished()) is None:
+                    self.step()
+                status = reason
             except SimulationError as exc:
                 status, failure = "failed", exc
-        wall = _time.perf_counter() - wall0
-        summary = {
-            "status": status,
-            "failure": None if failure is None else {"message": str(failure), "step": failure.step,
-                                                     "time": failure.time, "cause": failure.cause},
-            "scene": self.scene.name,
-            "wall_time_s": wall,
-            "steps": self.step,
-            "time": self.time,
-            "particles": int(self.particles.count),
-            "final_diagnostics": last_diag,
-            "reference_errors": self.scene.reference_errors(self) if failure is None else {},
-            "plan": [s.as_dict() for s in self.plan],
-            "stop_reason": self._stop_reason,
-            "controllers": {c.name: c.summary(self) for c in self.controllers},
-            "counters": dict(self.counters),
-            "timers_s": dict(self.timers),
-            "output": str(h5_path),
-        }
-        write_summary(self.out_dir / "summary.json", summary)
-        self.pm.hook.porescale_finish(sim=self, summary=summary)
-        for obs in self._observers:
-            self.pm.unregister(obs)
+            wall = _time.perf_counter() - wall0
+            summary = {
+                "status": status,
+                "failure": None if failure is None else {"message": str(failure), "step": failure.step,
+                                                         "time": failure.time, "cause": failure.cause},
+                "scene": self.scene.name,
+                "wall_time_s": wall,
+                "steps": self.step_count,
+                "time": self.time,
+                "particles": int(self.particles.count),
+                "final_diagnostics": self.last_diagnostics,
+                "reference_errors": self.scene.reference_errors(self) if failure is None else {},
+                "plan": [s.as_dict() for s in self.plan],
+                "stop_reason": self._stop_reason,
+                "controllers": {c.name: c.summary(self) for c in self.controllers},
+                "counters": dict(self.counters),
+                "timers_s": dict(self.timers),
+                "output": str(output.path),
+            }
+            write_summary(self.out_dir / "summary.json", summary)
+            self.pm.hook.porescale_finish(sim=self, summary=summary)
+        finally:
+            output.close()
+            for obs in run_observers + self._observers:
+                if self.pm.is_registered(obs):
+                    self.pm.unregister(obs)
         if failure is not None:
             raise failure
         return summary

@@ -14,8 +14,10 @@ Two kinds of hooks:
   *classes* (subclasses of the base classes in ``porescale.interfaces``).  A name may be
   provided only once across all installed packages; a clash is an error that names both
   packages.
-* **Lifecycle hooks** for observers and controllers (HDF5 writer, progress display, the PI
-  pressure controller of the quasistatic drainage, ...).  None of them lives inside the engine.
+* **Lifecycle hooks** for observers: the HDF5 output and the progress display of a run
+  (``porescale.observers``) are implemented on them, as a third party's observer would be
+  (``Simulation(..., observers=[obj])`` registers an object with ``@hookimpl`` methods for one run).
+  Models that change a run's inputs between steps are controllers (``porescale_controllers``).
 """
 
 from __future__ import annotations
@@ -99,13 +101,20 @@ def porescale_configure(config, registry):
 
 
 @hookspec
+def porescale_start(sim):
+    """Called once when ``Simulation.run`` starts, with the initial pairs and diagnostics
+    (``sim.last_diagnostics``) known: observers open their outputs and record the initial state."""
+
+
+@hookspec
 def porescale_before_step(sim):
-    """Called before each time step (``sim.step``, ``sim.time``, ``sim.particles``)."""
+    """Called before each time step (``sim.step_count``, ``sim.time``, ``sim.particles``)."""
 
 
 @hookspec
 def porescale_after_step(sim):
-    """Called after each time step; observers read the state, controllers may change inputs."""
+    """Called after each time step with ``sim.last_diagnostics`` of that step; observers read the
+    state (the HDF5 output and the progress display are such observers, ``porescale.observers``)."""
 
 
 @hookspec

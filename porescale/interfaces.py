@@ -1,22 +1,174 @@
-"""The kinds of model a plugin can provide, as base classes and Protocols.
+"""The plugin contract: base classes of every kind, what a plugin may read, what it may declare.
 
-Every implementation is a small class with
+This module and ``porescale.hookspecs`` are the whole contract.  Every implementation is a small
+class with
 
 * ``name``: the name a config selects it by (unique across all installed packages);
 * ``Params``: a pydantic model of its parameters (validated by name from the config);
-* ``requires``: the shared per-particle fields it reads (see ``porescale.fields``), so the engine's
-  plan computes only what the selected models need;
-* the kind-specific methods below, which call the implementation's own ``@numba.njit`` kernels.
+* ``requires``: the shared per-particle fields it reads (``porescale.fields``), so the plan
+  computes only what the selected models need;
+* ``capabilities``: what it declares about itself (:class:`Capabilities`; the engine and the
+  conformance kit decide by these, never by a model's name);
+* the kind's methods below.  Every optional method has a no-op default; a plugin overrides what
+  it does.  Methods receive ``sim``, the :class:`SimulationView` of the run: the only state a
+  plugin may read (no private members, no other plugin's ``Params``).
 
-The engine knows no model by name: it only calls these methods.
+Units are SI throughout (m, s, kg, Pa; 2D quantities per unit depth).
 """
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
+
+#: version of this contract; a plugin package may check it (``porescale.PLUGIN_API``)
+PLUGIN_API = 2
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What a model declares about itself, in one place (like scikit-learn's estimator tags).
+
+    Each kind's base class sets its defaults; an implementation changes them with
+    ``capabilities = SomeBase.capabilities.replace(field=value)``.  Fields that do not apply to a
+    kind keep their defaults there.
+    """
+
+    #: every kind: what the scene must have for the model to run ("two_phase", "walls"); a
+    #: selected model whose need the scene lacks is left out, with a note in the run log
+    scene_needs: tuple[str, ...] = ()
+    #: correction: whether it changes the kernel and gradient (False: ``none``; the plan omits it)
+    corrects_kernel: bool = True
+    #: boundary: it handles solid wall particles (a scene with walls needs one such boundary)
+    handles_walls: bool = False
+    #: boundary: it owns the scene's open planes and their pressures (``open_planes``,
+    #: ``set_pressure``); controllers that drive an inlet need one
+    open_boundary_pressures: bool = False
+    #: boundary: the conformance channel the kit runs it in ("wall_channel", "open_channel";
+    #: None: chosen from ``handles_walls``)
+    conformance_case: str | None = None
+    #: dimension reduction: it models the viscous drag of the top/bottom plates of a cell of
+    #: depth ``cell_depth()`` (a scene with a depth needs one)
+    plate_drag: bool = False
+    #: surface tension: relative error of the Laplace jump it promises on the kit's static drop
+    laplace_tolerance: float = 0.05
+    #: surface tension: the kit checks that the interface force sums to zero
+    conserves_momentum: bool = False
+    #: surface tension: largest speed / (sigma / mu) on the kit's flat interface
+    flat_interface_tolerance: float = 1e-6
+    #: scene: what its geometry offers (``wall_distance``, ``velocity``, ``open_boundaries``,
+    #: ``porous_region``); each named method is implemented when listed
+    scene_provides: tuple[str, ...] = ()
+
+    def replace(self, **changes) -> "Capabilities":
+        return dataclasses.replace(self, **changes)
+
+
+#: the scene properties a model may name in ``Capabilities.scene_needs``, with the note written
+#: when the scene lacks it
+SCENE_NEEDS: dict[str, str] = {"two_phase": "the scene has one fluid phase", "walls": "the scene has no walls"}
+#: the geometry methods a scene may declare in ``Capabilities.scene_provides``
+SCENE_PROVIDES = ("wall_distance", "velocity", "open_boundaries", "porous_region")
+
+
+@dataclass
+class OpenBoundary:
+    """An open plane of a scene with a prescribed pressure (Kunz Sect. 3.4.2)."""
+
+    name: str
+    point: tuple[float, float]  # a point on the plane [m]
+    normal: tuple[float, float]  # unit, pointing out of the fluid domain
+    extent: tuple[float, float]  # lateral range of the opening along the tangent (-n_y, n_x) [m]
+    pressure: float  # p_w [Pa]
+    inflow: bool = False  # particles are inserted there
+
+
+@dataclass
+class SceneSetup:
+    """What a scene's ``build`` returns."""
+
+    particles: Any  # porescale.particles.ParticleSet
+    box_lo: tuple[float, float]
+    box_hi: tuple[float, float]
+    periodic: tuple[bool, bool] = (False, False)
+    gravity: tuple[float, float] = (0.0, 0.0)  # [m/s^2]
+    requires: tuple[str, ...] = ()
+    notes: list[str] = field(default_factory=list)
+    #: surface tension sigma_wn [N/m] between the wetting and the non-wetting phase (0: none)
+    sigma: float = 0.0
+    #: static contact angle theta_0 through the wetting phase [deg] (None: no wetting walls)
+    contact_angle: float | None = None
+
+
+@dataclass
+class SolveResult:
+    """What a pressure solver returns."""
+
+    x: np.ndarray
+    iterations: int
+    residual: float  # ||b - A x|| / ||b||
+    converged: bool
+    setup_time: float = 0.0  # [s]
+    solve_time: float = 0.0  # [s]
+    reused_hierarchy: bool = False  # an AMG hierarchy / factorisation of an earlier call was reused
+    #: the solve missed its tolerance and was redone by the solver's fallback
+    fallback: bool = False
+
+
+@runtime_checkable
+class SimulationView(Protocol):
+    """What a plugin may read of the run (``porescale.engine.Simulation`` implements it).
+
+    State: ``particles`` (``porescale.particles.ParticleSet``), ``pairs`` (``PairCache`` of the
+    current positions), ``fields`` (the shared fields of ``requires``, by name, plus ``v_star``
+    [m/s] during a projection), ``dx``, ``h``, ``support_radius`` [m], ``dt`` [s] (the step being
+    taken), ``time`` [s] and ``step_count`` (completed steps; at the start of a step), ``setup`` (:class:`SceneSetup`),
+    ``scene`` (the scene model), ``pressure_offsets`` (per phase [Pa], see ``physical_pressure``),
+    ``counters`` (``pair_updates``, ``correction_fallbacks``).
+    Models: ``kernel``, ``correction``, ``scheme``, ``selected(kind)`` (every selected model of a
+    kind, a list), ``open_boundary_handler`` (the boundary with ``open_boundary_pressures``, or
+    None), ``registry`` (every installed model).
+    The configured gradient: ``gradient`` (``pairs.grad_corr`` when the scheme uses the corrected
+    gradient, else ``pairs.grad_w``) and ``viscous_regulariser`` (eta^2 [m^2] of the Morris
+    viscous term).
+    Actions: ``update_pairs()``, ``move_fluid(displacement)``, ``wrap_periodic()``,
+    ``request_stop(reason)``.
+    """
+
+    particles: Any
+    pairs: Any
+    fields: dict
+    dx: float
+    h: float
+    support_radius: float
+    dt: float
+    time: float
+    step_count: int
+    setup: SceneSetup
+    scene: Any
+    pressure_offsets: np.ndarray
+    counters: dict
+    kernel: Any
+    correction: Any
+    scheme: Any
+    registry: Any
+
+    @property
+    def gradient(self) -> np.ndarray: ...
+    @property
+    def viscous_regulariser(self) -> float: ...
+    @property
+    def open_boundary_handler(self) -> Any: ...
+    def selected(self, kind: str) -> list: ...
+    def physical_pressure(self) -> np.ndarray: ...
+    def update_pairs(self) -> None: ...
+    def move_fluid(self, displacement: np.ndarray, new_pairs: bool = True) -> None: ...
+    def wrap_periodic(self) -> None: ...
+    def request_stop(self, reason: str) -> None: ...
 
 
 class NoParams(BaseModel):
@@ -26,15 +178,17 @@ class NoParams(BaseModel):
 
 
 class ModelBase:
-    """Common part of every plugin implementation."""
+    """Common part of every plugin implementation.
+
+    Every model may report time-step limits (``max_dt``) and scalars of the last step
+    (``diagnostics``); the engine collects both from every selected model after each step.
+    """
 
     name: ClassVar[str] = ""
     kind: ClassVar[str] = ""
     Params: ClassVar[type[BaseModel]] = NoParams
     requires: ClassVar[tuple[str, ...]] = ()
-    #: what the scene must have for the model to run ("two_phase", "walls"); the engine leaves a
-    #: selected model out, with a note in the run log, when the scene lacks one
-    scene_needs: ClassVar[tuple[str, ...]] = ()
+    capabilities: ClassVar[Capabilities] = Capabilities()
 
     def __init__(self, params: BaseModel | dict | None = None):
         if params is None:
@@ -42,6 +196,15 @@ class ModelBase:
         elif isinstance(params, dict):
             params = self.Params(**params)
         self.params = params
+
+    def max_dt(self, sim) -> dict[str, float]:
+        """Time-step limits [s] by name ("cfl" is scaled by ``time.cfl``, every other limit
+        carries its own coefficient)."""
+        return {}
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        """Named scalars of the last step, recorded in the run's diagnostics table."""
+        return {}
 
     @classmethod
     def describe(cls) -> str:
@@ -104,7 +267,9 @@ class CorrectionBase(ModelBase):
 
     ``apply(particles, pairs, fields)`` fills ``pairs.w_corr`` and ``pairs.grad_corr`` (the
     kernel and gradient every model reads) and returns the number of particles whose
-    correction fell back to the uncorrected form.
+    correction fell back to the uncorrected form.  ``gradient_over(particles, pairs, include)``
+    is the same correction with the sums restricted to the neighbours in ``include`` (e.g. the
+    fluid next to walls for the colour normal, Kunz Fig. 3b); default: ``pairs.grad_corr``.
     """
 
     kind = "correction"
@@ -112,11 +277,23 @@ class CorrectionBase(ModelBase):
     def apply(self, particles, pairs, fields) -> int:  # pragma: no cover - contract
         raise NotImplementedError
 
+    def gradient_over(self, particles, pairs, include: np.ndarray) -> np.ndarray:
+        return pairs.grad_corr
+
 
 class SchemeBase(ModelBase):
-    """A time-integration / projection scheme: advances the state by one step."""
+    """A time-integration / projection scheme: advances the state by one step.
+
+    ``advance(sim, dt)`` moves the particles from t to t + dt; it leaves the pair cache of the
+    new positions current (``sim.move_fluid`` / ``sim.update_pairs``) or states in its
+    ``stages`` that the next step makes them.  ``uses_corrected_gradient`` tells the models
+    which gradient ``sim.gradient`` is; ``viscous_regulariser(h)`` the eta^2 [m^2] of the Morris
+    viscous term that boundaries must use for their wall part.  ``max_dt`` returns the scheme's
+    own limits (CFL, viscous, body force); other models report theirs.
+    """
 
     kind = "scheme"
+    uses_corrected_gradient: bool = False
 
     def setup(self, sim) -> None:
         pass
@@ -125,16 +302,11 @@ class SchemeBase(ModelBase):
         """Names of the stages this scheme runs each step (for the printed plan)."""
         return []
 
-    def max_dt(self, sim) -> dict[str, float]:
-        """Time-step limits this scheme imposes, by name (CFL, viscous, ...)."""
-        return {}
+    def viscous_regulariser(self, h: float) -> float:
+        return 0.0
 
     def advance(self, sim, dt: float) -> None:  # pragma: no cover - contract
         raise NotImplementedError
-
-    def diagnostics(self, sim) -> dict[str, float]:
-        """Scalars of the last step the scheme wants recorded (PPE iterations, residual, ...)."""
-        return {}
 
 
 class SurfaceTensionBase(ModelBase):
@@ -144,16 +316,13 @@ class SurfaceTensionBase(ModelBase):
     particle to ``acc`` (n, 2) [m/s^2]; it is called inside the predictor (Eq. 20), after the
     pair cache and the ``requires`` fields of the current positions are computed.  The physical
     inputs come from the scene: ``sim.setup.sigma`` [N/m] (2D: per unit depth) and
-    ``sim.setup.contact_angle`` [deg, through w].  ``max_dt(sim)`` returns the model's time-step
-    limits (the capillary limit).  Conformance attributes (``porescale.testing``):
-    ``laplace_tolerance`` (relative error of the Laplace jump the model promises on the kit's
-    static drop) and ``conserves_momentum``.
+    ``sim.setup.contact_angle`` [deg, through w].  ``max_dt(sim)``: the capillary limit.
+    Conformance: ``capabilities.laplace_tolerance``, ``conserves_momentum``,
+    ``flat_interface_tolerance``.
     """
 
     kind = "surface_tension"
-    scene_needs = ("two_phase",)
-    laplace_tolerance: float = 0.05
-    conserves_momentum: bool = False
+    capabilities = Capabilities(scene_needs=("two_phase",))
 
     def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
         raise NotImplementedError
@@ -161,31 +330,29 @@ class SurfaceTensionBase(ModelBase):
     def max_dt(self, sim) -> dict[str, float]:
         return capillary_dt(sim)
 
-    def diagnostics(self, sim) -> dict[str, float]:
-        return {}
-
 
 class ContactLineBase(ModelBase):
-    """A force at the wns contact line (Kunz Eq. 12); only selected for scenes with walls."""
+    """A force at the wns contact line (Kunz Eq. 12); only selected for scenes with walls.
+
+    ``contact_normals(sim)``: the corrected interface normal at the contact line (n, 2) that a
+    surface-tension model may use in place of its own colour normal there, or None.
+    """
 
     kind = "contact_line"
-    scene_needs = ("two_phase", "walls")
+    capabilities = Capabilities(scene_needs=("two_phase", "walls"))
 
     def add_acceleration(self, sim, acc: np.ndarray) -> None:  # pragma: no cover - contract
         raise NotImplementedError
 
-    def max_dt(self, sim) -> dict[str, float]:
-        return {}
-
-    def diagnostics(self, sim) -> dict[str, float]:
-        return {}
+    def contact_normals(self, sim) -> np.ndarray | None:
+        return None
 
 
 def capillary_dt(sim) -> dict[str, float]:
     """Morris (2000) capillary limit dt <= 0.25 sqrt(rho_min h^3 / (2 pi sigma)) (MODELS-REFERENCE 6)."""
     import math
 
-    sigma = float(getattr(sim.setup, "sigma", 0.0) or 0.0)
+    sigma = float(sim.setup.sigma or 0.0)
     p = sim.particles
     f = p.real_fluid_mask
     if sigma <= 0.0 or not f.any():
@@ -195,26 +362,44 @@ def capillary_dt(sim) -> dict[str, float]:
 
 
 class PressureSolverBase(ModelBase):
+    """A linear solver for the PPE: ``solve(matrix, rhs, x0) -> SolveResult``.
+
+    ``reports_fallback()``: whether ``SolveResult.fallback`` can be True (a fallback solve is
+    configured); the projection then records it as a diagnostic.
+    """
+
     kind = "pressure_solver"
 
-    def solve(self, matrix, rhs: np.ndarray, x0: np.ndarray | None = None):  # pragma: no cover
+    def solve(self, matrix, rhs: np.ndarray, x0: np.ndarray | None = None) -> SolveResult:  # pragma: no cover
         raise NotImplementedError
+
+    def reports_fallback(self) -> bool:
+        return False
 
 
 class BoundaryBase(ModelBase):
     """A boundary handler (walls, open pressure boundaries).  Every hook is optional.
 
-    The ISPH schemes call, each step:
+    The engine calls ``setup(sim)`` once, then, around every move of the particles
+    (``sim.move_fluid``): ``after_move(sim)`` and ``before_pairs(sim)`` (remove outflow
+    particles, insert inflow particles, refresh mirrored ghosts) before the neighbour search.
+    The predictor calls ``add_viscous(sim, acc)`` (the boundary's part of the viscous
+    acceleration; the scheme's own viscous sum skips solid and ghost neighbours).  The core
+    projection (``porescale.projection``) calls, for each solve:
 
-    * ``before_pairs(sim)``: change the particle set before the neighbour search (remove outflow
-      particles, insert inflow particles, refresh mirrored ghosts);
-    * ``add_viscous(sim, acc)``: add the boundary's part of the viscous acceleration (e.g. the
-      Morris no-slip wall with artificial wall velocities); the scheme's own viscous sum skips
-      solid and ghost neighbours;
-    * ``ppe_terms(sim, terms)``: contribute to the PPE (``porescale.projection.boundary_terms.PPETerms``: unknown
-      mask, fixed pressures, ghost pairs, replacement rows);
-    * ``after_solve(sim)``: after the pressure is known (e.g. set ghost pressures p_j' = 2 p_w - p_j);
-    * ``after_move(sim)``: after the position update.
+    * ``adjust_divergence(sim, velocity, div)``: how the boundary enters the Eq. 19 source;
+    * ``ppe_terms(sim, terms)``: contribute to the PPE (``porescale.projection.PPETerms``:
+      unknown mask, fixed pressures, ghost pairs, replacement rows);
+    * ``after_solve(sim)``: after the pressure is known (e.g. ghost pressures p_j' = 2 p_w - p_j);
+    * ``fill_ghosts_homogeneous(sim, values)``: ghost values of an auxiliary field with p_w = 0;
+    * ``ghost_pressure_map(n)``: (a, b, theta, p_w) per particle, p_g = 2 p_w - (1 - theta) p_a -
+      theta p_b for the boundary's ghosts (entries -1 elsewhere), or None; other boundaries read it
+      through ``sim.selected("boundary")`` (a wall row next to an open plane).
+
+    A boundary with ``capabilities.open_boundary_pressures`` owns the scene's open planes:
+    ``open_planes()`` and ``set_pressure(name, value)`` (controllers change p_w between steps);
+    ``solved_at()``: (ident, position) of the real fluid particles where the last pressure was
+    solved, or None.
     """
 
     kind = "boundary"
@@ -225,7 +410,13 @@ class BoundaryBase(ModelBase):
     def before_pairs(self, sim) -> None:
         pass
 
+    def after_move(self, sim) -> None:
+        pass
+
     def add_viscous(self, sim, acc: np.ndarray) -> None:
+        pass
+
+    def adjust_divergence(self, sim, velocity: np.ndarray, div: np.ndarray) -> None:
         pass
 
     def ppe_terms(self, sim, terms) -> None:
@@ -234,17 +425,45 @@ class BoundaryBase(ModelBase):
     def after_solve(self, sim) -> None:
         pass
 
-    def after_move(self, sim) -> None:
+    def fill_ghosts_homogeneous(self, sim, values: np.ndarray) -> None:
         pass
+
+    def ghost_pressure_map(self, n: int):
+        return None
+
+    def open_planes(self) -> list[OpenBoundary]:
+        return []
+
+    def plane(self, name: str) -> OpenBoundary:
+        """The open plane called ``name``; a ConfigError lists the planes when there is none."""
+        from porescale.errors import ConfigError
+
+        for b in self.open_planes():
+            if b.name == name:
+                return b
+        raise ConfigError([f"no open boundary {name!r}; the scene has: "
+                           f"{', '.join(b.name for b in self.open_planes()) or 'none'}"])
+
+    def set_pressure(self, name: str, value: float) -> None:
+        """Prescribe p_w [Pa] of plane ``name`` from the next ghost refresh on."""
+        self.plane(name).pressure = float(value)
+
+    def solved_at(self):
+        return None
 
 
 class DimensionReductionBase(ModelBase):
     """A 2D dimension-reduction term (Kunz Sect. 4.2.1).
 
-    ``add_acceleration(sim, acc)`` adds an explicit acceleration; ``implicit_damping(sim)``
-    returns per-particle ``c_i`` [1/s] (or None) for a linear drag treated implicitly in the
-    predictor: ``v* = (v + dt acc) / (1 + dt c)``.  ``curvature_offset(sim)`` returns a constant
-    added to the interface curvature (Eq. 29-30), or 0.
+    * ``add_acceleration(sim, acc)`` adds an explicit acceleration [m/s^2];
+    * ``implicit_damping(sim)``: per-particle ``c_i`` [1/s] (or None) of a linear drag treated
+      implicitly in the predictor, ``v* = (v + dt acc) / (1 + dt c)``;
+    * ``curvature_offset(sim)``: a constant added to the interface curvature [1/m] (Eq. 29-30);
+    * ``phase_pressure_offsets(sigma)``: {phase: offset [Pa]} of the reduced pressure
+      p' = p - offset[phase] the projection solves for (a constant jump between the phases);
+    * ``pressure_jump(sigma)``: the capillary pressure [Pa] the term adds across an interface;
+    * ``cell_depth()``: the depth a [m] of the cell the term models, or None;
+    * ``plate_contact_angle()``: the static angle on the top/bottom plates [deg], or None.
     """
 
     kind = "dimension_reduction"
@@ -257,6 +476,18 @@ class DimensionReductionBase(ModelBase):
 
     def curvature_offset(self, sim) -> float:
         return 0.0
+
+    def phase_pressure_offsets(self, sigma: float) -> dict[int, float]:
+        return {}
+
+    def pressure_jump(self, sigma: float) -> float:
+        return 0.0
+
+    def cell_depth(self) -> float | None:
+        return None
+
+    def plate_contact_angle(self) -> float | None:
+        return None
 
 
 class ShiftingBase(ModelBase):
@@ -277,16 +508,29 @@ class SceneBase(ModelBase):
     """A scene builds the initial particles and knows its analytic reference, if any.
 
     * ``default_dx()``: the spacing used when the config gives none;
-    * ``build(sim)`` returns an ``engine.SceneSetup`` (particles, box, periodicity, gravity, ...)
-      using ``sim.dx`` and ``sim.h``;
+    * ``build(sim)`` returns a :class:`SceneSetup` using ``sim.dx``, ``sim.h`` and
+      ``sim.support_radius`` (the models are selected, ``sim.selected(kind)`` works);
     * ``diagnostics(sim)``: the scene's own scalars after each step (names in ``diagnostic_names``);
     * ``reference_errors(sim)``: error metrics against the scene's reference at the end of the
       run (an empty dict when it has none);
-    * ``snapshot_fields(sim)``: extra per-particle arrays written with each snapshot.
+    * ``snapshot_fields(sim)``: extra per-particle arrays written with each snapshot;
+    * ``summary(sim)``: extra entries of ``summary.json`` under ``scene``.
+
+    Geometry, each declared in ``capabilities.scene_provides`` when implemented:
+    ``wall_distance(position) -> (d, n)`` (signed distance to the wall surface, positive in the
+    fluid [m], and the unit wall normal into the fluid), ``velocity(position, t)`` (a prescribed
+    velocity field [m/s]), ``open_boundaries(sim) -> list[OpenBoundary]``, ``porous_region()``
+    (``(x_lo, x_hi)`` [m] of the porous part, where the interfacial areas are measured).
+    ``validation_cases``: cases of ``porescale validate`` the scene contributes (mapping form of
+    ``configs/validation/cases.yaml``).
     """
 
     kind = "scene"
     diagnostic_names: ClassVar[tuple[str, ...]] = ()
+    validation_cases: ClassVar[tuple[dict, ...]] = ()
+
+    def provides(self, what: str) -> bool:
+        return what in self.capabilities.scene_provides
 
     def default_dx(self) -> float:  # pragma: no cover - contract
         raise NotImplementedError
@@ -294,23 +538,38 @@ class SceneBase(ModelBase):
     def build(self, sim):  # pragma: no cover - contract
         raise NotImplementedError
 
-    def diagnostics(self, sim) -> dict[str, float]:
-        return {}
-
     def reference_errors(self, sim) -> dict[str, float]:
         return {}
 
     def snapshot_fields(self, sim) -> dict[str, np.ndarray]:
         return {}
 
+    def summary(self, sim) -> dict:
+        return {}
+
+    def wall_distance(self, position: np.ndarray):  # pragma: no cover - declared by scene_provides
+        raise NotImplementedError(f"scene {self.name!r} has no wall geometry")
+
+    def velocity(self, position: np.ndarray, t: float) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError(f"scene {self.name!r} has no prescribed velocity")
+
+    def open_boundaries(self, sim) -> list[OpenBoundary]:  # pragma: no cover
+        raise NotImplementedError(f"scene {self.name!r} has no open boundaries")
+
+    def porous_region(self):  # pragma: no cover
+        raise NotImplementedError(f"scene {self.name!r} has no porous region")
+
 
 class DiagnosticBase(ModelBase):
-    """A diagnostic computes named scalars from the state after a step."""
+    """A diagnostic computes named scalars from the state after a step (``compute``)."""
 
     kind = "diagnostic"
 
     def compute(self, sim) -> dict[str, float]:  # pragma: no cover - contract
         raise NotImplementedError
+
+    def diagnostics(self, sim) -> dict[str, float]:
+        return self.compute(sim)
 
 
 class ControllerBase(ModelBase):
@@ -335,9 +594,6 @@ class ControllerBase(ModelBase):
 
     def after_step(self, sim) -> None:
         pass
-
-    def diagnostics(self, sim) -> dict[str, float]:
-        return {}
 
     def summary(self, sim) -> dict:
         return {}

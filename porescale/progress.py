@@ -24,11 +24,11 @@ class Progress:
         if now - self._last < self.min_interval:
             return
         self._last = now
-        rate = sim.step / max(now - self._t0, 1e-9)
+        rate = sim.step_count / max(now - self._t0, 1e-9)
         frac = min(sim.time / self.t_end, 1.0) if self.t_end > 0 else 1.0
         bar = "#" * int(20 * frac)
         self.stream.write(f"\r[{bar:<20s}] t = {sim.time:.4e} / {self.t_end:.4e} s  dt = {sim.dt:.3e} s  "
-                          f"step {sim.step}  {rate:.1f} steps/s ")
+                          f"step {sim.step_count}  {rate:.1f} steps/s ")
         self.stream.flush()
         self._shown = True
 
@@ -36,3 +36,4 @@ class Progress:
         if self.enabled and self._shown:
             self.stream.write("\n")
             self.stream.flush()
+            self._shown = False

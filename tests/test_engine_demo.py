@@ -63,7 +63,7 @@ class _Poison:
 
     @hookimpl
     def porescale_after_step(self, sim):
-        if sim.step == 25:
+        if sim.step_count == 25:
             sim.particles.velocity[3, 0] = np.nan
 
 
@@ -91,7 +91,7 @@ class _Kick:
 
     @hookimpl
     def porescale_after_step(self, sim):
-        if sim.step == 5:
+        if sim.step_count == 5:
             sim.particles.velocity[:] *= 1e5
 
 

@@ -27,7 +27,7 @@ def _terms(sim, auxiliary):
     p = sim.particles
     terms = PPETerms.default(p, p.is_ghost)
     terms.auxiliary = auxiliary
-    for b in sim.scheme.boundaries:
+    for b in sim.selected("boundary"):
         b.ppe_terms(sim, terms)
     return terms
 
@@ -35,7 +35,7 @@ def _terms(sim, auxiliary):
 def _assemble(sim, terms):
     p = sim.particles
     system = assemble_ppe(sim.pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
-                          p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(), use_corrected=True, gauge="none")
+                          p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(), use_corrected=True)
     apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
     return system
 
@@ -91,7 +91,7 @@ def test_row_replacements_equal_the_sparse_algebra(column_order):
     assert terms.row_replacements, "the wall boundary should replace its rows"
     p = sim.particles
     system = assemble_ppe(sim.pairs, terms.assembly_volume, p.density, sim.h, unknown=terms.unknown,
-                          p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(), use_corrected=True, gauge="none",
+                          p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(), use_corrected=True,
                           column_order=column_order)
     A = system.matrix.copy()
     off0 = system.rhs_offset.copy()

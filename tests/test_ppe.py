@@ -33,7 +33,9 @@ import pytest
 import scipy.sparse as sp
 
 from porescale.builtin.kernels.standard import WendlandC2
-from porescale.builtin.pressure_solvers.solvers import Direct, IluBicgstab, Pyamg, PyamgBicgstab
+from porescale.builtin.pressure_solvers.amg_bicgstab import Pyamg, PyamgBicgstab
+from porescale.builtin.pressure_solvers.direct import Direct
+from porescale.builtin.pressure_solvers.ilu_bicgstab import IluBicgstab
 from porescale.correction import correct
 from porescale.geometry import jittered, square_lattice
 from porescale.neighbours import build_neighbours
@@ -70,7 +72,7 @@ def _block(m, jitter=0.1, seed=0, side=1.0):
 @pytest.mark.parametrize("seed", [0, 3])
 def test_laplacian_of_quadratic_and_linear_fields_jittered(seed):
     pts, pairs, dx, h, inner = _block(24, 0.1, seed)
-    sysm = assemble_ppe(pairs, dx * dx, RHO, h, gauge="none")      # closed block: no pin here
+    sysm = assemble_ppe(pairs, dx * dx, RHO, h)      # closed block: no pin here
     A = sysm.matrix
     assert sysm.rows.tolist() == list(range(len(pts)))
     quad = -(A @ (pts ** 2).sum(axis=1)) * RHO / 4.0        # A is -L
@@ -88,7 +90,7 @@ def test_laplacian_of_quadratic_and_linear_fields_jittered(seed):
 
 def test_laplacian_on_perfect_lattice():
     pts, pairs, dx, h, inner = _block(24, jitter=0.0)
-    A = assemble_ppe(pairs, dx * dx, RHO, h, gauge="none").matrix
+    A = assemble_ppe(pairs, dx * dx, RHO, h).matrix
     quad = -(A @ (pts ** 2).sum(axis=1)) * RHO / 4.0
     assert np.max(np.abs(quad[inner] - 1.0)) < 0.025
     g = np.array([0.6, -0.8])
@@ -97,7 +99,7 @@ def test_laplacian_on_perfect_lattice():
 
 def test_matrix_structure_sign_and_canonical_csr():
     pts, pairs, dx, h, inner = _block(16, 0.1, 2)
-    A = assemble_ppe(pairs, dx * dx, RHO, h, gauge="none").matrix
+    A = assemble_ppe(pairs, dx * dx, RHO, h).matrix
     assert isinstance(A, sp.csr_matrix) and A.has_canonical_format
     A.check_format(full_check=True)
     d = A.diagonal()
@@ -117,11 +119,11 @@ def test_matrix_symmetric_with_plain_gradient_and_not_with_corrected():
     pts, pairs, dx, h, inner = _block(20, 0.15, 4)
     n = len(pts)
     rho = np.where(pts[:, 0] > 0.0, RHO, 1.0)                      # a density jump keeps symmetry
-    A = assemble_ppe(pairs, dx * dx, rho, h, gauge="none").matrix
+    A = assemble_ppe(pairs, dx * dx, rho, h).matrix
     assert abs(A - A.T).max() <= 1e-14 * abs(A).max()
     res = correct(pairs, np.full(n, dx * dx), order=1)
     pairs.grad_corr = res.grad
-    Ac = assemble_ppe(pairs, dx * dx, rho, h, use_corrected=True, gauge="none").matrix
+    Ac = assemble_ppe(pairs, dx * dx, rho, h, use_corrected=True).matrix
     assert abs(Ac - Ac.T).max() > 1e-3 * abs(Ac).max()
 
 
@@ -137,7 +139,7 @@ def _dirichlet_problem(m, seed=1):
 
 def test_dirichlet_problem_all_solvers_and_convergence():
     pts, exact, sysm = _dirichlet_problem(24)
-    assert sysm.has_dirichlet and sysm.pinned == -1 and not sysm.floating_components()
+    assert sysm.has_dirichlet and not sysm.floating_components()
     b = sysm.rhs(np.zeros(len(pts)))                               # harmonic: zero source
     reg = get_registry()
     sols = {}
@@ -190,7 +192,7 @@ def test_ghost_elimination_matches_explicit_ghost_particles():
     gh = GhostPairs(row=gi, mirror=near[gj - n], coef=coef, p_wall=p_w)
     unknown = pts[:, 1] < 0.5
     sysm = assemble_ppe(pairs, vol[:n], rho[:n], h, unknown=unknown, p_fixed=p, ghosts=gh)
-    assert sysm.has_dirichlet and sysm.pinned == -1
+    assert sysm.has_dirichlet
     lhs = sysm.rhs_offset - sysm.matrix @ p[sysm.rows]           # = b_i = L(p)_i at the rows
     np.testing.assert_allclose(lhs, ref[sysm.rows], rtol=0, atol=1e-10 * np.abs(ref).max())
     # reflection is an isometry: the uncorrected matrix with ghosts stays symmetric when all real
@@ -312,6 +314,13 @@ def test_direct_singular_matrix_raises():
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("name", SOLVERS)
 def test_periodic_pure_neumann_system_zero_mean(name):
+    """The projection's gauge (``porescale.projection.gauge``) on a periodic jittered block: the
+    assembled matrix is singular (A 1 = 0); with the compatible source, the pinned row and the mean
+    removed, every solver gives the zero-mean pressure whose Laplacian is the projected source in
+    every row, the pinned one included (V is the left null vector for plain gradients, so the
+    pinned row's equation follows from the others; tolerance: solver tol 1e-10 times |src|)."""
+    from porescale.projection import gauge
+
     m = 32
     dx = 1.0 / m
     pts = jittered(square_lattice((0.0, 0.0), (1.0, 1.0), dx), dx, 0.1, 11) % 1.0
@@ -320,20 +329,21 @@ def test_periodic_pure_neumann_system_zero_mean(name):
     n = len(pts)
     vol = np.full(n, dx * dx)
     sysm = assemble_ppe(pairs, vol, RHO, h)
-    assert not sysm.has_dirichlet and sysm.gauge_fixed and sysm.pinned == 0
-    assert len(sysm.floating_components()) == 0
+    assert not sysm.has_dirichlet and len(sysm.floating_components()) == 1
+    assert np.abs(sysm.matrix @ np.ones(n)).max() < 1e-10 * sysm.matrix.diagonal().max()
     rng = np.random.default_rng(5)
     src = 1.0 + rng.normal(size=n)                                 # deliberately incompatible (mean 1)
-    res = get_registry().create("pressure_solver", name, {"tol": 1e-10}).solve(sysm.matrix, sysm.rhs(src))
+    gauge.compatible_source(src, slice(None), vol)
+    k = gauge.pin_first(sysm, np.ones(n, dtype=bool))
+    rhs = sysm.rhs(src)
+    rhs[k] = 0.0
+    res = get_registry().create("pressure_solver", name, {"tol": 1e-10}).solve(sysm.matrix, rhs)
     assert res.converged
     p = sysm.pressure(res.x)
+    gauge.remove_mean(p, slice(None), slice(None), vol)
     assert abs(p.mean()) < 1e-12 * np.abs(p).max()
-    # every original row holds (the pinned one too) for the projected source
     lap = apply_laplacian(pairs, vol, RHO, p)
-    np.testing.assert_allclose(lap, src - src.mean(), rtol=0, atol=1e-7 * np.abs(src).max())
-    # without the gauge fix the matrix is singular (A 1 = 0)
-    raw = assemble_ppe(pairs, vol, RHO, h, gauge="none")
-    assert raw.pinned == -1 and np.abs(raw.matrix @ np.ones(n)).max() < 1e-10 * raw.matrix.diagonal().max()
+    np.testing.assert_allclose(lap, src, rtol=0, atol=1e-7 * np.abs(src).max())
 
 
 def test_wall_pair_density_gives_each_fluid_its_single_phase_wall():
@@ -350,25 +360,25 @@ def test_wall_pair_density_gives_each_fluid_its_single_phase_wall():
     rho[solid] = 1800.0
     vol = np.full(len(pts), dx * dx)
     nan_rho = wall_pair_density(rho, solid)
-    A = assemble_ppe(pairs, vol, nan_rho, h, gauge="none").matrix.tocsr()
+    A = assemble_ppe(pairs, vol, nan_rho, h).matrix.tocsr()
     p = 1.0 + pts[:, 0] ** 2 + 0.3 * pts[:, 1]
     f = pressure_gradient_force(pairs, vol, nan_rho, p, use_corrected=False, form="pair_density")
     for own in (1000.0, 1800.0):
         r = rho.copy()
         r[solid] = own
-        B = assemble_ppe(pairs, vol, r, h, gauge="none").matrix.tocsr()
+        B = assemble_ppe(pairs, vol, r, h).matrix.tocsr()
         g = pressure_gradient_force(pairs, vol, r, p, use_corrected=False, form="pair_density")
         rows = np.flatnonzero(~solid & (rho == own))
         assert np.allclose(A[rows].toarray(), B[rows].toarray(), rtol=1e-14, atol=0.0)
         assert np.allclose(f[rows], g[rows], rtol=1e-13, atol=1e-13 * np.abs(g[rows]).max())
     # where a row has no wall neighbour both arrays give the same numbers exactly
-    B = assemble_ppe(pairs, vol, rho, h, gauge="none").matrix.tocsr()
+    B = assemble_ppe(pairs, vol, rho, h).matrix.tocsr()
     far = np.flatnonzero(pts[:, 1] > -0.5 + 3 * dx + 2.2 * h)
     assert (A[far] != B[far]).nnz == 0
     # and with the wall at the other fluid's density the rows differ (the effect is real)
     r = rho.copy()
     r[solid] = 1800.0
-    B = assemble_ppe(pairs, vol, r, h, gauge="none").matrix.tocsr()
+    B = assemble_ppe(pairs, vol, r, h).matrix.tocsr()
     near_water = np.flatnonzero(~solid & (rho == 1000.0) & (pts[:, 1] < -0.5 + 3 * dx + h))
     assert np.abs(A[near_water] - B[near_water]).max() > 1e-3 * np.abs(B[near_water]).max()
 

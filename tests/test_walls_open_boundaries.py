@@ -73,7 +73,7 @@ def test_ghosts_mirror_positions_velocities_and_pressures(tmp_path):
                      out_dir=None)
     p = sim.particles
     p.pressure[p.real_fluid_mask] = 3.0
-    ob = next(b for b in sim.scheme.boundaries if b.name == "mirrored_dirichlet")
+    ob = sim.open_boundary_handler
     ob.before_pairs(sim)
     ob.after_solve(sim)
     g = np.flatnonzero(p.is_ghost)
@@ -98,7 +98,7 @@ def test_lattice_ghosts_continue_the_slots_with_the_dirichlet_extension(tmp_path
     f = p.real_fluid_mask
     p.position[f, 0] += 0.37 * dx * np.sin(40.0 * p.position[f, 1] / 160e-6) ** 2  # row-dependent shift
     p.velocity[f, 0] = p.position[f, 1]
-    ob = next(b for b in sim.scheme.boundaries if b.name == "mirrored_dirichlet")
+    ob = sim.open_boundary_handler
     ob.before_pairs(sim)
     f = p.real_fluid_mask
     p.pressure[f] = dp * (1.0 - p.position[f, 0] / L)
@@ -132,10 +132,7 @@ def _pressure_profile_errors_from_steady(overrides, steps=40):
     sim.update_pairs()
     errs = []
     for _ in range(steps):
-        sim.dt = sim.choose_dt()
-        sim.scheme.advance(sim, sim.dt)
-        sim.time += sim.dt
-        sim.step += 1
+        sim.step()
         errs.append(sc._errors(sim)["pressure_profile_error"])
     return np.array(errs)
 

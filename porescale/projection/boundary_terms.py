@@ -30,6 +30,8 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
+from porescale.projection.ppe_matrix import is_diagonal_first
+
 
 @dataclass
 class RowReplacement:
@@ -142,7 +144,7 @@ def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: 
     diag_first = _fill_replaced(a_ptr, A.indices, A.data, keep, eptr, e_cols, e_vals, out_ptr, out_idx, out_val)
     M = sp.csr_matrix((out_val, out_idx, out_ptr.astype(A.indices.dtype, copy=False)), shape=A.shape)
     M.has_sorted_indices = False
-    M.porescale_diagonal_first = bool(diag_first and getattr(A, "porescale_diagonal_first", False))
+    M.porescale_diagonal_first = bool(diag_first and is_diagonal_first(A))
     system.matrix = M
     system.rhs_offset = system.rhs_offset.copy()
     system.rhs_offset[rr] = offset
@@ -227,7 +229,7 @@ def boundary_offset(system, terms: PPETerms) -> np.ndarray | None:
         keep = k >= 0
         np.add.at(out, k[keep], -2.0 * g.coef[keep] * g.p_wall[keep])  # Eq. 22 elimination (ppe._fill_rows)
     if terms.row_replacements:
-        rr = getattr(system, "replaced_rows", None)
+        rr = system.replaced_rows
         if rr is None:
             return None
         out[rr] = system.row_scale * np.concatenate([r.rhs for r in terms.row_replacements])

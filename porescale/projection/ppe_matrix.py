@@ -51,39 +51,14 @@ Columns are sorted, there are no duplicates (canonical CSR). A row whose diagona
 isolated particle with no neighbour) gets ``A_ii = 1`` (so ``p_i = rhs_i``, which is 0 for a zero
 source); ``PPESystem.n_isolated`` counts them.
 
-Null space (MODELS-REFERENCE 4.8) and the gauge
------------------------------------------------
+Null space (MODELS-REFERENCE 4.8)
+---------------------------------
 Without any Dirichlet contribution (no fixed neighbour and no ghost in any row: closed or
-periodic boxes) ``A 1 = 0`` exactly (the rows sum to zero for any gradient).  ``has_dirichlet``
-says which case the system is; with ``gauge="auto"`` (default) a closed system is gauge-fixed by
-**projecting the right-hand side and pinning one unknown, then removing the mean**:
-
-1. ``PPESystem.rhs`` subtracts the volume-weighted mean of the source,
-   ``b <- b - (sum_i V_i b_i) / (sum_i V_i)``.  For plain (uncorrected) gradients the left null
-   vector of ``A`` is exactly ``V`` (``A_ij = V_j c_ij`` with ``c_ij`` symmetric, because
-   ``4/(rho_i+rho_j)`` and ``r_ij . grad_i W_ij = r W'(r)`` are), whatever the volumes and densities,
-   so the projected system is consistent.  The DI source (Eq. 17 right) is not compatible by
-   itself, so the projection matters physically: it spreads the incompatibility as a uniform
-   source shift instead of dumping it at one particle.
-2. Row ``pinned`` (the first unknown) is replaced by ``A_kk p_k = 0`` (its diagonal value is kept
-   for scaling) and column ``k`` is dropped from the other rows (``p_k = 0`` moves nothing to the
-   right-hand side), so the symmetric case stays symmetric.  For a consistent right-hand side the
-   pinned system's unique solution satisfies *every* original row, row ``k`` included.
-3. ``PPESystem.pressure`` subtracts the volume-weighted mean, so the result does not depend on
-   which particle was pinned (the pinned particle's "wandering reference point" is harmless).
-
-Why not the projection alone: the matrix would stay singular — fine for AMG (pyamg's coarse
-``pinv``) and usually for Krylov methods, but a direct LU or an ILU breaks down on it.  Why not the
-pin alone: an incompatible source would then be absorbed entirely by row ``k``, a point source in
-the pressure.  Together every solver plugin sees a non-singular matrix and the answer is the
-zero-mean solution of the projected problem.  With a Bonet–Lok corrected gradient the left null
-vector is not exactly ``V``; the small remaining incompatibility then shows up only in row ``k``.
-``gauge="none"`` assembles the singular matrix unchanged (the caller handles it; the projection
-and the mean removal are then not applied either).
-
-Only the global case is detected: a separate cluster of unknowns with no Dirichlet contact while
-another part of the system has one stays singular; :meth:`PPESystem.floating_components` finds
-such clusters.
+periodic boxes) ``A 1 = 0`` exactly (the rows sum to zero for any gradient); ``has_dirichlet``
+says which case the system is.  The assembly leaves such a matrix singular; the projection fixes
+the gauge (``porescale.projection.gauge``).  Only the global case is detected: a separate cluster
+of unknowns with no Dirichlet contact while another part of the system has one stays singular;
+:meth:`PPESystem.floating_components` finds such clusters.
 """
 
 from __future__ import annotations
@@ -95,6 +70,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from porescale.errors import SimulationError
+from porescale.interfaces import SolveResult  # noqa: F401  (the contract's; re-exported)
 
 __all__ = [
     "ETA2_FACTOR",
@@ -117,30 +93,9 @@ ETA2_FACTOR = 0.01
 class SingularMatrixError(SimulationError):
     """The PPE matrix is (numerically) singular: a direct factorisation or ILU broke down.
 
-    Typical causes: a closed/periodic system assembled with ``gauge="none"``, or a cluster of
+    Typical causes: a closed/periodic system solved without the projection's gauge, or a cluster of
     unknowns without Dirichlet contact (see ``PPESystem.floating_components``).
     """
-
-
-@dataclass
-class SolveResult:
-    """What a pressure-solver plugin returns.
-
-    ``residual`` is the final relative residual ``||b - A x|| / ||b||`` (recomputed from ``x``,
-    0 for ``b = 0``); ``converged`` is ``residual <= tol``; ``iterations`` counts Krylov
-    iterations, AMG cycles or LU solves; ``setup_time`` is the preconditioner / hierarchy /
-    factorisation time of this call (0 when reused), ``solve_time`` the rest; ``fallback`` is
-    True when the iterative solve missed its tolerance and a direct solve gave ``x``.
-    """
-
-    x: np.ndarray
-    iterations: int
-    residual: float
-    converged: bool
-    setup_time: float = 0.0
-    solve_time: float = 0.0
-    reused_hierarchy: bool = False
-    fallback: bool = False
 
 
 @dataclass
@@ -187,12 +142,9 @@ class PPESystem:
     has_dirichlet : bool
         True when some row has a fixed neighbour or a ghost (a non-singular, anchored system).
     dirichlet_rows : (nrows,) bool
-        Rows with such a contribution; for a gauge-fixed system also the rows coupled to the
-        pinned unknown (whose value 0 acts as a fixed value for them).
-    pinned : int
-        The pinned row of the gauge fix (-1: none); see "Null space" in the module docstring.
+        Rows with such a contribution.
     weights : (nrows,) float64
-        ``V_i`` of the rows: the left null vector used by the projection and the mean.
+        ``V_i`` of the rows (the left null vector of a closed system for plain gradients).
     n_isolated : int
         Rows whose diagonal was 0 (set to 1).
     """
@@ -202,56 +154,40 @@ class PPESystem:
     rows: np.ndarray
     has_dirichlet: bool = True
     dirichlet_rows: np.ndarray | None = None
-    pinned: int = -1
     weights: np.ndarray | None = None
     n_isolated: int = 0
     n_particles: int = 0
     p_fixed: np.ndarray | None = field(default=None, repr=False)
     row_of: np.ndarray | None = field(default=None, repr=False)
+    #: rows replaced by boundary equations (``boundary_terms.apply_row_replacements``) and their scale
+    replaced_rows: np.ndarray | None = field(default=None, repr=False)
+    row_scale: float = 1.0
+    #: the gauge row of a closed system and its scale (``porescale.projection.gauge.pin_first``)
+    pin_row: int = -1
+    pin_scale: float | None = None
 
     @property
     def nrows(self) -> int:
         return int(self.rows.shape[0])
 
-    @property
-    def gauge_fixed(self) -> bool:
-        """True when the closed-system gauge fix (projection + pin + zero mean) is active."""
-        return self.pinned >= 0
-
-    def _weighted_mean(self, v: np.ndarray) -> float:
-        w = self.weights
-        sw = float(w.sum())
-        return float(w @ v) / sw if sw != 0.0 else float(v.mean())
-
     def rhs(self, source: np.ndarray) -> np.ndarray:
         """System right-hand side for the particle source ``b`` of Eq. 17.
 
         ``source`` is per particle, shape ``(n_particles,)`` (only ``source[rows]`` is read) or
-        already per row, shape ``(nrows,)``.  Gauge-fixed systems get the projected source and a
-        zero at the pinned row.
+        already per row, shape ``(nrows,)``.
         """
         b = np.asarray(source, dtype=np.float64)
         if b.shape == (self.n_particles,) and self.n_particles != self.nrows:
             b = b[self.rows]
         elif b.shape != (self.nrows,):
             raise ValueError(f"source must have shape ({self.n_particles},) or ({self.nrows},), got {b.shape}")
-        if self.gauge_fixed:
-            b = b - self._weighted_mean(b)
-        out = self.rhs_offset - b
-        if self.gauge_fixed:
-            out[self.pinned] = 0.0
-        return out
+        return self.rhs_offset - b
 
     def pressure(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Per-particle pressure from the solution ``x`` (nrows,): fixed particles get ``p_fixed``.
-
-        For a gauge-fixed system the volume-weighted mean of ``x`` is removed first.
-        """
+        """Per-particle pressure from the solution ``x`` (nrows,): fixed particles get ``p_fixed``."""
         x = np.asarray(x, dtype=np.float64)
         if x.shape != (self.nrows,):
             raise ValueError(f"x must have shape ({self.nrows},), got {x.shape}")
-        if self.gauge_fixed:
-            x = x - self._weighted_mean(x)
         if out is None:
             out = np.zeros(self.n_particles) if self.p_fixed is None else self.p_fixed.astype(np.float64, copy=True)
         if self.nrows == self.n_particles:  # rows are 0..n-1 (ascending unknowns, all particles)
@@ -264,7 +200,8 @@ class PPESystem:
         """Row-index arrays of the connected clusters of unknowns with no Dirichlet row.
 
         Empty for a well-posed anchored system; one cluster (all rows) for a closed system (the
-        gauge fix covers exactly that case); more clusters mean a singular matrix.
+        projection's gauge, ``porescale.projection.gauge``, covers exactly that case); more
+        clusters mean a singular matrix.
         """
         from scipy.sparse.csgraph import connected_components
 
@@ -272,8 +209,6 @@ class PPESystem:
         anchored = np.zeros(ncomp, dtype=bool)
         if self.dirichlet_rows is not None:
             anchored[labels[self.dirichlet_rows]] = True
-        if self.pinned >= 0:
-            anchored[labels[self.pinned]] = True
         return [np.flatnonzero(labels == c) for c in range(ncomp) if not anchored[c]]
 
 
@@ -318,7 +253,7 @@ def _in_row(ptr, idx, rij, r, grad, volume, density, eta2, i, j):
 
 @nb.njit(cache=True, parallel=True)
 def _count_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2,
-                gptr, gmirror, gcoef, pin, counts, dirichlet):
+                gptr, gmirror, gcoef, counts, dirichlet):
     """Entries per matrix row (diagonal included) and whether the row has a Dirichlet contribution."""
     nrows = rows.shape[0]
     for k in nb.prange(nrows):
@@ -335,8 +270,8 @@ def _count_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2,
             if a == 0.0:
                 continue
             cj = row_of[ju]
-            if cj < 0 or cj == pin:
-                d = True  # a fixed neighbour, or the pinned unknown (p_k = 0 acts as a fixed value)
+            if cj < 0:
+                d = True  # a fixed neighbour
             else:
                 c += 1
         for g in range(gptr[k], gptr[k + 1]):
@@ -345,7 +280,7 @@ def _count_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2,
             d = True
             j = gmirror[g]
             cj = row_of[j]
-            if cj < 0 or cj == k or cj == pin:
+            if cj < 0 or cj == k:
                 continue
             found = _in_row(ptr, idx, rij, r, grad, volume, density, eta2, i, j)
             if not found:
@@ -355,7 +290,7 @@ def _count_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2,
                         break
             if not found:
                 c += 1
-        counts[k] = 1 if k == pin else c
+        counts[k] = c
         dirichlet[k] = d
 
 
@@ -427,13 +362,13 @@ def _row_sort_order(ptr, idx, ncols, order, cnt, trow, tpair):
 
 @nb.njit(cache=True, parallel=True)
 def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fixed,
-               gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset, isolated,
+               gptr, gmirror, gcoef, gpw, order, out_ptr, out_idx, out_val, rhs_offset, isolated,
                counts, dirichlet, overflow, sort_rows):
     """Write every row into its slot ``out_ptr[k]:out_ptr[k+1]`` (diagonal first), visiting its
     pairs in ``order`` (column-sorted, see :func:`_row_sort_order`), then insertion-sort the row:
     linear for the already sorted rows, it only moves the diagonal and the entries ghosts
     appended.  ``counts[k]`` receives the entries written (diagonal included), ``dirichlet[k]``
-    whether the row has a fixed neighbour, a ghost or the pinned unknown as a neighbour.  With
+    whether the row has a fixed neighbour or a ghost.  With
     ``sort_rows`` False the row is left in visiting order (diagonal first: ``order`` is then the
     identity and no sort is done).  A slot
     may be longer than its row (an upper bound: the entries left out are not written); a row that
@@ -448,7 +383,6 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
         d = False
         diag = 0.0
         rhs = 0.0
-        keep = k != pin
         rho_i = density[i]
         for q0 in range(_u(ptr[i]), _u(ptr[i + 1])):
             p = _u(order[q0])
@@ -464,9 +398,7 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
             if cj < 0:
                 rhs -= a * p_fixed[ju]
                 d = True
-            elif cj == pin:
-                d = True  # p_k = 0 acts as a fixed value
-            elif keep:
+            else:
                 if e < limit:
                     out_idx[e] = cj
                     out_val[e] = a
@@ -487,7 +419,7 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
                 diag -= a
             elif cj < 0:
                 rhs += a * p_fixed[j]
-            elif keep and cj != pin:
+            else:
                 found = False
                 for q in range(s + 1, min(e, limit)):
                     if out_idx[q] == cj:
@@ -514,7 +446,7 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
             continue
         out_idx[s] = k
         out_val[s] = diag
-        rhs_offset[k] = rhs if keep else 0.0
+        rhs_offset[k] = rhs
         if over or not sort_rows:
             continue
         # insertion sort of the row by column
@@ -656,7 +588,7 @@ def _identity(n: int) -> np.ndarray:
 
 def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p_fixed=None,
                  ghosts: GhostPairs | None = None, use_corrected: bool = False,
-                 gauge: str = "auto", column_order: str = "sorted") -> PPESystem:
+                 column_order: str = "sorted") -> PPESystem:
     """Assemble the sign-flipped PPE matrix of Kunz Eq. 17-18 (with Eq. 22 ghosts) as scipy CSR.
 
     Parameters
@@ -677,9 +609,6 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
         Mirrored Dirichlet ghosts (Eq. 22), eliminated as in the module docstring.
     use_corrected : bool
         Use ``pairs.grad_corr`` (Bonet–Lok, Eq. 13-16; the matrix is then non-symmetric).
-    gauge : "auto" | "none"
-        Null-space handling (module docstring): "auto" gauge-fixes a system without Dirichlet
-        contribution (projection + pin + zero mean), "none" never does.
     column_order : "sorted" | "pairs"
         "sorted": canonical CSR (columns ascending; two counting-sort transposes of the pair
         lists, about a third of the assembly time).  "pairs": each row holds its diagonal first,
@@ -690,11 +619,9 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
     Returns
     -------
     PPESystem
-        ``matrix``, ``rhs_offset``, ``rows`` (+ ``has_dirichlet``, ``pinned``, ...); solve
+        ``matrix``, ``rhs_offset``, ``rows`` (+ ``has_dirichlet``, ...); solve
         ``matrix @ x = system.rhs(b)`` and get the particle pressures with ``system.pressure(x)``.
     """
-    if gauge not in ("auto", "none"):
-        raise ValueError(f"gauge must be 'auto' or 'none', got {gauge!r}")
     n = pairs.n
     h = pairs.h if h is None else float(h)
     eta2 = ETA2_FACTOR * h * h
@@ -756,28 +683,24 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
     big = int(pairs.idx.shape[0]) + int(gcount.sum()) >= np.iinfo(np.int32).max
     itype = np.int64 if big else np.int32
 
-    def fill(pin, slots):
+    def fill(slots):
         """One fill pass into the slots ``slots`` (an upper bound or the exact row lengths)."""
         out_ptr = np.zeros(nrows + 1, dtype=np.int64)
         np.cumsum(slots, out=out_ptr[1:])
         out_idx = np.empty(int(out_ptr[-1]), dtype=itype)
         out_val = np.empty(int(out_ptr[-1]), dtype=np.float64)
-        _fill_rows(*args, pf, gptr, gmirror, gcoef, gpw, pin, order, out_ptr, out_idx, out_val, rhs_offset,
+        _fill_rows(*args, pf, gptr, gmirror, gcoef, gpw, order, out_ptr, out_idx, out_val, rhs_offset,
                    isolated, counts, dirichlet, overflow, sort_rows)
         return out_ptr, out_idx, out_val
 
     # one pass into slots of the row's pair count (+ its ghosts): the self pair's slot holds the
     # diagonal, so every row fits unless it has no self pair; then the exact two-pass layout
     slots = (pairs.ptr[rows + 1] - pairs.ptr[rows]) + gcount
-    out_ptr, out_idx, out_val = fill(-1, slots)
+    out_ptr, out_idx, out_val = fill(slots)
     has_dirichlet = bool(dirichlet.any())
-    pin = -1
-    if nrows and gauge == "auto" and not has_dirichlet:
-        pin = 0  # the rows coupled to the pinned unknown are then flagged in ``dirichlet``
-        out_ptr, out_idx, out_val = fill(pin, slots)
     if overflow.any():
-        _count_rows(*args, gptr, gmirror, gcoef, pin, counts, dirichlet)
-        out_ptr, out_idx, out_val = fill(pin, counts.copy())
+        _count_rows(*args, gptr, gmirror, gcoef, counts, dirichlet)
+        out_ptr, out_idx, out_val = fill(counts.copy())
     nnz = int(counts.sum())
     if nnz != int(out_ptr[-1]):
         dst_ptr = np.zeros(nrows + 1, dtype=np.int64)
@@ -794,7 +717,7 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
     matrix.porescale_diagonal_first = not sort_rows  # unique columns, the diagonal first in every row
     return PPESystem(
         matrix=matrix, rhs_offset=rhs_offset, rows=rows, has_dirichlet=has_dirichlet,
-        dirichlet_rows=dirichlet, pinned=pin, weights=vol[rows].copy(),
+        dirichlet_rows=dirichlet, weights=vol[rows].copy(),
         n_isolated=int(np.count_nonzero(isolated)), n_particles=n,
         p_fixed=None if p_fixed is None else pf, row_of=row_of,
     )
@@ -827,6 +750,12 @@ def _csr_diagonal_scan(indptr, indices, data, out):
         out[i] = d
 
 
+def is_diagonal_first(matrix) -> bool:
+    """Whether ``matrix`` is a PPE matrix of ``column_order="pairs"`` (unique columns, the diagonal
+    first in every row): the flag ``porescale_diagonal_first`` that the assembly sets on it."""
+    return bool(matrix.__dict__.get("porescale_diagonal_first", False))
+
+
 def matrix_diagonal(matrix) -> np.ndarray:
     """``matrix.diagonal()`` of a square CSR matrix; compiled binary search when it is canonical
     (as :func:`assemble_ppe` returns it: 0.025 ms against 0.13 ms for the Taylor-Green PPE)."""
@@ -834,7 +763,7 @@ def matrix_diagonal(matrix) -> np.ndarray:
         out = np.empty(matrix.shape[0])
         _csr_diagonal(matrix.indptr, matrix.indices, matrix.data, out)
         return out
-    if getattr(matrix, "porescale_diagonal_first", False) and sp.isspmatrix_csr(matrix):
+    if is_diagonal_first(matrix) and sp.isspmatrix_csr(matrix):
         return matrix.data[matrix.indptr[:-1]].copy()
     if sp.isspmatrix_csr(matrix) and matrix.shape[0] == matrix.shape[1] and matrix.dtype == np.float64:
         out = np.empty(matrix.shape[0])

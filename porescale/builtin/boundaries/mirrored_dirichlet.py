@@ -23,35 +23,22 @@ sees it.  Volume fluxes through each plane are recorded as diagnostics.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
-from porescale.interfaces import BoundaryBase
+from porescale.interfaces import BoundaryBase, OpenBoundary  # noqa: F401  (OpenBoundary: the contract's)
 from porescale.particles import Phase
 
 
-@dataclass
-class OpenBoundary:
-    name: str
-    point: tuple[float, float]
-    normal: tuple[float, float]  # unit, pointing out of the fluid domain
-    extent: tuple[float, float]  # lateral range of the opening along the tangent (-n_y, n_x)
-    pressure: float
-    inflow: bool = False
-
-
 def open_boundary_handler(sim, required: bool = True):
-    """The selected boundary handler that owns the open planes (``plane(name)``, ``set_pressure``:
-    ``mirrored_dirichlet`` or a third party's), or None when there is none and not ``required``."""
-    for b in sim.model_lists.get("boundary", []):
-        if hasattr(b, "set_pressure") and hasattr(b, "plane"):
-            return b
-    if not required:
-        return None
+    """``sim.open_boundary_handler`` (the selected boundary with ``open_boundary_pressures``), or a
+    ConfigError naming the need when there is none and it is ``required``."""
+    handler = sim.open_boundary_handler
+    if handler is not None or not required:
+        return handler
     from porescale.errors import ConfigError
 
     raise ConfigError(["models.controllers: this controller needs an open-boundary handler with set_pressure "
@@ -60,15 +47,9 @@ def open_boundary_handler(sim, required: bool = True):
 
 class MirroredDirichletParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    ghost_depth: float = Field(2.0, gt=0.0, le=2.0,
-                               description="ghost layer depth in units of the kernel support radius (2: the "
-                                           "wall particles next to an open plane see a complete ghost layer "
-                                           "in their pressure extrapolation)")
+    ghost_depth: float = Field(2.0, gt=0.0, le=2.0, description="ghost layer depth [kernel support radii]")
     ghost_layout: Literal["lattice", "mirror"] = Field(
-        "lattice", description="ghost positions: 'mirror' (Kunz Fig. 4b: the mirror image of each particle) or "
-                               "'lattice' (each lattice slot continued through the plane with spacing dx; "
-                               "pressure 2 p_w - p at the mirror point, interpolated along the slot; see "
-                               "docs/models.md)")
+        "lattice", description="ghost positions: mirror images (Kunz Fig. 4b) or lattice slots through the plane")
 
 
 class MirroredDirichlet(BoundaryBase):
@@ -76,31 +57,27 @@ class MirroredDirichlet(BoundaryBase):
 
     name = "mirrored_dirichlet"
     Params = MirroredDirichletParams
+    capabilities = BoundaryBase.capabilities.replace(open_boundary_pressures=True)
 
     def setup(self, sim) -> None:
         from porescale.errors import ConfigError
 
-        if not hasattr(sim.scene, "open_boundaries"):
+        if not sim.scene.provides("open_boundaries"):
             raise ConfigError([f"models.boundaries: mirrored_dirichlet needs a scene with open boundaries; "
                                f"scene {sim.scene.name!r} has none"])
         self.planes: list[OpenBoundary] = list(sim.scene.open_boundaries(sim))
         self.ghost_pw = np.zeros(0)
-        self.solved_at = None
+        self.ghost_a = None
+        self._solved_at = None
         self.stats = {f"{b.name}_{k}": 0.0 for b in self.planes for k in ("inserted", "removed")}
 
-    # -- boundary data (controllers change the pressures between steps) ----------------------
-    def plane(self, name: str) -> OpenBoundary:
-        """The open plane called ``name``; a ConfigError lists the planes when there is none."""
-        from porescale.errors import ConfigError
+    # -- boundary data (controllers change the pressures between steps: ``set_pressure``) --------
+    def open_planes(self) -> list[OpenBoundary]:
+        return self.planes
 
-        for b in self.planes:
-            if b.name == name:
-                return b
-        raise ConfigError([f"no open boundary {name!r}; the scene has: {', '.join(b.name for b in self.planes)}"])
-
-    def set_pressure(self, name: str, value: float) -> None:
-        """Prescribe p_w of plane ``name`` from the next ghost refresh on (Eq. 22)."""
-        self.plane(name).pressure = float(value)
+    def solved_at(self):
+        """(ident, position) of the real fluid particles where the last pressure was solved."""
+        return self._solved_at
 
     # -- geometry --------------------------------------------------------------------------
     @staticmethod
@@ -245,10 +222,7 @@ class MirroredDirichlet(BoundaryBase):
     def _offset(sim, src: np.ndarray) -> np.ndarray:
         """Per ghost, the pressure offset of its phase (``sim.pressure_offsets``): the Dirichlet
         value of the reduced pressure is p_w - offset[phase] (0 when there are no offsets)."""
-        offsets = getattr(sim, "pressure_offsets", None)
-        if offsets is None:
-            return np.zeros(src.size)
-        return offsets[sim.particles.phase[src]]
+        return sim.pressure_offsets[sim.particles.phase[src]]
 
     def _set_ghost_pressure(self, p) -> None:
         g = np.flatnonzero(p.is_ghost)
@@ -266,7 +240,7 @@ class MirroredDirichlet(BoundaryBase):
 
     def ghost_pressure_map(self, n: int):
         """(a, b, theta, p_w) per particle: p_g = 2 p_w - (1 - theta) p_a - theta p_b for ghosts."""
-        if getattr(self, "ghost_a", None) is None or self.ghost_a.shape != (n,):
+        if self.ghost_a is None or self.ghost_a.shape != (n,):
             return None
         return self.ghost_a, self.ghost_b, self.ghost_theta, self.ghost_pw
 
@@ -283,7 +257,7 @@ class MirroredDirichlet(BoundaryBase):
             return
         g = pairs.idx[sel]
         i = rows[sel]
-        grad = pairs.grad_corr if sim.scheme.params.corrected else pairs.grad_w
+        grad = sim.gradient
         coef = ghost_coefficients(pairs.rij[sel], grad[sel], p.volume[g], p.density[i], p.density[g], sim.h)
         th = self.ghost_theta[g]
         p_wall = np.zeros(g.size) if terms.auxiliary else self.ghost_pw[g]
@@ -301,7 +275,7 @@ class MirroredDirichlet(BoundaryBase):
         # particles then move by ~dt v (at 50 across 0.05 % of dp along the channel on average);
         # a pressure diagnostic compares with a reference at these positions (scene_poiseuille)
         f = p.real_fluid_mask
-        self.solved_at = (p.ident[f].copy(), p.position[f].copy())
+        self._solved_at = (p.ident[f].copy(), p.position[f].copy())
 
     def diagnostics(self, sim) -> dict[str, float]:
         """Cumulative inserted / removed particle volumes and the current volume flux through each

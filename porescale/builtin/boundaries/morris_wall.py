@@ -38,12 +38,9 @@ from porescale.projection.boundary_terms import RowReplacement
 
 class MorrisWallParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    beta_max: float = Field(10.0, ge=1.0, description="clamp of 1 + d_B/d_A in the artificial velocity (guards d_A -> 0; "
-                                                     "1.5 clips the first wall layer, beta = 2, and lets the flow slip)")
+    beta_max: float = Field(10.0, ge=1.0, description="clamp of 1 + d_B/d_A in the artificial wall velocity")
     divergence_wall_velocity: Literal["zero", "fluid"] = Field(
-        "fluid", description="wall velocity in the Eq. 19 source: 'zero' (Kunz as printed; the jump then also "
-                             "drives the PPE) or the fluid particle's own (walls act only through the Neumann "
-                             "condition of their extrapolation rows; see docs/models.md)")
+        "fluid", description="wall velocity in the Eq. 19 source: zero (Kunz as printed) or the fluid particle's")
 
 
 @nb.njit(cache=True)
@@ -117,12 +114,12 @@ class MorrisWall(BoundaryBase):
 
     name = "morris_wall"
     Params = MorrisWallParams
-    handles_walls = True
+    capabilities = BoundaryBase.capabilities.replace(handles_walls=True)
 
     def setup(self, sim) -> None:
         from porescale.errors import ConfigError
 
-        if not hasattr(sim.scene, "wall_distance"):
+        if not sim.scene.provides("wall_distance"):
             raise ConfigError([f"models.boundaries: morris_wall needs a scene with wall geometry "
                                f"(wall_distance); scene {sim.scene.name!r} has none"])
         self._normals = None
@@ -142,12 +139,12 @@ class MorrisWall(BoundaryBase):
         nrm[solid] = self._normals[p.ident[solid]]
         return nrm
 
-    def adjust_divergence(self, sim, v_star: np.ndarray, div: np.ndarray, use_corrected: bool) -> None:
+    def adjust_divergence(self, sim, v_star: np.ndarray, div: np.ndarray) -> None:
         if self.params.divergence_wall_velocity == "zero":
             return
         p = sim.particles
         pairs = sim.pairs
-        grad = pairs.grad_corr if use_corrected else pairs.grad_w
+        grad = sim.gradient
         wall_fluid_divergence(pairs.ptr, pairs.idx, grad, p.volume, v_star, p.real_fluid_mask,
                               p.phase == Phase.SOLID, div)
 
@@ -160,9 +157,8 @@ class MorrisWall(BoundaryBase):
         dd, nn = sim.scene.wall_distance(p.position[rows])
         d[rows] = dd
         nrm[rows] = nn
-        grad = pairs.grad_corr if sim.scheme.params.corrected else pairs.grad_w
-        morris_wall_viscous(pairs.ptr, pairs.idx, pairs.rij, grad, p.volume, p.density, p.viscosity, p.velocity,
-                            sim.scheme.params.viscous_eta2 * sim.h ** 2, rows, p.phase == Phase.SOLID, d, nrm, self.params.beta_max,
+        morris_wall_viscous(pairs.ptr, pairs.idx, pairs.rij, sim.gradient, p.volume, p.density, p.viscosity,
+                            p.velocity, sim.viscous_regulariser, rows, p.phase == Phase.SOLID, d, nrm, self.params.beta_max,
                             1e-3 * sim.dx, acc)
 
     def ppe_terms(self, sim, terms) -> None:
@@ -188,9 +184,8 @@ class MorrisWall(BoundaryBase):
         gb = np.full(n, -1, dtype=np.int64)
         gth = np.zeros(n)
         gpw = np.zeros(n)
-        for b in getattr(sim.scheme, "boundaries", []):
-            fn = getattr(b, "ghost_pressure_map", None)
-            gm = fn(n) if fn is not None else None
+        for b in sim.selected("boundary"):
+            gm = b.ghost_pressure_map(n)
             if gm is not None:
                 use = gm[0] >= 0
                 ga[use], gb[use], gth[use], gpw[use] = gm[0][use], gm[1][use], gm[2][use], gm[3][use]

@@ -1,7 +1,7 @@
 """The density-invariant ISPH schemes ``di`` and ``dfdi`` (Kunz Sect. 3.3, Eq. 17-21).
 
-Both reuse the predictor (Eq. 20), the PPE assembly with the boundaries' terms (Eq. 18, 22) and
-the velocity correction (Eq. 21) of ``df`` (``porescale.builtin.schemes.divergence_free.DivergenceFree``).
+Both use the predictor (``porescale.predictor``, Eq. 20) and the core pressure projection
+(``porescale.projection.PressureProjection``: Eq. 18 with the boundaries' terms, Eq. 22, Eq. 21).
 
 Density invariance is measured by the **number density** ``sigma_i = sum_j W_ij`` over every
 neighbour (both phases, wall particles, mirrored ghosts), not by ``sum_j m_j W_ij``, which would
@@ -42,7 +42,7 @@ Cost: two PPE solves and three pair updates per step (``df``: one and one).
 Diagnostic ``di_shift_over_advection``: the displacement of step 2 over the advection dt |v^n|,
 summed over the real fluid particles.  It stays small while the divergence-free projection does
 its job; where it approaches one the particles move with the density correction rather than with
-their velocity (docs/validation/30-drainage.md measured it on an under-resolved drainage).
+their velocity (docs/validation/30-drainage.md reports it on an under-resolved drainage).
 """
 
 from __future__ import annotations
@@ -52,16 +52,18 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from porescale.builtin.schemes.divergence_free import DFParams, DivergenceFree
+from porescale.builtin.schemes.isph import ISPHParams, ISPHScheme
 from porescale.hooks import hookimpl
 from porescale.operators import lattice_number_density, number_density
 
 
-class _DensityInvariantMixin:
-    def _setup_number_density(self, sim) -> None:
+class _DensityInvariantScheme(ISPHScheme):
+    """The number-density source of the density-invariance solve, and its diagnostics."""
+
+    def setup(self, sim) -> None:
+        super().setup(sim)
         self.sigma0 = lattice_number_density(sim.kernel, sim.h, sim.dx)
         self.density_error = 0.0
-        self.di_solve = None
 
     def density_source(self, sim, dt: float) -> np.ndarray:
         """(sigma_0 - sigma_i) / (sigma_0 dt^2) per particle at the current pairs; records the
@@ -77,23 +79,14 @@ class _DensityInvariantMixin:
     def diagnostics(self, sim) -> dict[str, float]:
         out = super().diagnostics(sim)
         out["density_error_max"] = float(self.density_error)
-        r = self.di_solve
-        if r is not None:
-            out.update({"di_ppe_iterations": float(r.iterations), "di_ppe_residual": float(r.residual)})
-            if self.direct_fallback:
-                out["di_ppe_fallback"] = float(getattr(r, "fallback", False))
+        out.update(self.projection.diagnostics("di_ppe", timing=False))
         return out
 
 
-class DensityInvariant(_DensityInvariantMixin, DivergenceFree):
+class DensityInvariant(_DensityInvariantScheme):
     """ISPH density-invariant projection (Shao & Lo 2003; Kunz Eq. 17 right, 20-21)."""
 
     name = "di"
-    Params = DFParams
-
-    def setup(self, sim) -> None:
-        self._setup_number_density(sim)
-        super().setup(sim)
 
     def stages(self) -> list[str]:
         return ["viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", "drift r* = r + dt v*",
@@ -102,31 +95,27 @@ class DensityInvariant(_DensityInvariantMixin, DivergenceFree):
 
     def advance(self, sim, dt: float) -> None:
         p = sim.particles
-        v_star = self.predictor(sim, dt)
+        v_star = self.predictor.velocity(sim, dt)
         p.velocity[:] = v_star
-        self.drift(sim, dt * p.velocity[p.real_fluid_mask])
+        sim.move_fluid(dt * p.velocity[p.real_fluid_mask])
         v_star = p.velocity.copy()  # rows may have changed (outflow, inflow, ghosts)
         sim.fields["v_star"] = v_star
         source = self.density_source(sim, dt)
-        self.solve_pressure(sim, source, dt, out=p.pressure)
-        self.di_solve = self.last_solve
-        self.correct_velocity(sim, v_star, p.pressure, dt)
+        res = self.projection.solve(sim, source, dt, out=p.pressure)
+        self.projection.last["di_ppe"] = res  # the one solve is both the pressure and the DI solve
+        self.projection.correct_velocity(sim, v_star, p.pressure, dt)
         f = p.real_fluid_mask
-        self.drift(sim, dt * (p.velocity[f] - v_star[f]))
+        sim.move_fluid(dt * (p.velocity[f] - v_star[f]))
         if self.shifting is not None:
             self.shifting.shift(sim, dt)
 
 
-class DFDIParams(DFParams):
+class DFDIParams(ISPHParams):
     pair_updates: Literal["one", "two", "every_move"] = Field(
-        "one", description="'one': a single neighbour / pair update per step, at the half-drift positions; the "
-                           "small density-invariance correction (~1e-3 dx) and the end-of-step drift move the "
-                           "particles without new pairs, and shifting is computed on the half-step pairs and "
-                           "added to the final drift.  'every_move': new pairs after every move (three per step), "
-                           "for checking")
+        "one", description="pair updates a step: one (half drift), two (+ after the DI correction), every_move")
 
 
-class DFDI(_DensityInvariantMixin, DivergenceFree):
+class DFDI(_DensityInvariantScheme):
     """ISPH with a density-invariant position correction and a divergence-free projection
     (Hu & Adams 2007; Kunz Sect. 3.3, the reference scheme)."""
 
@@ -134,9 +123,8 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
     Params = DFDIParams
 
     def setup(self, sim) -> None:
-        self._setup_number_density(sim)
-        self.di_shift_ratio = 0.0
         super().setup(sim)
+        self.di_shift_ratio = 0.0
 
     def diagnostics(self, sim) -> dict[str, float]:
         out = super().diagnostics(sim)
@@ -150,19 +138,15 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
                 "corrector (Eq. 21)", "half_drift r + dt/2 v^{n+1}"]
 
     def advance(self, sim, dt: float) -> None:
-        from porescale.projection.ppe_matrix import pressure_gradient_force
-
         p = sim.particles
         exact = self.params.pair_updates == "every_move"
         corrected_pairs = self.params.pair_updates in ("two", "every_move")
-        self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_rows])
+        sim.move_fluid(0.5 * dt * p.velocity[p.real_fluid_rows])
         # density-invariance correction of the half-step positions
         source = self.density_source(sim, dt)
         q = p.ensure_field("density_multiplier")  # kept per particle: the warm start of the next step
-        self.solve_pressure(sim, source, dt, out=q, auxiliary=True)
-        self.di_solve = self.last_solve
-        acc = pressure_gradient_force(sim.pairs, p.volume, self.pair_density(p), q,
-                                      use_corrected=self.params.corrected, form=self.pressure_form)
+        self.projection.solve(sim, source, dt, out=q, auxiliary=True, label="di_ppe")
+        acc = self.projection.pressure_acceleration(sim, q)
         fluid = p.real_fluid_rows
         # how much of the motion the density-invariance correction makes: sum |dt^2 grad q / rho|
         # over sum |dt v^n|.  Small (~1e-3) when the projection keeps the velocity divergence-free;
@@ -172,14 +156,14 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         shift = float(np.sum(np.hypot(acc[fluid, 0], acc[fluid, 1]))) * dt
         self.di_shift_ratio = shift / adv if adv > 0.0 else 0.0
         if corrected_pairs:
-            self.drift(sim, dt * dt * acc[fluid])
-        else:
+            sim.move_fluid(dt * dt * acc[fluid])
+        else:  # ~1e-3 dx: no new pairs (and no periodic wrap) until the end of the step
             p.position[fluid] += dt * dt * acc[fluid]
         # divergence-free projection at the corrected half step
-        v_star = self.predictor(sim, dt)
-        self.project(sim, v_star, dt)
+        v_star = self.predictor.velocity(sim, dt)
+        self.projection.project(sim, v_star, dt, increment_weight=self.increment_weight)
         if exact:
-            self.drift(sim, 0.5 * dt * p.velocity[p.real_fluid_mask])
+            sim.move_fluid(0.5 * dt * p.velocity[p.real_fluid_mask])
             if self.shifting is not None:
                 self.shifting.shift(sim, dt)
             return
@@ -187,9 +171,7 @@ class DFDI(_DensityInvariantMixin, DivergenceFree):
         # drift makes the new pairs
         if self.shifting is not None:
             self.shifting.shift(sim, dt)
-        fluid = p.real_fluid_rows
-        p.position[fluid] += 0.5 * dt * p.velocity[fluid]
-        sim._wrap_periodic()
+        sim.move_fluid(0.5 * dt * p.velocity[p.real_fluid_rows], new_pairs=False)
 
 
 @hookimpl
