@@ -121,6 +121,11 @@ class Simulation:
         return self.pairs.grad_corr if self.scheme.uses_corrected_gradient else self.pairs.grad_w
 
     @property
+    def t_end(self) -> float:
+        """The configured end time [s]."""
+        return float(self.config.time.t_end)
+
+    @property
     def viscous_regulariser(self) -> float:
         """eta^2 [m^2] of the Morris viscous term (the scheme's)."""
         return float(self.scheme.viscous_regulariser(self.h))

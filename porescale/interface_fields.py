@@ -7,16 +7,17 @@ Fields (registered in ``porescale.fields``; computed after each pair update only
 model requires them, so a single-phase run computes none of them):
 
 ``colour_gradient``
-    the per-pair gradient the colour sums use: the Bonet–Lok gradient corrected over the **fluid**
-    neighbours only (Kunz Fig. 3b: the support next to a wall is missing; the first-order
-    correction over the fluid neighbours restores the linear part, MODELS-REFERENCE 7.3) when
-    the scene has wall particles, else the configured corrected gradient of the pair cache.
+    the per-pair gradient the colour sums use: the configured correction with its sums over the
+    **fluid** neighbours only (``correction.gradient_over``; Kunz Fig. 3b: the support next to a
+    wall is missing; Bonet–Lok over the fluid neighbours restores the linear part,
+    MODELS-REFERENCE 7.3) when the scene has wall particles, else the configured corrected
+    gradient of the pair cache.
 ``colour_normal``
     n_wn,i = sum_j V_j (c_j - c_i) grad_i W_ij over fluid j (Eq. 9), for real fluid particles;
     it points from w into n, and delta_wn = |n_wn| integrates to one across the interface.
 ``wall_normal``
     unit normal of the solid pointing into the fluid, at fluid particles within the kernel support
-    of a wall: the scene's exact geometry (``scene.wall_distance``) when it has one, else the
+    of a wall: the scene's exact geometry (``scene.wall_distance``) when it provides one, else the
     kernel estimate d_i = sum_b V_b (r_i - r_b) W_ib over solid b (Huber et al. 2016, MODELS-REFERENCE 7.2).
 """
 
@@ -205,15 +206,12 @@ def colour(particles) -> np.ndarray:
 
 
 def _colour_gradient(sim) -> np.ndarray:
-    from porescale.correction import correct
-
+    """The configured correction restricted to the fluid neighbours (``gradient_over``) next to
+    walls; without walls the corrected gradient of the pair cache."""
     p = sim.particles
-    solid = p.phase == Phase.SOLID
-    if not solid.any() or sim.correction.name == "none":
+    if not np.any(p.phase == Phase.SOLID):
         return sim.pairs.grad_corr
-    order = 0 if sim.correction.name == "shepard" else 1
-    res = correct(sim.pairs, p.volume, order=order, include=p.fluid_mask)
-    return res.grad
+    return sim.correction.gradient_over(p, sim.pairs, include=p.fluid_mask)
 
 
 def _colour_normal(sim) -> np.ndarray:
@@ -235,7 +233,7 @@ def _wall_normal(sim) -> np.ndarray:
     near = rows & (np.hypot(d[:, 0], d[:, 1]) > 0.0)
     if not near.any():
         return out
-    if hasattr(sim.scene, "wall_distance"):
+    if sim.scene.provides("wall_distance"):
         out[near] = sim.scene.wall_distance(p.position[near])[1]
     else:
         out[near] = d[near] / np.hypot(d[near, 0], d[near, 1])[:, None]
@@ -243,8 +241,8 @@ def _wall_normal(sim) -> np.ndarray:
 
 
 register_field(FieldDef("colour_gradient", compute=_colour_gradient,
-                        description="per-pair gradient of the colour sums (Bonet-Lok over fluid neighbours "
-                                    "next to walls)"))
+                        description="per-pair gradient of the colour sums (the correction over fluid "
+                                    "neighbours next to walls)"))
 register_field(FieldDef("colour_normal", requires=("colour_gradient",), compute=_colour_normal,
                         description="n_wn = sum_j V_j (c_j - c_i) grad W_ij (Eq. 9), w -> n"))
 register_field(FieldDef("wall_normal", compute=_wall_normal,

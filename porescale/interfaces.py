@@ -48,8 +48,8 @@ class Capabilities:
     #: boundary: it owns the scene's open planes and their pressures (``open_planes``,
     #: ``set_pressure``); controllers that drive an inlet need one
     open_boundary_pressures: bool = False
-    #: boundary: the conformance channel the kit runs it in ("wall_channel", "open_channel";
-    #: None: chosen from ``handles_walls``)
+    #: boundary: the conformance channel the kit runs it in ("wall_channel", "open_channel",
+    #: "none": no channel case applies; None: chosen from ``handles_walls``)
     conformance_case: str | None = None
     #: dimension reduction: it models the viscous drag of the top/bottom plates of a cell of
     #: depth ``cell_depth()`` (a scene with a depth needs one)
@@ -126,7 +126,7 @@ class SimulationView(Protocol):
     State: ``particles`` (``porescale.particles.ParticleSet``), ``pairs`` (``PairCache`` of the
     current positions), ``fields`` (the shared fields of ``requires``, by name, plus ``v_star``
     [m/s] during a projection), ``dx``, ``h``, ``support_radius`` [m], ``dt`` [s] (the step being
-    taken), ``time`` [s] and ``step_count`` (completed steps; at the start of a step), ``setup`` (:class:`SceneSetup`),
+    taken), ``t_end`` [s] (the configured end time), ``time`` [s] and ``step_count`` (completed steps; at the start of a step), ``setup`` (:class:`SceneSetup`),
     ``scene`` (the scene model), ``pressure_offsets`` (per phase [Pa], see ``physical_pressure``),
     ``counters`` (``pair_updates``, ``correction_fallbacks``).
     Models: ``kernel``, ``correction``, ``scheme``, ``selected(kind)`` (every selected model of a
@@ -146,6 +146,7 @@ class SimulationView(Protocol):
     h: float
     support_radius: float
     dt: float
+    t_end: float
     time: float
     step_count: int
     setup: SceneSetup
@@ -364,14 +365,19 @@ def capillary_dt(sim) -> dict[str, float]:
 class PressureSolverBase(ModelBase):
     """A linear solver for the PPE: ``solve(matrix, rhs, x0) -> SolveResult``.
 
-    ``reports_fallback()``: whether ``SolveResult.fallback`` can be True (a fallback solve is
-    configured); the projection then records it as a diagnostic.
+    ``tolerance()``: the relative residual ||b - A x|| / ||b|| a converged solve meets (None: the
+    solver is direct and promises round-off); ``reports_fallback()``: whether
+    ``SolveResult.fallback`` can be True (a fallback solve is configured); the projection then
+    records it as a diagnostic.
     """
 
     kind = "pressure_solver"
 
     def solve(self, matrix, rhs: np.ndarray, x0: np.ndarray | None = None) -> SolveResult:  # pragma: no cover
         raise NotImplementedError
+
+    def tolerance(self) -> float | None:
+        return None
 
     def reports_fallback(self) -> bool:
         return False
@@ -398,6 +404,7 @@ class BoundaryBase(ModelBase):
 
     A boundary with ``capabilities.open_boundary_pressures`` owns the scene's open planes:
     ``open_planes()`` and ``set_pressure(name, value)`` (controllers change p_w between steps);
+    ``open_plane_volumes()``: {plane name: (inserted, removed)} cumulative particle volumes [m^2];
     ``solved_at()``: (ident, position) of the real fluid particles where the last pressure was
     solved, or None.
     """
@@ -448,8 +455,22 @@ class BoundaryBase(ModelBase):
         """Prescribe p_w [Pa] of plane ``name`` from the next ghost refresh on."""
         self.plane(name).pressure = float(value)
 
+    def open_plane_volumes(self) -> dict[str, tuple[float, float]]:
+        return {}
+
     def solved_at(self):
         return None
+
+
+def require_open_boundary_handler(sim, who: str):
+    """``sim.open_boundary_handler``, or a ConfigError that says ``who`` needs one."""
+    handler = sim.open_boundary_handler
+    if handler is None:
+        from porescale.errors import ConfigError
+
+        raise ConfigError([f"{who} needs an open-boundary handler with set_pressure "
+                           f"(e.g. models.boundaries: [..., mirrored_dirichlet])"])
+    return handler
 
 
 class DimensionReductionBase(ModelBase):

@@ -2,7 +2,8 @@
 
 The cases are listed in ``configs/validation/cases.yaml`` (name, config, ``quick`` overrides,
 ``bounds`` / ``quick_bounds`` on the scene's reference errors).  Third-party scenes can add
-cases with a class attribute ``validation_cases``: a list of mappings of the same form, with
+cases with the class attribute ``validation_cases`` (declared on ``SceneBase``, empty there): a
+sequence of mappings of the same form, with
 ``config`` an absolute path or relative to the current folder.  Registered scenes that have a
 reference (they override ``reference_errors``) but no case are listed as not covered.
 
@@ -72,7 +73,7 @@ def load_cases(path: Path = CASES, registry=None) -> list[Case]:
 
         registry = get_registry()
     for e in registry.entries("scene"):
-        for i, entry in enumerate(getattr(e.cls, "validation_cases", ()) or ()):
+        for i, entry in enumerate(e.cls.validation_cases):
             cases.append(_case(dict(entry), f"scene {e.name}: validation_cases[{i}]", Path.cwd()))
     names = [c.name for c in cases]
     dup = sorted({n for n in names if names.count(n) > 1})

@@ -8,7 +8,7 @@
    with the CSF curvature and with kappa replaced by the exact 1 / R (a force that is an exact
    discrete gradient of sigma c / R), for the standard and the incremental projection.
 
-    PYTHONPATH=. .venv/bin/python benchmarks/csf_checks.py [curvature] [one_step]
+    PYTHONPATH=. .venv/bin/python studies/csf_checks.py [curvature] [one_step]
 """
 
 from __future__ import annotations

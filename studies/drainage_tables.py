@@ -1,7 +1,7 @@
 """Print the numbers that docs/validation/30-drainage.md (sections 5, 6, 6b) quotes from a run's
 ``run.h5`` and ``summary.json``.
 
-    PYTHONPATH=. .venv/bin/python benchmarks/drainage_tables.py OUT [--times 1e-3,2e-3,...] [--windows 10:50,100:150]
+    PYTHONPATH=. .venv/bin/python studies/drainage_tables.py OUT [--times 1e-3,2e-3,...] [--windows 10:50,100:150]
 
 * particles at the start and the end (all, walls and ghosts included);
 * ``di_shift_over_advection``: median and 10-90 % over steps > 10, or the median of each

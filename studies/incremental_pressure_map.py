@@ -7,7 +7,7 @@ above 1 is a mode that grows by itself, whatever the flow.  The config is built 
 step (pairs, fields, walls and ghosts in place); then the map is applied ITERS times to a random
 fluid pressure, normalising each time.
 
-    PYTHONPATH=. .venv/bin/python benchmarks/incremental_pressure_map.py CONFIG [--iters 400] [--set K=V ...]
+    PYTHONPATH=. .venv/bin/python studies/incremental_pressure_map.py CONFIG [--iters 400] [--set K=V ...]
 
 The plane pressures must be zero for the map to be linear (e.g. micromodel_drainage:
 --set scene.params.dp=0.0 --set scene.params.p_out=0.0); the vertical-curvature offset must be
@@ -25,7 +25,6 @@ import numpy as np
 def main(argv=None) -> int:
     from porescale.config import load_config
     from porescale.engine import Simulation
-    from porescale.projection.ppe_matrix import divergence, pressure_gradient_force
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("config")
@@ -44,29 +43,25 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(0)
     p.pressure[:] = 0.0
     p.pressure[fluid] = rng.standard_normal(int(fluid.sum()))
-    for b in sch.boundaries:
+    proj = sch.projection
+    for b in sim.selected("boundary"):
         b.after_solve(sim)
     lam = sch.params.increment_weight
     growth = []
     for _ in range(args.iters):
         before = float(np.linalg.norm(p.pressure[fluid]))
-        acc = pressure_gradient_force(sim.pairs, p.volume, sch.pair_density(p), p.pressure, use_corrected=True,
-                                      form=sch.pressure_form)
+        acc = proj.pressure_acceleration(sim, p.pressure)
         v_src = np.zeros((p.count, 2))
         v_src[fluid] = lam * dt * acc[fluid]
         g = p.is_ghost
         if g.any():
             v_src[g] = v_src[p.ghost_of[g]]
-        div = divergence(sim.pairs, p.volume, v_src, use_corrected=True)
-        for b in sch.boundaries:
-            adjust = getattr(b, "adjust_divergence", None)
-            if adjust is not None:
-                adjust(sim, v_src, div, True)
-        sch.solve_pressure(sim, div / dt, dt, out=p.pressure, incremental=True)
+        div = proj.divergence(sim, v_src)
+        proj.solve(sim, div / dt, dt, out=p.pressure, increment_weight=lam)
         after = float(np.linalg.norm(p.pressure[fluid]))
         growth.append(after / before)
         p.pressure[:] /= after
-        for b in sch.boundaries:
+        for b in sim.selected("boundary"):
             b.after_solve(sim)
     print("growth factor a step (last 5 iterations):", " ".join(f"{g:.5f}" for g in growth[-5:]))
     amp = np.where(fluid, np.abs(p.pressure), 0.0)

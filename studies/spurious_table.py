@@ -2,7 +2,7 @@
 Ca = mu |v|max / sigma at given steps, the largest Ca over each stretch between them, the jump and
 the mixing index at the last step.
 
-    PYTHONPATH=. .venv/bin/python benchmarks/spurious_table.py NAME=out/run/run.h5 [NAME=...]
+    PYTHONPATH=. .venv/bin/python studies/spurious_table.py NAME=out/run/run.h5 [NAME=...]
 
 The runs come from ``porescale run configs/two_phase/static_drop.yaml --set time.t_end=100
 --set time.max_steps=10000 [--set models.surface_tension=MODEL] --set output.dir=...``.

@@ -2,7 +2,7 @@
 steps"): where the fastest particle sits, how disordered the particles are, what the PPE and the
 shifting do.  Writes an .npz with one row per step and prints a summary every ``--every`` steps.
 
-    NUMBA_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python benchmarks/spurious_trace.py --steps 5000 \
+    NUMBA_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python studies/spurious_trace.py --steps 5000 \
         --out /tmp/trace.npz [--set models.shifting=xu2009_interface ...]
 
 Columns: step, t, dt, Ca (mu |v|max / sigma), Ca over the interface band |r - R| < 2h and over the
@@ -65,12 +65,8 @@ def main(argv=None) -> int:
     snaps = {}
     cpu0 = time.process_time()
     sigma0 = getattr(sim.scheme, "sigma0", None)
-    while sim.step < a.steps:
-        sim.dt = sim.choose_dt()
-        sim.scheme.advance(sim, sim.dt)
-        sim.time += sim.dt
-        sim.step += 1
-        sim._wrap_and_check()
+    while sim.step_count < a.steps:
+        d = sim.step()
         p = sim.particles
         f = p.real_fluid_mask
         pos = p.position[f]
@@ -93,12 +89,11 @@ def main(argv=None) -> int:
         sig = np.empty(p.count)
         number_density(sim.pairs.ptr, sim.pairs.w, sig)
         srms = float(np.sqrt(np.mean(((sig[f] - sigma0) / sigma0) ** 2))) if sigma0 else float("nan")
-        d = sim.scene._measure(sim)
         sh = getattr(sim.scheme.shifting, "last", {}) if sim.scheme.shifting is not None else {}
-        ls = sim.scheme.last_solve
+        ls = sim.scheme.projection.last.get("ppe")
         inner = drop & (r < R - 2 * sim.h)
         pin = p.pressure[f][inner]
-        rows.append((sim.step, sim.time, sim.dt, mu * speed.max() / P.sigma,
+        rows.append((sim.step_count, sim.time, sim.dt, mu * speed.max() / P.sigma,
                      mu * speed[band].max() / P.sigma if band.any() else 0.0,
                      mu * speed[~band].max() / P.sigma if (~band).any() else 0.0,
                      (r[k] - R) / sim.dx, nmag[k], 0.5 * float(np.sum(p.volume[f] * speed ** 2)),
@@ -107,14 +102,14 @@ def main(argv=None) -> int:
                      float(np.min(sim.pairs.r[sim.pairs.r > 0])) / sim.dx, srms, sh.get("shift_max", 0.0),
                      float(ls.iterations) if ls else 0.0, float(ls.residual) if ls else 0.0, d["pressure_jump"],
                      rough, float(np.std(pin)) if pin.size else 0.0))
-        if sim.step in a.snap:
-            snaps[f"pos_{sim.step}"] = p.position[f].copy()
-            snaps[f"vel_{sim.step}"] = vel.copy()
-            snaps[f"phase_{sim.step}"] = p.phase[f].copy()
-            snaps[f"p_{sim.step}"] = p.pressure[f].copy()
-        if sim.step % a.every == 0:
+        if sim.step_count in a.snap:
+            snaps[f"pos_{sim.step_count}"] = p.position[f].copy()
+            snaps[f"vel_{sim.step_count}"] = vel.copy()
+            snaps[f"phase_{sim.step_count}"] = p.phase[f].copy()
+            snaps[f"p_{sim.step_count}"] = p.pressure[f].copy()
+        if sim.step_count % a.every == 0:
             w = np.array(rows[-a.every:])
-            print(f"step {sim.step:6d} t {sim.time:7.3f} Ca {w[-1, 3]:.2e} max {w[:, 3].max():.2e} "
+            print(f"step {sim.step_count:6d} t {sim.time:7.3f} Ca {w[-1, 3]:.2e} max {w[:, 3].max():.2e} "
                   f"band {w[:, 4].max():.2e} bulk {w[:, 5].max():.2e} (r-R)/dx@max {w[-1, 6]:+.2f} "
                   f"ke {w[-1, 8]:.2e} c ({w[-1, 9]:+.3f},{w[-1, 10]:+.3f}) rmin {w[:, 11].min():.3f} "
                   f"srms {w[-1, 12]:.2e} shift {w[:, 13].max():.1e} it {w[:, 14].mean():.1f} "

@@ -2,7 +2,7 @@
 xu2009, 50 across, R = 0.25, sigma = 1, mu = 0.05) for several surface-tension models:
 Ca = mu |v|max / sigma and the Laplace jump over time.
 
-    NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/surface_tension_currents.py csf hu_adams pairwise \
+    NUMBA_NUM_THREADS=1 .venv/bin/python studies/surface_tension_currents.py csf hu_adams pairwise \
         [--t-end 0.5] [--set models.params.hu_adams.isotropic=traceless]
 
 Needs the plugin packages installed (``make install``).  Prints one Markdown row per model.

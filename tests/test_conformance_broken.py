@@ -69,7 +69,7 @@ class UpwardSurfaceTension(SurfaceTensionBase):
     """A constant upward acceleration on every fluid particle (broken on purpose)."""
 
     name = "broken_upward"
-    laplace_tolerance = 0.1
+    capabilities = SurfaceTensionBase.capabilities.replace(laplace_tolerance=0.1)
 
     def add_acceleration(self, sim, acc):
         acc[sim.particles.real_fluid_mask, 1] += 1.0

@@ -201,7 +201,7 @@ def test_flat_interface_jump_is_vertical_capillary_pressure(tmp_path, treatment)
     path.write_text(yaml.safe_dump(cfg))
     sim = Simulation(load_config(path, []), out_dir=tmp_path)
     sim.run()
-    jump = sim.scene._measure(sim)["pressure_jump"]
+    jump = sim.scene.diagnostics(sim)["pressure_jump"]
     assert jump == pytest.approx(777.82, rel=0.02)
 
 
@@ -269,7 +269,7 @@ def test_interface_points_match_numpy_formulation(tmp_path, max_dist):
     formulation, on a drop that has moved off the lattice (15 steps, 2R/dx = 20).  Same sums in the
     same order, so the only admissible difference is rounding (bound 1e-12 relative / 1e-12 dx;
     measured: identical).  max_dist 2.5 also takes diagonal and second neighbours."""
-    from porescale.builtin.scenes.wetting import interface_points, smoothed_colour
+    from porescale.builtin.scenes.wetting_common import interface_points, smoothed_colour
 
     sim = Simulation(load_config(WALL_DROP, ["scene.params.particles_across=20", "time.max_steps=15",
                                              "time.t_end=1.0"]), out_dir=tmp_path)

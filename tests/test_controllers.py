@@ -9,10 +9,10 @@ import pytest
 
 from porescale.references.duct import kappa_reduced
 from porescale.builtin.controllers.drainage import QuasistaticDrainage
-from porescale.builtin.boundaries.mirrored_dirichlet import OpenBoundary
 from porescale.config import load_config
 from porescale.engine import Simulation
 from porescale.errors import ConfigError
+from porescale.interfaces import OpenBoundary
 from porescale.particles import Phase
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -96,7 +96,8 @@ def _fake_sim(n_w=100, n_n=0):
     planes = [OpenBoundary("inlet", (0.0, 0.0), (-1.0, 0.0), (-1.0, 1.0), 1000.0, inflow=True),
               OpenBoundary("outlet", (1.0, 0.0), (1.0, 0.0), (0.0, 1.0), 1000.0)]
     stops = []
-    sim = SimpleNamespace(particles=particles, model_lists={"boundary": [_Handler(planes)]}, scene=SimpleNamespace(),
+    sim = SimpleNamespace(particles=particles, open_boundary_handler=_Handler(planes),
+                          scene=SimpleNamespace(provides=lambda what: False),
                           dx=0.01, dt=1e-4, time=0.0, request_stop=stops.append)
     return sim, stops
 

@@ -141,3 +141,29 @@ def test_fused_bonet_lok_equals_the_two_passes():
     scale = np.abs(g2).max()
     np.testing.assert_allclose(res.grad, g2, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(res.matrix, m2, rtol=0, atol=1e-12 * np.abs(m2).max())
+
+
+def test_gradient_over_of_each_correction():
+    """``CorrectionBase.gradient_over`` (the colour gradient next to walls, Kunz Fig. 3b): ``none``
+    keeps the plain gradient, ``shepard`` is the order-0 correction over the included neighbours,
+    ``bonet_lok`` the order-1 correction with its own ``min_singular`` (default 0.1: the values the
+    colour gradient had before it asked the correction), bit for bit."""
+    from types import SimpleNamespace
+
+    from porescale.builtin.corrections.standard import BonetLokCorrection, NoCorrection, ShepardCorrection
+
+    pts, dx = _free_block(7)
+    pairs = _setup(pts, 2.1 * dx)
+    vol = np.full(len(pts), dx * dx)
+    particles = SimpleNamespace(volume=vol)
+    include = pts[:, 0] < 9.0
+    none = NoCorrection()
+    none.apply(particles, pairs, {})
+    assert none.gradient_over(particles, pairs, include) is pairs.grad_w
+    assert not NoCorrection.capabilities.corrects_kernel and BonetLokCorrection.capabilities.corrects_kernel
+    np.testing.assert_array_equal(ShepardCorrection().gradient_over(particles, pairs, include),
+                                  correct(pairs, vol, order=0, include=include).grad)
+    np.testing.assert_array_equal(BonetLokCorrection().gradient_over(particles, pairs, include),
+                                  correct(pairs, vol, order=1, include=include).grad)
+    strict = BonetLokCorrection({"min_singular": 0.5}).gradient_over(particles, pairs, include)
+    np.testing.assert_array_equal(strict, correct(pairs, vol, order=1, include=include, min_singular=0.5).grad)

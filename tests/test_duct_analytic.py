@@ -93,7 +93,7 @@ def test_reduced_transient(a):
 
 
 def _sim_with(ps):
-    return SimpleNamespace(particles=ps)
+    return SimpleNamespace(particles=ps, step_count=0, time=0.0)
 
 
 def _particles():
@@ -134,7 +134,6 @@ def test_hele_shaw_implicit_and_explicit_agree():
     assert implicit.max_dt(sim) == {}
     # 'auto' (the default): explicit while c_max dt <= 0.5, implicit beyond
     auto = reg.create("dimension_reduction", "hele_shaw", {"depth": A})
-    sim.step = 0
     sim.dt = 0.4 / c.max()
     assert auto.implicit_damping(sim) is None
     sim.dt = 0.6 / c.max()

@@ -43,11 +43,7 @@ def _compute_fields(sim, diag):
 
 def _step(sim, steps):
     for _ in range(steps):
-        sim.dt = sim.choose_dt()
-        sim.scheme.advance(sim, sim.dt)
-        sim.time += sim.dt
-        sim.step += 1
-        sim._wrap_and_check()
+        sim.step()
 
 
 # ---------------------------------------------------------------------------------------------

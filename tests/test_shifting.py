@@ -251,24 +251,32 @@ def _ppe_problem(m=30, jitter=0.15, seed=3, corrected=True):
 
     pts, box = _lattice(m)
     sim = FakeSim(jittered(pts, DX, jitter, seed=seed) % box[1][0], box=box)
+    from porescale.projection import gauge
+
     sysm = assemble_ppe(sim.pairs, DX * DX, 1.0, sim.h, use_corrected=corrected)
-    rng = np.random.default_rng(seed)
-    return sim, sysm, sysm.rhs(rng.normal(size=sim.particles.count))
+    n = sim.particles.count
+    src = np.random.default_rng(seed).normal(size=n)
+    gauge.compatible_source(src, slice(None), np.full(n, DX * DX))
+    k = gauge.pin_first(sysm, np.ones(n, dtype=bool))
+    rhs = sysm.rhs(src)
+    rhs[k] = 0.0
+    return sim, sysm, rhs
 
 
 def test_numba_vcycle_equals_pyamg_cycle():
-    from porescale.builtin.pressure_solvers import solvers as S
+    from porescale.builtin.pressure_solvers.amg_bicgstab import PyamgBicgstab, _amg_preconditioner
+    from porescale.builtin.pressure_solvers.amg_cycle import _nb_inv_diagonal, _nb_vcycle
 
     sim, sysm, b = _ppe_problem()
     A = sysm.matrix
-    setup = S.PyamgBicgstab({"backend": "numba"})._build(A)
+    setup = PyamgBicgstab({"backend": "numba"})._build(A)
     assert setup.nh is not None and len(setup.ml.levels) >= 2
-    z_ref = S._amg_preconditioner(setup.ml, "V").matvec(b)
+    z_ref = _amg_preconditioner(setup.ml, "V").matvec(b)
     dinv = np.empty(A.shape[0])
-    S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, True)
+    _nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, True)
     np.testing.assert_allclose(dinv, 1.0 / A.diagonal(), rtol=1e-15)
     z = np.empty_like(b)
-    S._nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z)
+    _nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z)
     assert np.abs(z - z_ref).max() < 1e-10 * np.abs(z_ref).max()
 
 
@@ -289,7 +297,7 @@ def test_numba_backend_solves_like_pyamg(name):
 
 
 def test_numba_backend_reuse_warm_start_and_rebuild():
-    from porescale.builtin.pressure_solvers.solvers import Pyamg, PyamgBicgstab
+    from porescale.builtin.pressure_solvers.amg_bicgstab import Pyamg, PyamgBicgstab
 
     sim, sysm, b = _ppe_problem(seed=4)
     _, other, b2 = _ppe_problem(seed=5)          # another particle set, same size: new pattern
@@ -309,7 +317,7 @@ def test_numba_backend_reuse_warm_start_and_rebuild():
 
 
 def test_numba_backend_reports_non_convergence():
-    from porescale.builtin.pressure_solvers.solvers import PyamgBicgstab
+    from porescale.builtin.pressure_solvers.amg_bicgstab import PyamgBicgstab
 
     sim, sysm, b = _ppe_problem(seed=6)
     res = PyamgBicgstab({"tol": 1e-14, "maxiter": 1, "backend": "numba"}).solve(sysm.matrix, b)
@@ -337,7 +345,7 @@ def test_assembly_sort_order_and_fast_diagonal():
     for i in range(n):
         s, e = ptr[i], ptr[i + 1]
         np.testing.assert_array_equal(order[s:e], s + np.argsort(pairs.idx[s:e], kind="stable"))
-    A = ppe.assemble_ppe(pairs, DX * DX, 1.0, sim.h, use_corrected=True, gauge="none").matrix
+    A = ppe.assemble_ppe(pairs, DX * DX, 1.0, sim.h, use_corrected=True).matrix
     np.testing.assert_array_equal(ppe.matrix_diagonal(A), A.diagonal())
     B = sp.random(40, 40, density=0.1, format="csr", random_state=3)   # some rows without a diagonal
     B.sum_duplicates()

@@ -20,8 +20,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from porescale.builtin.pressure_solvers import solvers as S
 from porescale.builtin.kernels.standard import WendlandC2
+from porescale.builtin.pressure_solvers.amg_bicgstab import Pyamg, PyamgBicgstab, _amg_preconditioner
+from porescale.builtin.pressure_solvers.amg_cycle import _nb_inv_diagonal, _nb_vcycle
+from porescale.builtin.pressure_solvers.direct import Direct
 from porescale.correction import correct
 from porescale.geometry import jittered, square_lattice
 from porescale.neighbours import build_neighbours
@@ -58,13 +60,13 @@ def _system(m=36, seed=0, move=0.0):
 @pytest.mark.parametrize("smoother", ["gs_fb", "symmetric_gs"])
 def test_numba_vcycle_equals_pyamg_cycle(amg, smoother):
     A, b = _system()
-    setup = S.PyamgBicgstab({"backend": "numba", "amg": amg, "smoother": smoother})._build(A)
+    setup = PyamgBicgstab({"backend": "numba", "amg": amg, "smoother": smoother})._build(A)
     assert setup.nh is not None and len(setup.ml.levels) >= 2
-    z_ref = S._amg_preconditioner(setup.ml, "V").matvec(b)
+    z_ref = _amg_preconditioner(setup.ml, "V").matvec(b)
     dinv = np.empty(A.shape[0])
-    S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
+    _nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
     z = np.empty_like(b)
-    S._nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z)
+    _nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z)
     assert np.abs(z - z_ref).max() < 1e-10 * np.abs(z_ref).max()
 
 
@@ -73,11 +75,11 @@ def test_gs_fb_is_a_different_cycle():
     A, b = _system()
     z = {}
     for smoother in ("gs_fb", "symmetric_gs"):
-        setup = S.PyamgBicgstab({"backend": "numba", "smoother": smoother})._build(A)
+        setup = PyamgBicgstab({"backend": "numba", "smoother": smoother})._build(A)
         dinv = np.empty(A.shape[0])
-        S._nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
+        _nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
         z[smoother] = np.empty_like(b)
-        S._nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z[smoother])
+        _nb_vcycle(A.indptr, A.indices, A.data, dinv, *setup.nh.arrays, b, z[smoother])
     assert np.abs(z["gs_fb"] - z["symmetric_gs"]).max() > 1e-3 * np.abs(z["symmetric_gs"]).max()
 
 
@@ -86,8 +88,8 @@ def test_gs_fb_is_a_different_cycle():
 @pytest.mark.parametrize("smoother", ["gs_fb", "symmetric_gs"])
 def test_corrected_matrix_solves(backend, amg, smoother):
     A, b = _system(seed=1)
-    ref = S.Direct({"tol": 1e-12}).solve(A, b)
-    res = S.PyamgBicgstab({"tol": 1e-10, "amg": amg, "smoother": smoother, "backend": backend}).solve(A, b)
+    ref = Direct({"tol": 1e-12}).solve(A, b)
+    res = PyamgBicgstab({"tol": 1e-10, "amg": amg, "smoother": smoother, "backend": backend}).solve(A, b)
     assert res.converged and res.residual <= 1e-10
     r = np.linalg.norm(b - A @ res.x) / np.linalg.norm(b)
     assert res.residual == pytest.approx(r, rel=1e-6, abs=1e-16)
@@ -98,7 +100,7 @@ def test_corrected_matrix_solves(backend, amg, smoother):
 def test_gs_fb_kept_hierarchy_on_a_moved_particle_set(amg):
     A, b = _system(seed=2)
     A2, b2 = _system(seed=2, move=0.01)            # the same particles, moved: a new pattern
-    s = S.PyamgBicgstab({"tol": 1e-8, "amg": amg, "smoother": "gs_fb", "reuse": "same_shape", "backend": "numba"})
+    s = PyamgBicgstab({"tol": 1e-8, "amg": amg, "smoother": "gs_fb", "reuse": "same_shape", "backend": "numba"})
     cold = s.solve(A, b)
     warm = s.solve(A2, b2, x0=cold.x)
     assert cold.converged and warm.converged and warm.reused_hierarchy
@@ -114,8 +116,8 @@ def test_sparsified_smoother_keeps_the_solution(name):
     copy keeps the row sums and leaves out entries (a copy that dropped nothing would not test
     anything)."""
     A, b = _system(seed=3)
-    cls = S.PyamgBicgstab if name == "pyamg_bicgstab" else S.Pyamg
-    ref = S.Direct({"tol": 1e-12}).solve(A, b)
+    cls = PyamgBicgstab if name == "pyamg_bicgstab" else Pyamg
+    ref = Direct({"tol": 1e-12}).solve(A, b)
     full = cls({"tol": 1e-10, "backend": "numba"}).solve(A, b)
     solver = cls({"tol": 1e-10, "backend": "numba", "smoother_drop": 0.02})
     res = solver.solve(A, b)

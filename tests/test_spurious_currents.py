@@ -30,9 +30,9 @@ def _acc(ramp: float, jitter: float = 0.1, ramp_force: bool = True):
     rng = np.random.default_rng(7)
     if jitter:
         p.position[:] += jitter * sim.dx * rng.uniform(-1.0, 1.0, p.position.shape)  # a disordered band
-    sim._wrap_periodic()
+    sim.wrap_periodic()
     sim.update_pairs()
-    csf = sim.models["surface_tension"]
+    csf = sim.selected("surface_tension")[0]
     acc = np.zeros((p.count, 2))
     csf.add_acceleration(sim, acc)
     n = sim.fields["colour_normal"]
@@ -112,16 +112,11 @@ def _jittered_run(overrides=(), steps=600, jitter=0.15):
     p = sim.particles
     rng = np.random.default_rng(12345)
     p.position[:] += jitter * sim.dx * rng.uniform(-1.0, 1.0, p.position.shape)
-    sim._wrap_periodic()
+    sim.wrap_periodic()
     sim.update_pairs()
     ca = []
-    while sim.step < steps:
-        sim.dt = sim.choose_dt()
-        sim.scheme.advance(sim, sim.dt)
-        sim.time += sim.dt
-        sim.step += 1
-        sim._wrap_and_check()
-        ca.append(sim.scene._measure(sim)["capillary_number"])
+    while sim.step_count < steps:
+        ca.append(sim.step()["capillary_number"])
     return np.asarray(ca), float(np.min(sim.pairs.r[sim.pairs.r > 0])) / sim.dx
 
 

@@ -1,4 +1,4 @@
-# Surface-tension models on the Laplace test (issue 4): a square drop (side 0.6) in a unit periodic
+# Surface-tension models on the Laplace test: a square drop (side 0.6) in a unit periodic
 # box relaxes to a circle, R = side / sqrt(pi) = 0.3385; the jump is compared with sigma / R = 2.954.
 #   porescale compare configs/compare/laplace_surface_tension.yaml
 # Needs the plugin packages porescale-hu-adams and porescale-pairwise installed (`make install`).

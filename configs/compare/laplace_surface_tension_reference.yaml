@@ -1,5 +1,5 @@
-# The same matrix as laplace_surface_tension.yaml with the drop configs' shifting and CSF settings of
-# session 3 (configs/two_phase/laplace.yaml: Xu C = 0.3 for every model, csf normal_ramp 0.1; the
+# The same matrix as laplace_surface_tension.yaml with the drop configs' shifting and CSF settings
+# (configs/two_phase/laplace.yaml: Xu C = 0.3 for every model, csf normal_ramp 0.1; the
 # ramp is a csf parameter, so it is set on the csf variant only).
 #   porescale compare configs/compare/laplace_surface_tension_reference.yaml --workers 2
 title: Surface tension on the Laplace test, session-3 drop settings (Xu C = 0.3, csf normal_ramp 0.1)

@@ -11,7 +11,7 @@
 # (7,224 water, 11,119 FC-43) + 8,505 wall particles (3,110 plate rows, 5,395 pillar rims) + ~1,400
 # mirrored ghosts (Kunz: 1200 x 362 particles).  Cost: dt = 1.6e-6 s (the capillary limit
 # 0.25 sqrt(rho h^3 / (2 pi sigma))), so 0.1 s of flow is ~6e4 steps; a step takes 0.44 s on one
-# core with the numba AMG back end (0.75 s with pyamg's own cycle; session 4, 60 steps), i.e.
+# core with the numba AMG back end (0.75 s with pyamg's own cycle; measured over 60 steps), i.e.
 # ~7.5 h for 0.1 s.  Try it with --set time.max_steps=20 (~30 s), or at
 # particles_across: 40 (dx = 25 um, ~4,500 particles, ~6 steps/s; S_w 1 -> 0.979 in the first 2 ms).
 # Diagnostics: S_w (wetting saturation of the porous part), inflow_velocity, p_in, p_out; and

@@ -1,20 +1,22 @@
-# A small micro-model for a dynamic drainage that runs in about an hour on one core: NOT Kunz's
+# A small micro-model for a dynamic drainage that runs to breakthrough in ~18 CPU minutes on one
+# thread (measured: 7099 steps, 1064 s CPU, 1145 s wall; docs/validation/30-drainage.md): NOT Kunz's
 # geometry (Kunz et al. 2015, Fig. 1, is not published as data), but his fluids, depth, contact
 # angle and pressure difference (Sect. 4.2.2) on five hand-placed pillars in a 0.8 mm x 0.5 mm
-# porous part (porosity 0.81; throats 70-150 um, i.e. 7-15 spacings at dx = 10 um) behind a 0.3 mm
+# porous part (porosity 0.81; 13 throats of 70-196 um, i.e. 7-20 spacings at dx = 10 um) behind a 0.3 mm
 # inflow channel of water.  Entry pressures by Eq. 29-30, sigma cos(theta0) (2/b + 2/a):
 # b = 70 um: 1.89 kPa, 75 um: 1.81 kPa, 85 um: 1.70 kPa, 100 um: 1.56 kPa, 150 um: 1.30 kPa, so
-# dp = 1.86 kPa invades every throat but the narrowest (70 um) and leaves the wetting phase behind
-# it.  Pillars [x, y, r] (um), x from the start of the porous part:
+# dp = 1.86 kPa exceeds the entry pressure of every throat but the narrowest (70 um), which keeps
+# the wetting phase behind it; at breakthrough 10 of the 13 throats are invaded (the 75 and 85 um
+# ones are not reached).  Pillars [x, y, r] (um), x from the start of the porous part:
 #   column A: (170, 250, 100)                 gaps to the walls 150 / 150
 #   column B: (420, 150, 60), (420, 375, 55)  gaps 90 / 110 / 70 (bottom wall, between, top wall)
 #   column C: (650, 140, 65), (650, 360, 55)  gaps 75 / 100 / 85
 #   between the columns: 105-196 um (MicroModel.throat_widths: 70-196 um in all).
-# A first layout (session 5) with 60 / 80 / 60 um throats in its first column (entry pressures
-# 2.07 / 1.75 / 2.07 kPa) held the front at that column (S_w 0.78 after 3.3 ms, inflow slowing
-# from 5 to 0.7 cm/s): a capillary barrier, not a drainage.
+# A layout with 60 / 80 / 60 um throats in its first column (entry pressures 2.07 / 1.75 /
+# 2.07 kPa) holds the front at that column (S_w 0.78 after 3.3 ms, inflow slowing from 5 to
+# 0.7 cm/s): a capillary barrier, not a drainage.
 # Resolution: dx = 10 um (50 spacings across the 0.5 mm width), h = 21 um, dt ~ 1.3e-6 s
-# (capillary limit), ~7,000 particles.
+# (capillary limit), 7,436 particles at the start (walls and ghosts included).
 # Everything else as configs/kunz2015/dynamic_drainage.yaml.  Post-processing:
 # python -m porescale.analysis.drainage_report OUT_DIR PREFIX (pc-Sw-awn curves).
 scene:

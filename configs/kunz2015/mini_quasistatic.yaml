@@ -1,10 +1,13 @@
 # Quasistatic drainage (Kunz et al. 2015, Sect. 4.2.3) of the small micro-model of
-# mini_drainage.yaml: the inlet pressure is PI-controlled to a mean inflow velocity of 1e-2 m/s;
-# each time S_w of the porous part has dropped by 5 %, the set point is 0 for t_relax and
-# p_c = p_in - p_out, averaged over the last part of the relaxation, is recorded with S_w
-# (summary.json -> controllers.quasistatic_drainage.relaxed_states).  Kunz relax for 1e-2 s; here
-# 4e-3 s (3,100 steps) to keep a run near an hour: on one throat (quasistatic_throat.yaml) 4 ms
-# relaxed to +2.3 % of Eq. 29-30 and 2 ms to +2.8 %, so the points sit a few per cent high.
+# mini_drainage.yaml: the inlet pressure is PI-controlled to a mean inflow velocity of 1e-2 m/s
+# (the scene's dp = 1 kPa is only its starting value); each time S_w of the porous part has
+# dropped by 5 %, the set point is 0 for t_relax = 4e-3 s and p_c = p_in - p_out, averaged over
+# the last 20 % of the relaxation (average_fraction), is recorded with S_w
+# (summary.json -> controllers.quasistatic_drainage.relaxed_states); after 6 relaxations the run
+# stops.  Kunz relax for 1e-2 s; 4e-3 s is 3,100 steps: on one throat (quasistatic_throat.yaml)
+# 4 ms relaxed to +2.3 % of Eq. 29-30 and 2 ms to +2.8 %, so the points sit a few per cent high.
+# Cost (measured, one thread): 42,120 steps to t = 54.5 ms, 5066 s CPU (1.4 h), 5895 s wall
+# (docs/validation/30-drainage.md, section 6b).
 # Gains (docs/models.md, Controllers): R ~ 9e3 Pa s/m (the dynamic run: ~460 Pa above p_c drove
 # 5 cm/s), rho L ~ 1.7 kg/m^2, dt ~ 1.3e-6 s: dt (k_p + R) / (rho L) ~ 0.015; integral time 2 ms.
 # Geometry, fluids and models: mini_drainage.yaml (its header).

@@ -1,14 +1,16 @@
 # Kunz et al. (2015) Sect. 4.2.3: quasistatic drainage of the micro-model (the same scene as
 # dynamic_drainage.yaml).  The inlet pressure is PI-controlled to a mean inflow velocity of
-# v_dyn = 1e-2 m/s, the outlet is fixed at p = 1.0 kPa; each time S_w of the porous part has
-# dropped by 5 %, the set point is 0 for 1e-2 s (relaxation) and p_c = p_in - p_out is recorded
-# with S_w (the simulated pc-Sw points, summary.json -> controllers.quasistatic_drainage); after 8
-# relaxations the run stops.  Kunz start from a model "fully wetted with Fluorinert"; here the
-# inflow channel holds the water from the start (the scene), the porous part is fully wetted.
+# v_dyn = 1e-2 m/s (the scene's dp = 1 kPa is only the starting value of p_in - p_out), the
+# outlet is fixed at p = 1.0 kPa; each time S_w of the porous part has dropped by 5 %, the set
+# point is 0 for 1e-2 s (relaxation) and p_c = p_in - p_out, averaged over the last 20 % of the
+# relaxation, is recorded with S_w (the simulated pc-Sw points, summary.json ->
+# controllers.quasistatic_drainage); after 8 relaxations the run stops.  Kunz start from a model
+# "fully wetted with Fluorinert"; here the inflow channel holds the water from the start (the
+# scene), the porous part is fully wetted.
 #
-# The rest of this header is that of dynamic_drainage.yaml:
-# Water (non-wetting, 1000 kg/m^3, 1.0e-3 Pa s) in a 0.98 mm inflow channel is pushed at
-# dp = p_in - p_out = 1.86 kPa into a 2.5 mm x 1 mm random-pillar micro-model (porosity 0.6, pillar
+# Geometry, fluids and resolution as in dynamic_drainage.yaml:
+# Water (non-wetting, 1000 kg/m^3, 1.0e-3 Pa s) in a 0.98 mm inflow channel is pushed into a
+# 2.5 mm x 1 mm random-pillar micro-model (porosity 0.6, pillar
 # radii 80-160 um, throats >= 60 um; seed 3; Kunz Fig. 1 is not published as data) filled with
 # Fluorinert FC-43 (wetting, 1800 kg/m^3, 4.7e-3 Pa s); sigma = 0.055 N/m, theta0 = 45 deg, no gravity.
 # The 100 um depth enters through the Hele-Shaw drag (Eq. 25) and the vertical curvature
@@ -19,12 +21,12 @@
 # (7,224 water, 11,119 FC-43) + 8,505 wall particles (3,110 plate rows, 5,395 pillar rims) + ~1,400
 # mirrored ghosts (Kunz: 1200 x 362 particles).  Cost: dt = 1.6e-6 s (the capillary limit
 # 0.25 sqrt(rho h^3 / (2 pi sigma))), so 0.1 s of flow is ~6e4 steps; a step takes 0.44 s on one
-# core with the numba AMG back end (0.75 s with pyamg's own cycle; session 4, 60 steps), i.e.
+# core with the numba AMG back end (0.75 s with pyamg's own cycle; measured over 60 steps), i.e.
 # ~7.5 h for 0.1 s.  Try it with --set time.max_steps=20 (~30 s), or at
-# particles_across: 40 (dx = 25 um, ~4,500 particles, ~6 steps/s; S_w 1 -> 0.979 in the first 2 ms).
+# particles_across: 40 (dx = 25 um, ~4,500 particles, ~6 steps/s).
 # Diagnostics: S_w (wetting saturation of the porous part), inflow_velocity, p_in, p_out; and
 # interfacial_areas over the porous part: L_wn_h, A_wn, A_ws, F, a_wn (Eq. 31-36) and p_c at the
-# interfaces of the continuous phases (Sect. 4.2.2).  The run stops at breakthrough (Fig. 9).
+# interfaces of the continuous phases (Sect. 4.2.2).
 # Post-processing: python -m porescale.analysis.drainage_report OUT_DIR PREFIX (pc-Sw-awn curves).
 scene:
   name: micromodel_drainage

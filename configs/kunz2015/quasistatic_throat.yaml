@@ -4,7 +4,7 @@
 # the wetting (bottom) plane until S_w has dropped by 5 %, relaxed at set point 0 for 4 ms, and
 # p_c = p_top - p_bottom (averaged over the last 1 ms) is recorded; twice.  In a straight throat every relaxed state must carry
 # the same p_c = sigma cos(theta0) (2/b + 2/a) = 1264 Pa (Eq. 29-30), whatever S_w.
-# Measured (session 4): 1292.8 and 1293.8 Pa at S_w = 0.450 and 0.413 (+2.3 %; with 2 ms of
+# Measured: 1292.8 and 1293.8 Pa at S_w = 0.450 and 0.413 (+2.3 %; with 2 ms of
 # relaxation 1299.1 / 1298.5 Pa, +2.8 %: the receding meniscus relaxes slowly); the held static
 # meniscus of throat_entry_pressure.yaml reads +0.5 % (10 across) to +1.4 % (16 across).
 # Cost: 10 across, ~1100 particles, dt = 2.6e-6 s, 6201 steps, 151 s on one core.

@@ -1,6 +1,6 @@
 # A square drop of the non-wetting phase (side 0.6) in a periodic unit box of the wetting phase
 # relaxes to a circle of the same area, R = side / sqrt(pi) = 0.3385; 2D Laplace jump sigma / R.
-# sigma = 1, rho = 1, mu = 0.05 in both phases; 60 across gives R / dx = 20.3 (issue 4: <= 2 %).
+# sigma = 1, rho = 1, mu = 0.05 in both phases; 60 across gives R / dx = 20.3 (target: <= 2 %).
 scene:
   name: laplace
   params: {box: 1.0, side: 0.6, sigma: 1.0, rho_w: 1.0, rho_n: 1.0, mu_w: 0.05, mu_n: 0.05, particles_across: 60}

@@ -2,8 +2,8 @@
 # reference and compares the scene's reference errors with bounds.  `quick` overrides make the
 # coarse variant of `porescale validate --quick` (all cases together < 10 min on 2 cores);
 # `quick_bounds` replace `bounds` there (coarser resolution, larger discretisation error).
-# Every bound is the target of the issue that built the case or the paper's value; the measured
-# values and their discussion are in docs/validation/10-single-phase.md.
+# Every bound is a project target or the paper's value; the measured values and their discussion
+# are in the hand-written fragments docs/validation/*.md.
 cases:
   - name: rotating_disk
     title: "Kinematic demo: rigid rotation of a free disk (one revolution)"
@@ -15,23 +15,26 @@ cases:
     title: "Hydrostatic box: closed box of water at rest under gravity"
     config: ../kunz2015/hydrostatic.yaml
     quick: [scene.params.particles_across=20, time.max_steps=200]
-    # issue 3: pressure error / (rho g H) < 5e-3, speed / sqrt(g H) < 1e-3 after 2000 steps
+    # target: pressure error / (rho g H) < 5e-3, speed / sqrt(g H) < 1e-3 after 2000 steps
     bounds: {pressure_error: 5.0e-3, max_speed_ratio: 1.0e-3}
   - name: poiseuille
     title: "Poiseuille flow between plates from rest (Kunz Sect. 4.1.1)"
     config: ../kunz2015/poiseuille.yaml
     quick: [scene.params.particles_across=16, time.t_end=0.004, "output.times=[]"]
-    # paper: 0.5 % mean velocity error at 7500 particles; the pressure profile target 0.01 % is
-    # not met yet (0.44 %, docs/validation/10-single-phase.md): bounded at 1 % to catch regressions
+    # velocity: the paper's 0.5 % mean error at 7500 particles; pressure profile: bounded at 1 % to
+    # catch regressions (the target 0.01 % holds at t* = 4.17, not at every step). Measured at 50
+    # across, t* = 4.17: 0.115 % and 0.0035 % (docs/validation/10-single-phase.md)
     bounds: {velocity_error_mean: 0.005, pressure_profile_error: 0.01}
-    # 16 across, t* = 1.66: measured 1.04 % and 0.88 % (tests/test_walls_open_boundaries.py)
+    # 16 across, t* = 1.66: measured 1.09 % and 0.071 % (pointwise 0.074 %;
+    # tests/test_walls_open_boundaries.py)
     quick_bounds: {velocity_error_mean: 0.02, pressure_profile_error: 0.02}
   - name: taylor_green
     title: "Taylor-Green vortex, Re = 100"
     config: taylor_green.yaml
     quick: [scene.params.particles_per_side=30, time.t_end=0.5]
-    # measured (dfdi config, session 3) 0.40-0.51 % / 0.58-0.64 % at 50 x 50 and 0.32 % / 1.1 %
-    # for the quick 30 x 30 to t = 0.5 (PySPH at 50 x 50: 0.57 % / 4.8 %); bounds 2 % / 3 %
+    # decay / L1 velocity error, dfdi config: measured 0.40-0.51 % / 0.58-0.64 % at 50 x 50 (six
+    # runs) and 0.32 % / 1.1 % for the quick 30 x 30 to t = 0.5 (PySPH at 50 x 50: 0.57 % / 4.8 %);
+    # bounds 2 % on both (3 % on both for the quick variant)
     bounds: {decay_error: 0.02, velocity_l1_error: 0.02}
     quick_bounds: {decay_error: 0.03, velocity_l1_error: 0.03}
   - name: table1_b080
@@ -61,16 +64,16 @@ cases:
     title: "Static drop (PySPH's periodic rod): Laplace jump and spurious currents"
     config: ../two_phase/static_drop.yaml
     quick: [time.t_end=0.2]
-    # issue 4: the reference (csf + dfdi, incremental projection) keeps Ca = mu |v|max / sigma below
+    # target: the reference (csf + dfdi, incremental projection) keeps Ca = mu |v|max / sigma below
     # 1e-3; jump within 2 % once settled.  Measured at 50 across: jump +1.6 %, Ca 4.7e-4 at t = 0.5
     # (C = 0.04, no ramp); with the drop config's C = 0.3 and csf normal_ramp = 0.1, Ca <= 5.8e-4 over
-    # steps 500-1e4 (docs/validation/20-two-phase.md, "Why the spurious speed grew")
+    # steps 500-1e4 (docs/validation/20-two-phase.md, "Why the spurious speed grows")
     bounds: {laplace_error_mean_late: 0.02, capillary_number: 1.0e-3}
   - name: laplace
     title: "Laplace: a square drop relaxes to a circle, jump sigma / R"
     config: ../two_phase/laplace.yaml
     quick: [scene.params.particles_across=30, time.t_end=0.3]
-    # issue 4: within 2 % of sigma / R at R / dx >= 20 (60 across)
+    # target: within 2 % of sigma / R at R / dx >= 20 (60 across)
     bounds: {laplace_error_mean_late: 0.02}
     quick_bounds: {laplace_error_mean_late: 0.05}
   - name: flat_interface
@@ -83,7 +86,7 @@ cases:
     title: "Sessile drop on a flat wall, theta0 = 45 deg (CSF + CLF, circle-fit angle)"
     config: ../two_phase/wall_drop.yaml
     quick: [time.t_end=0.05]
-    # issue 4: the fitted angle within 3 deg of theta0 at the long-time state; measured 2.35 deg at
+    # target: the fitted angle within 3 deg of theta0 at the long-time state; measured 2.35 deg at
     # t = 3 (47.35 deg; 1.8 deg averaged over t >= 2.1), 20 across 2R, 2501 steps, 85 CPU s: the
     # reference set with the CSF on the CLF's wall-colour normals (docs/validation/21-contact-line.md)
     bounds: {contact_angle_error_deg: 3.0}

@@ -20,7 +20,7 @@ models:
     # divergence does not see (L1 pressure error 27 % at t = 2); 0.9 damps them in ~10 steps
     dfdi: {projection: incremental, increment_weight: 0.9, viscous_time: ab2}
     # relative PPE residual 1e-2: decay, L1 and pressure errors are unchanged from 1e-6 to 1e-2
-    # (measured, docs/performance.md); a warm start begins near 5e-2, so ~1.6 iterations a step
+    # (measured on this case with the df scheme, docs/performance.md); 1-2 BiCGStab iterations a solve
     pyamg_bicgstab: {tol: 1.0e-2, reuse: same_shape, backend: numba}
 time:
   t_end: 2.0

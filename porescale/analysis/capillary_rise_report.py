@@ -47,7 +47,7 @@ def report(run_dir: str | Path, out_prefix: str | Path, window: float = 0.005, s
 
     run = open_run(Path(run_dir) / "run.h5")
     g = run.diagnostics
-    cfg = run.config["scene"]["params"] if hasattr(run, "config") and run.config else {}
+    cfg = run.config["scene"]["params"] if run.config else {}
     t = np.asarray(g["time"])
     h = np.asarray(g["h_w"])
     th_fit = np.asarray(g["contact_angle_fit_deg"])

@@ -43,8 +43,8 @@ def straight_interface(theta_deg: float, mode: str, theta0: float | None = None,
     f = p.phase != Phase.SOLID
     a = math.radians(theta_deg)
     nw = np.array([math.sin(a), math.cos(a)])
-    clf = sim.models["contact_line"]
-    csf = sim.models["surface_tension"]
+    clf = sim.selected("contact_line")[0]
+    csf = sim.selected("surface_tension")[0]
     out = []
     for k in range(offsets):
         x0 = np.array([0.75 + k * sim.dx / offsets, 0.0])
@@ -71,7 +71,7 @@ def lattice_cap_line_force(theta0: float, mode: str, across: int = 20,
     fluid particles right of the centre and less than 0.3 r above the wall (r: cap radius).  The
     continuum CSF over that arc is -sigma (min(1, cos a + 0.3) - cos a), a = the angle through the
     drop (the CLF force of the exact cap at theta0 is zero)."""
-    from porescale.builtin.scenes.wetting import cap_radius
+    from porescale.builtin.scenes.wetting_common import cap_radius
     from porescale.config import load_config
     from porescale.engine import Simulation
 
@@ -81,13 +81,13 @@ def lattice_cap_line_force(theta0: float, mode: str, across: int = 20,
                                              f"scene.params.particles_across={across}", *overrides]), out_dir=None)
     sim.update_pairs()
     p = sim.particles
-    a = sim.scene._drop_angle(theta0)
+    a = sim.scene.drop_angle(theta0)
     r = cap_radius(sim.scene.area(), a)
     acc_s = np.zeros((p.count, 2))
     acc_c = np.zeros((p.count, 2))
-    sim.models["surface_tension"].add_acceleration(sim, acc_s)
-    sim.models["contact_line"].add_acceleration(sim, acc_c)
-    m = p.real_fluid_mask & (p.position[:, 0] > 0.5 * sim.scene._W) & (p.position[:, 1] < 0.3 * r)
+    sim.selected("surface_tension")[0].add_acceleration(sim, acc_s)
+    sim.selected("contact_line")[0].add_acceleration(sim, acc_c)
+    m = p.real_fluid_mask & (p.position[:, 0] > 0.5 * sim.scene.box_size()[0]) & (p.position[:, 1] < 0.3 * r)
     mv = p.density[m] * p.volume[m]
     exact = -(min(1.0, math.cos(a) + 0.3) - math.cos(a))
     return float(np.sum(acc_s[m, 0] * mv)), float(np.sum(acc_c[m, 0] * mv)), exact
@@ -110,7 +110,7 @@ def near_wall_rows(theta_deg: float, across: int = 20, rows: int = 6) -> list[tu
     nw = np.array([math.sin(a), math.cos(a)])
     p.phase[f] = np.where((p.position[f] - np.array([0.75, 0.0])) @ nw < 0.0, Phase.WETTING, Phase.NONWETTING)
     sim.update_pairs()
-    st = sim.models["surface_tension"]
+    st = sim.selected("surface_tension")[0]
     normal, valid, unit, kappa = st.interface_state(sim)
     acc = np.zeros((p.count, 2))
     st.add_acceleration(sim, acc)

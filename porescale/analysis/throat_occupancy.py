@@ -53,23 +53,29 @@ def throat_state(positions: np.ndarray, phase: np.ndarray, seg: np.ndarray, dx: 
 
 
 def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None = None) -> dict:
+    from porescale.builtin.scenes.micromodel import MicromodelDrainage
     from porescale.config import load_config
     from porescale.io import open_run
     from porescale.registry import get_registry
 
     out_dir = Path(out_dir)
     run = open_run(out_dir / "run.h5")
+    registry = get_registry()
     resolved = load_config(raw=run.config)
     scene_params = resolved.scene_params
-    if resolved.config.scene.name != "micromodel_drainage":
-        raise SystemExit(f"error: {out_dir}: scene {resolved.config.scene.name!r} is not micromodel_drainage")
-    scene = get_registry().get("scene", resolved.config.scene.name)(scene_params)  # its geometry only
+    scene = registry.get("scene", resolved.config.scene.name)(scene_params)  # its geometry only
+    if not isinstance(scene, MicromodelDrainage):
+        raise SystemExit(f"error: {out_dir}: scene {resolved.config.scene.name!r} is not a micro-model drainage "
+                         f"(no pillar throats)")
+    # the run's dimension-reduction terms (their declared cell_depth / pressure_jump give the depth a)
+    terms = [registry.get(kind, name)(resolved.model_params[name])
+             for _, kind, name in resolved.config.selected_models() if kind == "dimension_reduction"]
     seg = scene.throat_segments()
     k = len(run.snapshots) - 1 if snapshot is None else snapshot
     s = run.snapshots[k]
     dx = float(resolved.config.resolution.dx) if resolved.config.resolution.dx else scene.default_dx()
     frac, count = throat_state(s["position"], s["phase"], seg, dx)
-    depth = scene.vertical_depth(resolved.model_params)
+    depth = scene.vertical_depth(terms)
     b = seg[:, 4]
     pe = scene.entry_pressures(b, depth)
     if dp is None:  # the largest drive of the run (a controller may have changed p_in), else the scene's

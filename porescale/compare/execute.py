@@ -44,7 +44,7 @@ class _KillOwnWorker:
 
     @hookimpl
     def porescale_after_step(self, sim):
-        if sim.step >= self.at_step:
+        if sim.step_count >= self.at_step:
             import signal
 
             os.kill(os.getpid(), signal.SIGKILL)

@@ -25,8 +25,12 @@ Checks by kind (tolerances are justified in each check's docstring):
 * ``boundary`` and ``dimension_reduction``: :mod:`porescale.testing.channels` (coarse channel
   flows with analytic answers: the Hele-Shaw duct of Kunz Table 1, Poiseuille flow);
 * ``surface_tension``: :mod:`porescale.testing.surface_tension` (no force on a flat interface,
-  Laplace pressure of a static drop within the plugin's ``laplace_tolerance``, momentum balance
-  where ``conserves_momentum`` is True).
+  Laplace pressure of a static drop within the plugin's ``capabilities.laplace_tolerance``,
+  momentum balance where ``capabilities.conserves_momentum`` is True).
+
+A check reads what a plugin declares (``cls.capabilities``, its declared methods), never its name;
+where it needs a partner model it takes the registry's first one with the capability it needs
+(each check's docstring says which).
 
 The project's own test suite runs every check over every registered implementation
 (``registered()``), so an installed third-party plugin is checked too.

@@ -40,7 +40,8 @@ def registry_with(cls):
 def scene_available(name: str, registry=None) -> bool:
     from porescale.registry import get_registry
 
-    return name in (registry or get_registry()).names("scene")
+    reg = registry if registry is not None else get_registry()
+    return name in reg.names("scene")  # a registry lookup of the scene the check runs
 
 
 def simulation(raw: dict, registry):

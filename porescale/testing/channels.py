@@ -1,6 +1,6 @@
 """Boundary and dimension-reduction checks: coarse channel flows with analytic answers.
 
-* **wall channel** (boundaries with ``handles_walls = True``, and Hele-Shaw-like drag terms):
+* **wall channel** (boundaries with ``capabilities.handles_walls``, and Hele-Shaw-like drag terms):
   the Kunz Table 1 duct, b = 160 um between walls, a = 100 um, 20 particles across, periodic,
   body-force driven to 8 relaxation times (``configs/kunz2015/duct_permeability.yaml`` at half
   resolution): the permeability must match the reduced model (2D Stokes + Hele-Shaw drag,
@@ -12,12 +12,19 @@
   particles across, to t* = 1.66: mean velocity error against the transient series 1.04 %,
   pointwise pressure error 1.5 % of dp (measured with ``mirrored_dirichlet``); bounds 2 % and 3 %.
 
-A plugin can choose its case with the class attribute ``conformance_case`` (``"wall_channel"``,
-``"open_channel"``, or ``None`` to skip with a reason).  A dimension-reduction term is probed on
-the duct state with a non-zero velocity: if it adds no acceleration and no implicit damping there
-(e.g. ``vertical_curvature``, which only offsets the interface curvature), it is checked to leave
-single-phase channel flow unchanged; otherwise it must reproduce the reduced duct model with the
-depth ``params.depth`` (a drag term without a ``depth`` parameter is skipped with the reason).
+A boundary chooses its case with ``capabilities.conformance_case`` (``"wall_channel"``,
+``"open_channel"``; None: the wall channel when it ``handles_walls``, else the open channel).  A
+dimension-reduction term is probed on the duct state with a non-zero velocity: if it adds no
+acceleration and no implicit damping there (e.g. ``vertical_curvature``, which only offsets the
+interface curvature), it is checked to leave single-phase channel flow unchanged; otherwise it must
+reproduce the reduced duct model with its declared depth ``cell_depth()`` (a drag term that
+declares none is skipped with the reason).
+
+Partner models are taken from the registry by what they declare, never by name: the wall boundary
+is the first registered boundary with ``capabilities.handles_walls`` (``morris_wall`` among the
+built-ins), the plate drag of the duct (which needs one whenever it has a depth) the first
+registered dimension-reduction term with ``capabilities.plate_drag`` (``hele_shaw``), at its own
+``cell_depth()``.  The other models of the runs are the reference set of the configs below.
 """
 
 from __future__ import annotations
@@ -34,8 +41,8 @@ DUCT = {
                          "wall_layers": 5}},
     "resolution": {"h_over_dx": 2.1},
     "models": {"kernel": "wendland_c2", "correction": "bonet_lok", "scheme": "df",
-               "pressure_solver": "pyamg_bicgstab", "boundaries": ["morris_wall"], "shifting": "xu2009",
-               "dimension_reduction": ["hele_shaw"], "params": {"pyamg_bicgstab": {"tol": 1.0e-6}}},
+               "pressure_solver": "pyamg_bicgstab", "boundaries": [], "shifting": "xu2009",
+               "dimension_reduction": [], "params": {"pyamg_bicgstab": {"tol": 1.0e-6}}},
     "time": {"t_end": 5.0e-3},
     "output": {"every": 100000},
 }
@@ -43,7 +50,7 @@ POISEUILLE = {
     "scene": {"name": "poiseuille", "params": {"D": 160.0e-6, "dp": 9.964, "particles_across": 16}},
     "resolution": {"h_over_dx": 2.1},
     "models": {"kernel": "wendland_c2", "correction": "bonet_lok", "scheme": "df",
-               "pressure_solver": "pyamg_bicgstab", "boundaries": ["morris_wall", "mirrored_dirichlet"],
+               "pressure_solver": "pyamg_bicgstab", "boundaries": [],
                "params": {"pyamg_bicgstab": {"tol": 1.0e-8}}},
     "time": {"t_end": 0.004},
     "output": {"every": 100000},
@@ -58,6 +65,32 @@ def _skip(reason: str):
     pytest.skip(reason)
 
 
+def _wall_boundary(reg):
+    """The first registered boundary class with ``capabilities.handles_walls``, or None."""
+    return next((e.cls for e in reg.entries("boundary") if e.cls.capabilities.handles_walls), None)
+
+
+def _plate_drag(reg):
+    """The first registered dimension-reduction class with ``capabilities.plate_drag``, or None."""
+    return next((e.cls for e in reg.entries("dimension_reduction") if e.cls.capabilities.plate_drag), None)
+
+
+def _duct(reg, boundary=None, terms=()) -> dict:
+    """The duct config with ``boundary`` (default: the first wall boundary) and the plate drag of
+    the registry first among the dimension-reduction ``terms`` (classes), at its ``cell_depth()``."""
+    wall = boundary if boundary is not None else _wall_boundary(reg)
+    if wall is None:
+        _skip("no boundary plugin with capabilities.handles_walls is registered (the duct has walls)")
+    drag = _plate_drag(reg)
+    if drag is None:
+        _skip("no dimension-reduction term with capabilities.plate_drag is registered (the duct's drag)")
+    raw = copy.deepcopy(DUCT)
+    raw["models"]["boundaries"] = [wall.name]
+    raw["models"]["dimension_reduction"] = [drag.name] + [t.name for t in terms if t is not drag]
+    raw["scene"]["params"]["depth"] = float(drag(None).cell_depth())
+    return raw
+
+
 def _check_duct(raw, registry, who: str) -> None:
     s = _runs.run(raw, registry)
     e = s["reference_errors"]
@@ -69,22 +102,21 @@ def _check_duct(raw, registry, who: str) -> None:
 
 
 def check_channel_flow(cls) -> None:
-    """A boundary plugin in its channel case (module docstring: wall channel or open channel)."""
+    """A boundary plugin in its channel case (module docstring: wall channel or open channel);
+    the partner wall boundary and plate drag are the registry's first with ``handles_walls`` and
+    ``plate_drag``."""
     reg = _runs.registry_with(cls)
-    case = getattr(cls, "conformance_case", "wall_channel" if getattr(cls, "handles_walls", False) else "open_channel")
-    if case is None:
-        _skip(f"{cls.name} declares conformance_case = None (no channel case applies)")
+    caps = cls.capabilities
+    case = caps.conformance_case or ("wall_channel" if caps.handles_walls else "open_channel")
     if case == "wall_channel":
-        raw = copy.deepcopy(DUCT)
-        raw["models"]["boundaries"] = [cls.name]
-        _check_duct(raw, reg, cls.name)
+        _check_duct(_duct(reg, boundary=cls), reg, cls.name)
         return
-    assert case == "open_channel", f"{cls.name}: unknown conformance_case {case!r}"
-    walls = [e.name for e in reg.entries("boundary") if getattr(e.cls, "handles_walls", False)]
-    if not walls:
+    assert case == "open_channel", f"{cls.name}: unknown conformance_case {case!r} (wall_channel, open_channel)"
+    wall = _wall_boundary(reg)
+    if wall is None:
         _skip("no wall boundary plugin is registered (the open-channel case needs one)")
     raw = copy.deepcopy(POISEUILLE)
-    raw["models"]["boundaries"] = ["morris_wall" if "morris_wall" in walls else walls[0], cls.name]
+    raw["models"]["boundaries"] = [wall.name, cls.name]
     s = _runs.run(raw, reg)
     e = s["reference_errors"]
     assert e["velocity_error_mean"] < VELOCITY_TOL, (f"{cls.name}: Poiseuille mean velocity error "
@@ -94,15 +126,12 @@ def check_channel_flow(cls) -> None:
 
 
 def _acts_on_flow(cls, reg) -> bool:
-    raw = copy.deepcopy(DUCT)
-    # the duct scene needs hele_shaw whenever it has a depth; the probe applies only cls's methods
-    others = ["hele_shaw"] if cls.name != "hele_shaw" and "hele_shaw" in reg.names("dimension_reduction") else []
-    raw["models"]["dimension_reduction"] = others + [cls.name]
-    sim = _runs.simulation(raw, reg)
+    # the duct scene needs a plate drag whenever it has a depth; the probe applies only cls's methods
+    sim = _runs.simulation(_duct(reg, terms=(cls,)), reg)
     sim.update_pairs()
     p = sim.particles
     p.velocity[p.real_fluid_mask] = (1.0e-3, 2.0e-4)
-    term = next((m for m in sim.model_lists.get("dimension_reduction", []) if m.name == cls.name), None)
+    term = next((m for m in sim.selected("dimension_reduction") if type(m) is cls), None)
     if term is None:  # left out by the engine: the single-phase duct lacks what it needs (scene_needs)
         return False
     acc = np.zeros((p.count, 2))
@@ -115,14 +144,15 @@ def _acts_on_flow(cls, reg) -> bool:
 
 def check_dimension_reduction_channel(cls) -> None:
     """A dimension-reduction term on the Table 1 duct (module docstring): a drag term reproduces
-    the reduced model with its own depth; a term that adds nothing to single-phase flow leaves the
-    Hele-Shaw duct answer within the same bounds when added next to ``hele_shaw``."""
+    the reduced model with its own ``cell_depth()``; a term that adds nothing to single-phase flow
+    leaves the duct answer within the same bounds when added next to the registry's first
+    ``plate_drag`` term (``hele_shaw`` among the built-ins)."""
     reg = _runs.registry_with(cls)
-    raw = copy.deepcopy(DUCT)
     if _acts_on_flow(cls, reg):
-        depth = getattr(cls(None).params, "depth", None)
+        depth = cls(None).cell_depth()
         if depth is None:
-            _skip(f"{cls.name} acts on the flow but has no params.depth: the reduced duct model does not apply")
+            _skip(f"{cls.name} acts on the flow but declares no cell_depth(): the reduced duct model does not apply")
+        raw = _duct(reg)
         raw["scene"]["params"]["depth"] = float(depth)
         raw["models"]["dimension_reduction"] = [cls.name]
         from porescale.errors import ConfigError
@@ -132,9 +162,7 @@ def check_dimension_reduction_channel(cls) -> None:
         except ConfigError as exc:
             _skip(f"the duct scene does not accept {cls.name} as its drag: {'; '.join(exc.lines)}")
     else:
-        if "hele_shaw" not in reg.names("dimension_reduction"):
-            _skip("hele_shaw is not registered (the neutral-term case runs next to it)")
-        raw["models"]["dimension_reduction"] = ["hele_shaw", cls.name] if cls.name != "hele_shaw" else ["hele_shaw"]
+        raw = _duct(reg, terms=(cls,))
     _check_duct(raw, reg, cls.name)
 
 

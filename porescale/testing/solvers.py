@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from porescale.interfaces import SolveResult
+
 M = 14
 LAYERS = 5
 TOL = 1e-10
@@ -39,17 +41,21 @@ def _system(closed: bool = False, p_fixed_fn=None, seed: int = 3, perturb: float
     edge = np.min(np.minimum(lat, side * dx - lat), axis=1)
     unknown = np.ones(len(pts), bool) if closed else edge > LAYERS * dx
     p_fixed = np.zeros(len(pts)) if p_fixed_fn is None else p_fixed_fn(pts)
-    system = assemble_ppe(pc, vol, 1000.0, h, unknown=unknown, p_fixed=p_fixed, gauge="none")
+    system = assemble_ppe(pc, vol, 1000.0, h, unknown=unknown, p_fixed=p_fixed)
     return system, pts
 
 
+def _has_tol(cls) -> bool:
+    """Whether the solver's ``Params`` schema has a ``tol`` field (the kit then sets it to TOL)."""
+    return "tol" in cls.Params.model_fields
+
+
 def _solver(cls):
-    fields = getattr(cls.Params, "model_fields", {})
-    return cls(cls.Params(tol=TOL) if "tol" in fields else None)
+    return cls(cls.Params(tol=TOL) if _has_tol(cls) else None)
 
 
 def _declared_tol(solver) -> float:
-    return float(getattr(solver.params, "tol", TOL))
+    return float(solver.params.tol) if _has_tol(type(solver)) else TOL
 
 
 def _smooth(pts):
@@ -70,8 +76,8 @@ def _check_result(cls, solver, A, b, res, what: str) -> float:
     ``converged`` is True that residual must be <= 1.01 x the solver's tolerance.  Returns the
     recomputed residual.
     """
-    for attr in ("x", "converged", "iterations", "residual", "setup_time", "solve_time"):
-        assert hasattr(res, attr), f"{cls.name}: the solve result has no {attr!r} ({what})"
+    assert isinstance(res, SolveResult), (f"{cls.name}: solve returned a {type(res).__name__}, not the contract's "
+                                          f"porescale.interfaces.SolveResult ({what})")
     x = np.asarray(res.x, dtype=np.float64)
     assert x.shape == b.shape, f"{cls.name}: x has shape {x.shape}, expected {b.shape} ({what})"
     assert np.all(np.isfinite(x)), f"{cls.name}: non-finite entries in x ({what})"

@@ -5,12 +5,12 @@ into ``acc`` (shape (n, 2)) in ``add_acceleration(sim, acc)``.  Scenes (paramete
 checks, module constants): ``FLAT_SCENE`` = ``flat_interface`` (a straight interface between two
 fluids at rest) and ``DROP_SCENE`` = ``static_drop`` (a circular drop at rest; its
 ``reference_errors`` include one of ``LAPLACE_METRICS``: the relative error of the pressure jump
-against the Young-Laplace value sigma / R).  The surface tension coefficient is read from the
-model's ``params.sigma`` or else the scene's ``params.sigma``.
+against the Young-Laplace value sigma / R).  The surface tension coefficient is the scene's,
+``sim.setup.sigma`` (the contract's only source of sigma).
 
-Declared by the model (class attributes):
+Declared by the model in ``capabilities`` (``porescale.interfaces.Capabilities``):
 
-* ``laplace_tolerance`` (required): the relative Laplace-pressure error it guarantees on the
+* ``laplace_tolerance`` (default 0.05): the relative Laplace-pressure error it guarantees on the
   static drop at the scene's default resolution;
 * ``flat_interface_tolerance`` (default 1e-6): largest |a| on the flat interface, relative to
   sigma / (rho h^2) (the acceleration of a curvature 1/h);
@@ -62,7 +62,7 @@ def _setup(scene: str, cls):
         _skip(f"scene {scene!r} is not registered (two-phase flow is not installed yet)")
     sim = _runs.simulation(_config(scene, cls, reg), reg)
     sim.update_pairs()
-    model = sim.models["surface_tension"]
+    model = sim.selected("surface_tension")[0]
     acc = np.zeros((sim.particles.count, 2))
     model.add_acceleration(sim, acc)
     assert np.all(np.isfinite(acc)), f"{cls.name}: non-finite surface-tension acceleration on {scene!r}"
@@ -70,11 +70,9 @@ def _setup(scene: str, cls):
 
 
 def _sigma(sim, model) -> float:
-    for params in (model.params, sim.scene.params):
-        s = getattr(params, "sigma", None)
-        if s is not None:
-            return float(s)
-    raise AssertionError(f"{model.name}: no sigma in the model's or the scene's params")
+    sigma = float(sim.setup.sigma or 0.0)
+    assert sigma > 0.0, f"{model.name}: the scene {sim.scene.name!r} gives no sigma (sim.setup.sigma)"
+    return sigma
 
 
 def check_no_force_on_flat_interface(cls) -> None:
@@ -89,7 +87,7 @@ def check_no_force_on_flat_interface(cls) -> None:
     sim, model, acc, _ = _setup(FLAT_SCENE, cls)
     rho = float(np.min(sim.particles.density))
     scale = _sigma(sim, model) / (rho * sim.h ** 2)
-    tol = float(getattr(cls, "flat_interface_tolerance", 1e-6))
+    tol = float(cls.capabilities.flat_interface_tolerance)
     amax = float(np.max(np.linalg.norm(acc, axis=1))) if acc.size else 0.0
     assert amax <= tol * scale, (f"{cls.name}: |a| up to {amax:.3g} m/s^2 on a flat interface, "
                                  f"{amax / scale:.3g} of sigma/(rho h^2) (bound {tol:g})")
@@ -102,8 +100,8 @@ def check_laplace_pressure(cls) -> None:
     reg = _runs.registry_with(cls)
     if not _runs.scene_available(DROP_SCENE, reg):
         _skip(f"scene {DROP_SCENE!r} is not registered (two-phase flow is not installed yet)")
-    tol = getattr(cls, "laplace_tolerance", None)
-    assert tol is not None, f"{cls.name}: declare the class attribute laplace_tolerance (relative Laplace error)"
+    tol = cls.capabilities.laplace_tolerance
+    assert tol is not None, f"{cls.name}: declare capabilities.laplace_tolerance (relative Laplace error)"
     s = _runs.run(_config(DROP_SCENE, cls, reg), reg)
     errs = s["reference_errors"]
     key = next((k for k in LAPLACE_METRICS if k in errs), None)
@@ -113,11 +111,11 @@ def check_laplace_pressure(cls) -> None:
 
 
 def check_momentum_balance(cls) -> None:
-    """If the model declares ``conserves_momentum = True``, the total force sum_i m_i a_i on the
+    """If the model declares ``capabilities.conserves_momentum``, the total force sum_i m_i a_i on the
     static drop vanishes: |sum_i m_i a_i| <= 1e-10 sum_i |m_i a_i| (pairwise antisymmetric forces
     cancel to round-off, ~1e-16 per pair summed over ~1e4 pairs)."""
-    if not getattr(cls, "conserves_momentum", False):
-        _skip(f"{cls.name} does not declare conserves_momentum = True")
+    if not cls.capabilities.conserves_momentum:
+        _skip(f"{cls.name} does not declare capabilities.conserves_momentum")
     sim, model, acc, _ = _setup(DROP_SCENE, cls)
     p = sim.particles
     m = (p.density * p.volume)[:, None]

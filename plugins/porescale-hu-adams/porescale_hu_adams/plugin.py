@@ -115,11 +115,11 @@ def stress_divergence(ptr, idx, grad, vpi, mass, rows, acc):
 class HuAdamsParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     gradient: Literal["hu_adams", "colour_normal"] = Field(
-        "hu_adams", description="colour gradient: the paper's other-phase sum (uncorrected) or porescale's "
-                                "shared colour_normal field (Kunz Eq. 9, corrected gradient)")
+        "hu_adams", description="colour gradient: the paper's other-phase sum or porescale's shared colour_normal "
+                                "field")
     isotropic: Literal["full", "traceless"] = Field(
-        "traceless", description="isotropic part of Pi: sigma |grad C| I (Lafaurie et al. 1994; zero force on a flat "
-                            "interface) or the paper's traceless sigma |grad C| I / d (a pure gradient there)")
+        "traceless", description="isotropic part of Pi: full sigma |grad C| I (Lafaurie et al. 1994) or the paper's "
+                                 "traceless I / d")
     normal_threshold: float = Field(0.01, gt=0.0, lt=1.0,
                                     description="Pi = 0 where |grad C| <= normal_threshold / h")
 
@@ -130,17 +130,20 @@ class HuAdams(SurfaceTensionBase):
     name = "hu_adams"
     Params = HuAdamsParams
     requires = ("colour_normal",)
-    #: the kit's static drop (50 across, R/dx = 12.5; dfdi with the incremental projection + xu2009
-    #: to t = 0.1): measured 1.45 % (jump 4.058; csf 1.53 % on the same run).  3 % as csf declares:
-    #: it fails a missing factor, a wrong sign or the full form's drift
-    laplace_tolerance = 0.03
-    #: the default traceless stress exerts the normal band force d/dy (sigma |grad C| / 2) on a flat
-    #: interface: 0.216 of sigma / (rho h^2) on the kit's lattice (measured; it depends on h / dx
-    #: only), declared 0.25.  The check then proves no force beyond that gradient; the package's
-    #: tests prove it is exactly normal and sums to zero across the interface, and that
-    #: isotropic: full gives zero (1e-15) on the same scene
-    flat_interface_tolerance = 0.25
-    conserves_momentum = True
+    #: laplace_tolerance: the kit's static drop (50 across, R/dx = 12.5; dfdi with the incremental
+    #: projection + xu2009 to t = 0.1): measured 1.45 % (jump 4.058; csf 1.53 % on the same run).
+    #: 3 % as csf declares: it fails a missing factor, a wrong sign or the full form's drift.
+    #: flat_interface_tolerance: the default traceless stress exerts the normal band force
+    #: d/dy (sigma |grad C| / 2) on a flat interface: 0.216 of sigma / (rho h^2) on the kit's
+    #: lattice (measured; it depends on h / dx only), declared 0.25.  The check then proves no
+    #: force beyond that gradient; the package's tests prove it is exactly normal and sums to zero
+    #: across the interface, and that isotropic: full gives zero (1e-15) on the same scene
+    capabilities = SurfaceTensionBase.capabilities.replace(laplace_tolerance=0.03, flat_interface_tolerance=0.25,
+                                                           conserves_momentum=True)
+
+    def __init__(self, params=None):
+        super().__init__(params)
+        self._interface = 0  # particles with a non-zero stress at the last force evaluation
 
     def stress(self, sim) -> np.ndarray:
         """V_i^2 Pi_i as (n, 3) = (xx, xy, yy) at the current pairs."""
@@ -164,7 +167,7 @@ class HuAdams(SurfaceTensionBase):
         self._interface = int(np.count_nonzero(np.any(vpi != 0.0, axis=1)))
 
     def diagnostics(self, sim) -> dict[str, float]:
-        return {"interface_particles": float(getattr(self, "_interface", 0))}
+        return {"interface_particles": float(self._interface)}
 
 
 @hookimpl

@@ -32,7 +32,7 @@ def _drop_forces(params=None, **scene):
     sim = _runs.simulation(cfg, reg)
     sim.update_pairs()
     acc = np.zeros((sim.particles.count, 2))
-    sim.models["surface_tension"].add_acceleration(sim, acc)
+    sim.selected("surface_tension")[0].add_acceleration(sim, acc)
     return sim, acc
 
 
@@ -63,7 +63,7 @@ def test_full_stress_exerts_no_force_on_a_flat_interface():
     sim = _runs.simulation(cfg, reg)
     sim.update_pairs()
     acc = np.zeros((sim.particles.count, 2))
-    sim.models["surface_tension"].add_acceleration(sim, acc)
+    sim.selected("surface_tension")[0].add_acceleration(sim, acc)
     assert np.max(np.abs(acc)) < 1e-12 * sim.setup.sigma / sim.h ** 2
 
 
@@ -79,7 +79,7 @@ def test_traceless_stress_is_a_pure_gradient_on_a_flat_interface():
     sim = _runs.simulation(cfg, reg)
     sim.update_pairs()
     acc = np.zeros((sim.particles.count, 2))
-    sim.models["surface_tension"].add_acceleration(sim, acc)
+    sim.selected("surface_tension")[0].add_acceleration(sim, acc)
     scale = sim.setup.sigma / sim.h ** 2
     assert np.max(np.abs(acc[:, 1])) > 1e-2 * scale          # there is a normal force ...
     assert np.max(np.abs(acc[:, 0])) < 1e-12 * scale         # ... and no tangential one

@@ -177,23 +177,29 @@ class Pairwise(SurfaceTensionBase):
     name = "pairwise"
     Params = PairwiseParams
     requires = ()
-    #: the kit's static drop (50 across, R/dx = 12.5; dfdi incremental + xu2009 to t = 0.1):
-    #: measured 16.0 % (jump 3.36 vs 4.0).  That is the scene's measurement window, not the model:
-    #: the window r < R - 2h lies in the band's pressure dip, while the centre-to-outside jump is
-    #: +3 ... +5 % (docs/validation/22-surface-tension-models.md; the package's own test checks
-    #: it).  The bound is what the kit's run gives plus the run-to-run scatter, not an accuracy claim
-    laplace_tolerance = 0.2
-    #: the exact (smoothed) band force of the lattice-aligned flat interface, module docstring
-    flat_interface_tolerance = 0.36
-    #: exact only with smoothing: 0 (the default smooths the force, see the module docstring)
-    conserves_momentum = False
+    #: laplace_tolerance: the kit's static drop (50 across, R/dx = 12.5; dfdi incremental + xu2009
+    #: to t = 0.1): measured 16.0 % (jump 3.36 vs 4.0).  That is the scene's measurement window, not
+    #: the model: the window r < R - 2h lies in the band's pressure dip, while the centre-to-outside
+    #: jump is +3 ... +5 % (docs/validation/22-surface-tension-models.md; the package's own test
+    #: checks it).  The bound is what the kit's run gives plus the run-to-run scatter, not an
+    #: accuracy claim.  flat_interface_tolerance: the exact (smoothed) band force of the
+    #: lattice-aligned flat interface, module docstring.  conserves_momentum: exact only with
+    #: smoothing: 0 (the default smooths the force, see the module docstring)
+    capabilities = SurfaceTensionBase.capabilities.replace(laplace_tolerance=0.2, flat_interface_tolerance=0.36,
+                                                           conserves_momentum=False)
+
+    def __init__(self, params=None):
+        super().__init__(params)
+        self._key = None  # the inputs of the cached strengths
+        self._strength = None
+        self._info: dict = {}
 
     def strengths(self, sim) -> np.ndarray:
         """The 3 x 3 strength matrix S[phase_i, phase_j] (w = 0, n = 1, solid = 2) [N/m per m of range]."""
         P = self.params
         H = self.range(sim)
-        key = (sim.dx, H, float(sim.setup.sigma), P.contact_angle, getattr(sim.setup, "contact_angle", None))
-        if getattr(self, "_key", None) == key:
+        key = (sim.dx, H, float(sim.setup.sigma), P.contact_angle, sim.setup.contact_angle)
+        if self._key == key:
             return self._strength
         e = bond_energy(cosine_energy(H), H, sim.dx)
         delta = P.calibration * float(sim.setup.sigma) / e
@@ -202,7 +208,7 @@ class Pairwise(SurfaceTensionBase):
         S[0, 0] = S[1, 1] = k * delta
         S[0, 1] = S[1, 0] = (k - 1.0) * delta
         has_walls = bool(np.any(sim.particles.phase == SOLID))
-        theta = P.contact_angle if P.contact_angle is not None else getattr(sim.setup, "contact_angle", None)
+        theta = P.contact_angle if P.contact_angle is not None else sim.setup.contact_angle
         if has_walls:
             if theta is None:
                 raise ConfigError(["models.params.pairwise.contact_angle: the scene has walls but no contact angle; "
@@ -215,8 +221,7 @@ class Pairwise(SurfaceTensionBase):
         return S
 
     def range(self, sim) -> float:
-        support = getattr(sim, "support_radius", None) or 2.0 * sim.h
-        return self.params.cutoff * support
+        return self.params.cutoff * sim.support_radius
 
     def add_acceleration(self, sim, acc: np.ndarray) -> None:
         p = sim.particles
@@ -237,7 +242,7 @@ class Pairwise(SurfaceTensionBase):
         acc[rows] += a[rows]
 
     def diagnostics(self, sim) -> dict[str, float]:
-        info = getattr(self, "_info", {})
+        info = self._info
         return {"pairwise_delta": float(info.get("delta", 0.0))}
 
 

@@ -47,7 +47,7 @@ def _state(scene, params=None, **scene_params):
     sim = _runs.simulation(cfg, reg)
     sim.update_pairs()
     acc = np.zeros((sim.particles.count, 2))
-    sim.models["surface_tension"].add_acceleration(sim, acc)
+    sim.selected("surface_tension")[0].add_acceleration(sim, acc)
     return sim, acc
 
 
@@ -88,8 +88,8 @@ def test_no_force_in_single_phase_bulk_even_when_disordered():
     sim.particles.position[:] += rng.uniform(-0.2, 0.2, sim.particles.position.shape) * sim.dx
     sim.update_pairs()
     acc = np.zeros((sim.particles.count, 2))
-    sim.models["surface_tension"].params.smoothing = 0
-    sim.models["surface_tension"].add_acceleration(sim, acc)
+    sim.selected("surface_tension")[0].params.smoothing = 0
+    sim.selected("surface_tension")[0].add_acceleration(sim, acc)
     r = np.hypot(*(sim.particles.position - 0.5).T)
     far = np.abs(r - 0.25) > sim.support_radius + 0.3 * sim.dx
     assert np.all(acc[far] == 0.0) and np.any(acc[~far] != 0.0)
@@ -101,7 +101,7 @@ def test_walls_without_contact_angle_is_a_one_line_error():
     sim = _runs.simulation(_config("static_drop", Pairwise, reg), reg)
     sim.particles.phase[0] = 2
     with pytest.raises(ConfigError, match="contact_angle") as exc:
-        sim.models["surface_tension"].strengths(sim)
+        sim.selected("surface_tension")[0].strengths(sim)
     assert "\n" not in str(exc.value)
 
 
@@ -113,7 +113,7 @@ def test_young_law_strengths():
     cfg["models"]["params"] = {"pairwise": {"contact_angle": 60.0, "like_strength": 0.5}}
     sim = _runs.simulation(cfg, reg)
     sim.particles.phase[0] = 2
-    S = sim.models["surface_tension"].strengths(sim)
+    S = sim.selected("surface_tension")[0].strengths(sim)
     assert abs((S[0, 2] - S[1, 2]) / (S[0, 0] - S[0, 1]) - 0.5) < 1e-12
     H = sim.support_radius
     assert abs((S[0, 0] - S[0, 1]) * bond_energy(cosine_energy(H), H, sim.dx) - sim.setup.sigma) < 1e-12

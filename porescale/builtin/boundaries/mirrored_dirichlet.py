@@ -33,18 +33,6 @@ from porescale.interfaces import BoundaryBase, OpenBoundary  # noqa: F401  (Open
 from porescale.particles import Phase
 
 
-def open_boundary_handler(sim, required: bool = True):
-    """``sim.open_boundary_handler`` (the selected boundary with ``open_boundary_pressures``), or a
-    ConfigError naming the need when there is none and it is ``required``."""
-    handler = sim.open_boundary_handler
-    if handler is not None or not required:
-        return handler
-    from porescale.errors import ConfigError
-
-    raise ConfigError(["models.controllers: this controller needs an open-boundary handler with set_pressure "
-                       "(e.g. models.boundaries: [..., mirrored_dirichlet])"])
-
-
 class MirroredDirichletParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     ghost_depth: float = Field(2.0, gt=0.0, le=2.0, description="ghost layer depth [kernel support radii]")
@@ -69,6 +57,7 @@ class MirroredDirichlet(BoundaryBase):
         self.ghost_pw = np.zeros(0)
         self.ghost_a = None
         self._solved_at = None
+        self._dx = float(sim.dx)
         self.stats = {f"{b.name}_{k}": 0.0 for b in self.planes for k in ("inserted", "removed")}
 
     # -- boundary data (controllers change the pressures between steps: ``set_pressure``) --------
@@ -78,6 +67,11 @@ class MirroredDirichlet(BoundaryBase):
     def solved_at(self):
         """(ident, position) of the real fluid particles where the last pressure was solved."""
         return self._solved_at
+
+    def open_plane_volumes(self) -> dict[str, tuple[float, float]]:
+        v0 = float(self._dx ** 2)
+        return {b.name: (self.stats[f"{b.name}_inserted"] * v0, self.stats[f"{b.name}_removed"] * v0)
+                for b in self.planes}
 
     # -- geometry --------------------------------------------------------------------------
     @staticmethod

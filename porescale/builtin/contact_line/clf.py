@@ -123,11 +123,11 @@ def clf_acceleration(ptr, idx, grad_w, volume, density, is_solid, rows, normal, 
 class CLFParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     angle: Literal["wall_colour", "local"] = Field(
-        "local", description="estimate of cos(theta) at the contact line: 'local' colour-normal (Kunz; "
-                                   "biased near walls), or 'wall_colour' (Young-consistent wall colours)")
+        "local", description="estimate of cos(theta) at the contact line: 'local' colour normal (Kunz) or "
+                             "'wall_colour'")
     normal_threshold: float = Field(0.01, gt=0.0, lt=1.0, description="valid normal where |n_wn| > threshold / h")
-    curvature_correction: bool = Field(False, description="subtract kappa s, the turn of the interface normal between "
-                                                          "the contact point and the particle (curved interfaces)")
+    curvature_correction: bool = Field(False, description="subtract kappa s, the turn of the interface normal "
+                                                          "between contact point and particle")
     sample_height: float = Field(0.5, gt=0.0, le=4.0,
                                  description="wall_colour: height of the sampled fluid point above the wall, in dx")
 
@@ -138,6 +138,11 @@ class CLF(ContactLineBase):
     name = "clf"
     Params = CLFParams
     requires = ("colour_normal", "wall_normal")
+
+    def __init__(self, params=None):
+        super().__init__(params)
+        self._noted = False  # the fallback to 'local' is noted once
+        self._last = (np.zeros(0), np.zeros(0))  # (cos theta_i, delta_wns,i) of the last force evaluation
 
     # ---- the normals the contact line uses ---------------------------------------------
     def _wall_colours(self, sim, theta0: float):
@@ -230,8 +235,8 @@ class CLF(ContactLineBase):
         return out
 
     def _mode(self, sim) -> str:
-        if self.params.angle == "wall_colour" and not hasattr(sim.scene, "wall_distance"):
-            if not getattr(self, "_noted", False):
+        if self.params.angle == "wall_colour" and not sim.scene.provides("wall_distance"):
+            if not self._noted:
                 sim.setup.notes.append("clf: the scene has no wall_distance; angle estimate 'local'")
                 self._noted = True
             return "local"
@@ -271,7 +276,7 @@ class CLF(ContactLineBase):
         curvature(pairs.ptr, pairs.idx, pairs.rij, pairs.grad_w, pairs.w, p.volume, valid, unit, MORRIS, kappa)
         out = np.zeros(p.count)
         rows = np.flatnonzero(valid & (np.hypot(wall_n[:, 0], wall_n[:, 1]) > 0.5))
-        if rows.size and hasattr(sim.scene, "wall_distance"):
+        if rows.size and sim.scene.provides("wall_distance"):
             d, _ = sim.scene.wall_distance(p.position[rows])
             c = np.clip(np.sum(unit[rows] * wall_n[rows], axis=1), -1.0, 1.0)
             s_arc = np.maximum(np.asarray(d, dtype=float), 0.0) / np.maximum(np.sqrt(1.0 - c * c), 0.2)
@@ -280,7 +285,7 @@ class CLF(ContactLineBase):
 
     def contact_state(self, sim):
         """(cos theta_i, delta_wns,i) of the last force evaluation."""
-        return getattr(self, "_last", (np.zeros(0), np.zeros(0)))
+        return self._last
 
     def diagnostics(self, sim) -> dict[str, float]:
         cos_i, delta = self.contact_state(sim)

@@ -35,7 +35,6 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from porescale.builtin.boundaries.mirrored_dirichlet import open_boundary_handler
 from porescale.hooks import hookimpl
 from porescale.interfaces import ControllerBase
 from porescale.particles import Phase
@@ -47,14 +46,26 @@ def _frame(plane):
     return np.asarray(plane.point, dtype=float), n
 
 
+def open_boundary_handler(sim):
+    """``sim.open_boundary_handler`` (the boundary that owns the open planes); a ConfigError names
+    the need when none is selected."""
+    handler = sim.open_boundary_handler
+    if handler is None:
+        from porescale.errors import ConfigError
+
+        raise ConfigError(["models.controllers: this controller needs an open-boundary handler with set_pressure "
+                           "(e.g. models.boundaries: [..., mirrored_dirichlet])"])
+    return handler
+
+
 def wetting_saturation(sim) -> float:
     """S_w = V_w / (V_w + V_n) over the real fluid particles of the scene's porous region
-    (``scene.porous_region() -> (x_lo, x_hi)``), or over all real fluid particles."""
+    (``scene.porous_region() -> (x_lo, x_hi)``, where the scene provides one), or over all real
+    fluid particles."""
     p = sim.particles
     f = p.real_fluid_mask
-    region = getattr(sim.scene, "porous_region", None)
-    if region is not None:
-        lo, hi = region()
+    if sim.scene.provides("porous_region"):
+        lo, hi = sim.scene.porous_region()
         x = p.position[:, 0]
         f = f & (x >= lo) & (x <= hi)
     v = p.volume[f]
@@ -67,7 +78,7 @@ class InletVelocityPIParams(BaseModel):
     boundary: str = Field("inlet", description="open plane whose pressure is controlled")
     reference: str | None = Field("outlet", description="open plane whose pressure is the reference p_ref "
                                                         "(None: p_ref = 0)")
-    setpoint: float = Field(1e-2, description="mean inflow velocity to hold [m/s] (Kunz: v_dyn = 1e-2 m/s)")
+    setpoint: float = Field(1e-2, description="mean inflow velocity to hold [m/s]")
     kp: float = Field(2.0e4, ge=0.0, description="proportional gain [Pa s/m]")
     ki: float = Field(1.0e7, ge=0.0, description="integral gain [Pa/m]")
     window: float = Field(10.0, gt=0.0, description="depth of the band next to the plane where the inflow "
@@ -131,9 +142,9 @@ class InletVelocityPI(ControllerBase):
 
 
 class QuasistaticDrainageParams(InletVelocityPIParams):
-    delta_s: float = Field(0.05, gt=0.0, lt=1.0, description="drop of S_w between relaxations (Kunz: 5 %)")
-    t_relax: float = Field(1e-2, gt=0.0, description="relaxation time at set point 0 [s] (Kunz: 1e-2 s)")
-    stages: int = Field(8, ge=1, description="relaxations before the run stops (the experiment paused 8 times)")
+    delta_s: float = Field(0.05, gt=0.0, lt=1.0, description="drop of S_w between relaxations")
+    t_relax: float = Field(1e-2, gt=0.0, description="relaxation time at set point 0 [s]")
+    stages: int = Field(8, ge=1, description="relaxations before the run stops")
     average_fraction: float = Field(0.2, gt=0.0, le=1.0,
                                     description="the last fraction of each relaxation over which p_c is averaged")
 

@@ -13,11 +13,16 @@ class NoCorrection(CorrectionBase):
     """Plain SPH kernel and gradient (no correction)."""
 
     name = "none"
+    capabilities = CorrectionBase.capabilities.replace(corrects_kernel=False)
 
     def apply(self, particles, pairs, fields) -> int:
         pairs.w_corr = pairs.w
         pairs.grad_corr = pairs.grad_w
         return 0
+
+    def gradient_over(self, particles, pairs, include):
+        """The plain kernel gradient: nothing to restrict."""
+        return pairs.grad_w
 
 
 class ShepardCorrection(CorrectionBase):
@@ -32,13 +37,16 @@ class ShepardCorrection(CorrectionBase):
         fields["shepard"] = res.shepard
         return 0
 
+    def gradient_over(self, particles, pairs, include):
+        """The Shepard gradient with the sums over the neighbours in ``include``."""
+        return correct(pairs, particles.volume, order=0, include=include).grad
+
 
 class BonetLokParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     min_singular: float = Field(
         0.1, gt=0.0, lt=1.0,
-        description="fall back to the Shepard gradient where the smallest singular value of M_i is below this "
-                    "(M_i = identity on a full support)",
+        description="Shepard-gradient fallback where the smallest singular value of M_i is below this",
     )
 
 
@@ -56,6 +64,10 @@ class BonetLokCorrection(CorrectionBase):
         fields["correction_matrix"] = res.matrix
         fields["correction_fallback"] = res.fallback
         return res.n_fallback
+
+    def gradient_over(self, particles, pairs, include):
+        """The Bonet-Lok gradient with the sums over the neighbours in ``include`` (same ``min_singular``)."""
+        return correct(pairs, particles.volume, order=1, include=include, min_singular=self.params.min_singular).grad
 
 
 @hookimpl

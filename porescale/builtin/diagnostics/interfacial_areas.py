@@ -38,7 +38,7 @@ each phase over the whole domain), ``n_continuous_w`` / ``n_continuous_n`` (part
 continuous phases), ``n_pc_band_w`` / ``n_pc_band_n`` (particles in the pressure bands).  A phase
 that is absent gives zeros, never NaN (the engine stops on a non-finite diagnostic).
 
-The plugin needs two fluid phases (``scene_needs``): in a one-phase scene the engine leaves it out
+The plugin needs two fluid phases (``capabilities.scene_needs``): in a one-phase scene the engine leaves it out
 with a note, so neither the colour gradient nor the solid gradient is computed.
 """
 
@@ -263,7 +263,7 @@ def interface_capillary_pressure(sim, region=None, continuous: str = "auto", lin
     means = {}
     # the physical pressure: the reduced one plus the phase offsets (vertical curvature as a
     # pressure offset), so p_c includes the vertical term either way
-    pressure = sim.physical_pressure() if hasattr(sim, "physical_pressure") else p.pressure
+    pressure = sim.physical_pressure()
     for ph, tag in ((Phase.WETTING, "w"), (Phase.NONWETTING, "n")):
         b = in_band & (phase == ph)
         vol = float(np.sum(p.volume[b]))
@@ -292,15 +292,14 @@ def vertical_interface_length(depth: float, theta0_deg: float) -> float:
 class InterfacialAreasParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     depth: float = Field(100e-6, gt=0.0, description="depth a of the micro-model [m] (Eq. 33, 35)")
-    theta0: float = Field(45.0, gt=0.0, lt=180.0, description="static contact angle through w on the top and "
-                                                              "bottom plates [deg] (Eq. 33; Young's law in Eq. 31)")
+    theta0: float = Field(45.0, gt=0.0, lt=180.0, description="static contact angle through w on the top and bottom "
+                                                              "plates [deg] (Eq. 31, 33)")
     region: tuple[float, float] | Literal["porous"] | None = Field(
-        None, description="x-range [x_lo, x_hi] of the sums [m]; 'porous': the scene's porous part "
-                          "(scene.porous_region(), e.g. micromodel_drainage); null: all particles")
+        None, description="x-range [x_lo, x_hi] of the sums [m]; 'porous': the scene's porous_region(); null: all "
+                          "particles")
     continuous: Literal["auto", "sides", "largest", "all"] = Field(
-        "auto", description="how p_c finds the continuous phases: n reaching x_lo and w reaching x_hi (sides), "
-                            "the largest piece of each phase (largest), every piece (all); auto: sides with a "
-                            "region, else largest")
+        "auto", description="how p_c finds the continuous phases: sides, largest, all; auto: sides with a region, "
+                            "else largest")
     link: float = Field(1.5, gt=0.0, description="particles of one phase closer than this many dx are connected")
     band: tuple[int, int] = Field((1, 1), description="levels (in kernel supports from the interface) of the "
                                                       "pressure bands of p_c, first and last")
@@ -320,19 +319,18 @@ class InterfacialAreas(DiagnosticBase):
     name = "interfacial_areas"
     Params = InterfacialAreasParams
     requires = ("colour_normal", "solid_gradient")
-    scene_needs = ("two_phase",)
+    capabilities = DiagnosticBase.capabilities.replace(scene_needs=("two_phase",))
 
     def region(self, sim) -> tuple[float, float] | None:
         """The x-range of the sums: the configured one, or the scene's porous part for 'porous'."""
         if self.params.region != "porous":
             return self.params.region
-        get = getattr(sim.scene, "porous_region", None)
-        if get is None:
+        if not sim.scene.provides("porous_region"):
             from porescale.errors import ConfigError
 
             raise ConfigError([f"models.params.interfacial_areas.region: 'porous' needs a scene with a porous "
                                f"region; scene {sim.scene.name!r} has none (give [x_lo, x_hi])"])
-        lo, hi = get()
+        lo, hi = sim.scene.porous_region()
         return float(lo), float(hi)
 
     def compute(self, sim) -> dict[str, float]:
@@ -361,7 +359,7 @@ class InterfacialAreas(DiagnosticBase):
         L_wn_v = vertical_interface_length(P.depth, P.theta0)
         A_wn = L_wn_h * L_wn_v
         A_ws = L_ws_h * P.depth + 2.0 * v_w
-        sigma = float(getattr(sim.setup, "sigma", 0.0) or 0.0)
+        sigma = float(sim.setup.sigma or 0.0)
         F = A_wn * sigma - A_ws * sigma * math.cos(math.radians(P.theta0))
         out = {
             "S_w_region": v_w / v_fluid if v_fluid > 0.0 else 0.0,

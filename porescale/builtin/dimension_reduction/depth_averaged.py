@@ -77,11 +77,8 @@ class HeleShawParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     depth: float = Field(100e-6, gt=0.0, description="gap (micromodel depth) a [m]")
     implicit: bool | Literal["auto"] = Field(
-        "auto", description="true: implicit in the predictor (unconditionally stable; under a pressure drive the "
-                            "steady flux is too large by 1 + c dt); false: explicit (exact steady state, stable for "
-                            "dt < 2/c); auto: explicit while c_max dt <= auto_limit, else implicit")
-    auto_limit: float = Field(0.5, gt=0.0, le=1.0, description="c_max dt up to which 'auto' is explicit (1 is the "
-                                                               "monotone limit of forward Euler)")
+        "auto", description="drag treatment: true implicit, false explicit, auto: explicit while c_max dt <= auto_limit")
+    auto_limit: float = Field(0.5, gt=0.0, le=1.0, description="c_max dt up to which 'auto' is explicit")
 
 
 class HeleShaw(DimensionReductionBase):
@@ -89,6 +86,17 @@ class HeleShaw(DimensionReductionBase):
 
     name = "hele_shaw"
     Params = HeleShawParams
+    capabilities = DimensionReductionBase.capabilities.replace(plate_drag=True)
+
+    def __init__(self, params=None):
+        super().__init__(params)
+        self._c_key = None  # (step, time, particle count) of the cached coefficients
+        self._c = None
+        self._last_implicit: bool | None = None  # the mode of the last step ('auto'), for the log
+
+    def cell_depth(self) -> float:
+        """The gap a [m] of the plates."""
+        return float(self.params.depth)
 
     def coefficients(self, sim) -> np.ndarray:
         """Per-particle c_i = 12 mu_i / (rho_i a^2) [1/s]; 0 on solid and ghost particles."""
@@ -101,8 +109,8 @@ class HeleShaw(DimensionReductionBase):
     def _step_coefficients(self, sim) -> np.ndarray:
         """:meth:`coefficients`, computed once per predictor call: ``add_acceleration`` and
         ``implicit_damping`` of the same step (same time, same particle count) share them."""
-        key = (getattr(sim, "step", None), getattr(sim, "time", None), sim.particles.count)
-        if getattr(self, "_c_key", None) != key:
+        key = (sim.step_count, sim.time, sim.particles.count)
+        if self._c_key != key:
             self._c_key, self._c = key, self.coefficients(sim)
         return self._c
 
@@ -114,12 +122,12 @@ class HeleShaw(DimensionReductionBase):
             return bool(mode)
         cmax = float(np.max(c)) if c.size else 0.0
         implicit = cmax * float(sim.dt) > self.params.auto_limit
-        if implicit != getattr(self, "_last_implicit", None):
+        if implicit != self._last_implicit:
             import logging
 
             logging.getLogger("porescale").info(
                 "hele_shaw (auto): %s drag from step %d (c_max dt = %.3g)", "implicit" if implicit else "explicit",
-                sim.step + 1, cmax * float(sim.dt))
+                sim.step_count + 1, cmax * float(sim.dt))
             self._last_implicit = implicit
         return implicit
 
@@ -150,10 +158,7 @@ class VerticalCurvatureParams(BaseModel):
     theta0_deg: float = Field(45.0, ge=0.0, le=180.0, description="static contact angle on the top/bottom plates [deg]")
     treatment: Literal["pressure_offset", "force"] = Field(
         "pressure_offset",
-        description="'pressure_offset': the constant jump 2 sigma cos(theta0)/a is a pressure offset of the "
-                    "non-wetting phase (exact: sigma kappa_v grad c is a gradient), so the projection never sees "
-                    "it; 'force': it is added to the CSF curvature as Kunz write Eq. 30 (the PPE then has to "
-                    "carry the jump, and the mismatch of Eq. 18 with Eq. 19 across it drives spurious flow)")
+        description="the jump 2 sigma cos(theta0)/a as a non-wetting pressure offset, or a CSF curvature (Kunz)")
 
 
 class VerticalCurvature(DimensionReductionBase):
@@ -161,7 +166,15 @@ class VerticalCurvature(DimensionReductionBase):
 
     name = "vertical_curvature"
     Params = VerticalCurvatureParams
-    scene_needs = ("two_phase",)
+    capabilities = DimensionReductionBase.capabilities.replace(scene_needs=("two_phase",))
+
+    def cell_depth(self) -> float:
+        """The gap a [m] across which the meniscus spans."""
+        return float(self.params.depth)
+
+    def plate_contact_angle(self) -> float:
+        """theta0 on the top/bottom plates [deg]."""
+        return float(self.params.theta0_deg)
 
     def curvature(self) -> float:
         """2 cos(theta0) / a [1/m]; 1.414e4 1/m for theta0 = 45 deg, a = 100 um."""

@@ -20,10 +20,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.builtin.diagnostics.basic import kinetic_energy
-from porescale.engine import SceneSetup
 from porescale.geometry import disk_lattice
 from porescale.hooks import hookimpl
-from porescale.interfaces import SceneBase
+from porescale.interfaces import SceneBase, SceneSetup
 from porescale.particles import ParticleSet, Phase
 
 
@@ -42,6 +41,7 @@ class RotatingDisk(SceneBase):
     name = "rotating_disk"
     Params = RotatingDiskParams
     requires = ("velocity_gradient",)
+    capabilities = SceneBase.capabilities.replace(scene_provides=("velocity",))
     diagnostic_names = ("vorticity_error_max", "divergence_max", "position_error_max", "kinetic_energy")
 
     def default_dx(self) -> float:
@@ -216,6 +216,7 @@ class Hydrostatic(SceneBase):
 
     name = "hydrostatic"
     Params = HydrostaticParams
+    capabilities = SceneBase.capabilities.replace(scene_provides=("wall_distance",))
     diagnostic_names = ("pressure_error", "max_speed_ratio")
 
     def default_dx(self) -> float:

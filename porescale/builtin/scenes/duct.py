@@ -42,10 +42,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.references import duct as duct_ref
 from porescale.builtin.diagnostics.basic import kinetic_energy
-from porescale.engine import SceneSetup
 from porescale.geometry import check_wall_layers, spacings_across
 from porescale.hooks import hookimpl
-from porescale.interfaces import SceneBase
+from porescale.interfaces import SceneBase, SceneSetup
 from porescale.particles import ParticleSet, Phase
 
 
@@ -54,7 +53,7 @@ class DuctParams(BaseModel):
     width: float = Field(160e-6, gt=0.0, description="channel width b between the walls [m]")
     depth: float | None = Field(100e-6, gt=0.0, description="reduced depth a [m] of the Hele-Shaw drag; "
                                                                "null: no drag (plates)")
-    length: float | None = Field(None, gt=0.0, description="length l over which dp acts [m]; null: b/3 (Kunz)")
+    length: float | None = Field(None, gt=0.0, description="length l over which dp acts [m]; null: b/3")
     dp: float = Field(-10.0, description="pressure difference over the length, p(l) - p(0) [Pa]")
     rho: float = Field(1000.0, gt=0.0, description="density [kg/m^3]")
     mu: float = Field(1.0e-3, gt=0.0, description="dynamic viscosity [Pa s]")
@@ -67,6 +66,7 @@ class DuctPermeability(SceneBase):
 
     name = "duct_permeability"
     Params = DuctParams
+    capabilities = SceneBase.capabilities.replace(scene_provides=("wall_distance",))
     diagnostic_names = ("mean_velocity", "kappa_sim", "kappa_rel_error", "transient_rel_error", "kinetic_energy")
 
     # ---- the physical set-up ------------------------------------------------------------
@@ -105,18 +105,18 @@ class DuctPermeability(SceneBase):
         from porescale.errors import ConfigError
 
         P = self.params
-        models = getattr(sim, "model_lists", {}).get("dimension_reduction", [])
-        hs = [m for m in models if m.name == "hele_shaw"]
+        # the plate drag: the dimension-reduction terms that declare capabilities.plate_drag
+        hs = [m for m in sim.selected("dimension_reduction") if m.capabilities.plate_drag]
         if P.depth is None and hs:
-            raise ConfigError(["scene.params.depth: null (plates) but models.dimension_reduction selects "
-                               "hele_shaw; give the depth or drop the drag"])
+            raise ConfigError([f"scene.params.depth: null (plates) but models.dimension_reduction selects "
+                               f"{hs[0].name} (a plate drag); give the depth or drop the drag"])
         if P.depth is not None and not hs:
-            raise ConfigError([f"scene.params.depth: {P.depth:g} m needs models.dimension_reduction: [hele_shaw] "
-                               f"(or depth: null for plates)"])
+            raise ConfigError([f"scene.params.depth: {P.depth:g} m needs models.dimension_reduction: a plate-drag "
+                               f"term such as [hele_shaw] (or depth: null for plates)"])
         for m in hs:
-            d = getattr(m.params, "depth", None)
+            d = m.cell_depth()
             if d is not None and not math.isclose(d, P.depth, rel_tol=1e-12):
-                raise ConfigError([f"models.params.hele_shaw.depth: {d:g} m differs from scene.params.depth "
+                raise ConfigError([f"models.params.{m.name}.depth: {d:g} m differs from scene.params.depth "
                                    f"{P.depth:g} m (the reference would not match the simulated model)"])
 
     def build(self, sim) -> SceneSetup:
@@ -125,7 +125,7 @@ class DuctPermeability(SceneBase):
         dx = sim.dx
         b = P.width
         ny = spacings_across(b, dx)
-        support = sim.kernel.support_radius(sim.h) if hasattr(sim, "kernel") else 2.0 * sim.h
+        support = sim.support_radius
         check_wall_layers(P.wall_layers, dx, support)
         nx_min = int(math.floor(2.0 * support / dx)) + 1
         nx = max(int(round(self.length / dx)), nx_min)

@@ -42,7 +42,8 @@ must hold whatever the layout:
   (non-wetting fraction > 1/2 within one spacing of the throat segment,
   ``porescale.analysis.throat_occupancy``) whose Eq. 29-30 entry pressure
   sigma cos(theta0) (2/b + 2/a) exceeds the largest p_in - p_out of the run: no such throat can be
-  invaded (a = the depth of the ``vertical_curvature`` term; without it the in-plane term alone).
+  invaded (a = the ``cell_depth()`` of the selected dimension-reduction term that adds a capillary
+  pressure jump, ``vertical_curvature``; without one the in-plane term alone).
 """
 
 from __future__ import annotations
@@ -53,12 +54,10 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from porescale.builtin.boundaries.mirrored_dirichlet import OpenBoundary, open_boundary_handler
-from porescale.engine import SceneSetup
 from porescale.errors import ConfigError
 from porescale.geometry import check_wall_layers, spacings_across
 from porescale.hooks import hookimpl
-from porescale.interfaces import SceneBase
+from porescale.interfaces import OpenBoundary, SceneBase, SceneSetup
 from porescale.particles import ParticleSet, Phase
 
 #: the paper's spacing (Kunz Sect. 4.2: 1200 x 362 particles, 2.9 x 2.9 um each)
@@ -69,24 +68,23 @@ class MicromodelDrainageParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     geometry: Literal["random_pillars", "pillars", "image"] = Field(
         "random_pillars", description="random_pillars (seed, porosity, radii, min_throat), pillars (a list of "
-                                      "circles: your own layout) or image (a PNG, solid dark)")
+                                      "circles) or image (a PNG)")
     pillars: list[tuple[float, float, float]] | None = Field(
-        None, description="geometry: pillars: [x, y, r] of each pillar [m], x from the start of the porous part "
-                          "(0 ... length), y from the bottom wall (0 ... width)")
+        None, description="geometry: pillars: [x, y, r] per pillar [m]; x from the porous part's start, y from the "
+                          "bottom wall")
     length: float = Field(2.5e-3, gt=0.0, description="length of the micro-model (porous part) [m] (random_pillars)")
     width: float = Field(1.0e-3, gt=0.0, description="width between the top and bottom walls [m] (random_pillars)")
     inflow_length: float = Field(0.98e-3, gt=0.0, description="length of the inflow channel before the porous part "
-                                                              "[m] (Kunz: 3.48 mm in all)")
+                                                              "[m]")
     seed: int = Field(3, ge=0, description="random seed of the pillar layout")
     porosity: float = Field(0.6, gt=0.0, lt=1.0, description="porosity of the porous part (random_pillars)")
     radius_min: float = Field(80e-6, gt=0.0, description="smallest pillar radius [m]")
     radius_max: float = Field(160e-6, gt=0.0, description="largest pillar radius [m]")
     min_throat: float = Field(60e-6, gt=0.0, description="smallest gap between pillars and to the walls [m]")
-    image: str | None = Field(None, description="PNG of the porous part (geometry: image): solid dark, the top and "
-                                                "bottom image edges are the walls")
+    image: str | None = Field(None, description="PNG of the porous part (geometry: image): solid dark, its top and "
+                                                "bottom edges are the walls")
     pixel_size: float | None = Field(None, gt=0.0, description="pixel size of the image [m]")
-    dp: float = Field(1.86e3, ge=0.0, description="p_in - p_out [Pa] (Kunz 4.2.2: 1.86 kPa); >= 0: the inlet only "
-                                                   "inserts particles, a backflow would empty it")
+    dp: float = Field(1.86e3, ge=0.0, description="p_in - p_out [Pa]; >= 0: the inlet only inserts particles")
     p_out: float = Field(1.0e3, description="pressure at the outlet plane [Pa]")
     sigma: float = Field(0.055, gt=0.0, description="surface tension sigma_wn [N/m]")
     theta0: float = Field(45.0, gt=0.0, lt=180.0, description="static contact angle through w [deg]")
@@ -94,8 +92,7 @@ class MicromodelDrainageParams(BaseModel):
     mu_w: float = Field(4.7e-3, gt=0.0, description="viscosity of the wetting phase [Pa s]")
     rho_n: float = Field(1000.0, gt=0.0, description="density of the non-wetting phase (water) [kg/m^3]")
     mu_n: float = Field(1.0e-3, gt=0.0, description="viscosity of the non-wetting phase [Pa s]")
-    particles_across: int = Field(86, ge=8, description="spacings across the width when resolution.dx is not given "
-                                                        "(86: dx = 11.6 um = 4 x Kunz's 2.9 um; 345: Kunz's)")
+    particles_across: int = Field(86, ge=8, description="spacings across the width when resolution.dx is not given")
     wall_layers: int | None = Field(None, ge=1, description="rows of wall particles above and below; null: enough "
                                                             "for the kernel support plus one spacing")
     initial_pressure: Literal["linear", "uniform"] = Field(
@@ -125,12 +122,20 @@ class MicromodelDrainage(SceneBase):
 
     name = "micromodel_drainage"
     Params = MicromodelDrainageParams
+    capabilities = SceneBase.capabilities.replace(scene_provides=("wall_distance", "open_boundaries", "porous_region"))
     diagnostic_names = ("S_w", "inflow_velocity", "p_in", "p_out")
+
+    def __init__(self, params=None):
+        super().__init__(params)
+        self._mm = None  # the porous part, built on first use (micromodel())
+        self._L: float | None = None  # x of the outlet plane once built
+        self._dp_max = -math.inf  # the largest p_in - p_out seen by the diagnostics
+        self._model_notes: list[str] = []
 
     # ---- geometry -----------------------------------------------------------------------
     def micromodel(self):
         """The porous part (``porescale.micromodel.MicroModel``, its own x from 0), built once."""
-        if getattr(self, "_mm", None) is None:
+        if self._mm is None:
             from porescale.micromodel import GeometryError, MicroModel, random_micromodel
 
             P = self.params
@@ -160,7 +165,7 @@ class MicromodelDrainage(SceneBase):
 
     def total_length(self) -> float:
         """x of the outlet plane: inflow_length + length, rounded to whole spacings once built."""
-        L = getattr(self, "_L", None)
+        L = self._L
         return L if L is not None else self.params.inflow_length + self.micromodel().length
 
     def porous_region(self) -> tuple[float, float]:
@@ -211,14 +216,14 @@ class MicromodelDrainage(SceneBase):
     def _notes_models(self, sim) -> None:
         """Notes (not errors) where the dimension-reduction terms disagree with the scene."""
         self._model_notes = []
-        for m in getattr(sim, "model_lists", {}).get("dimension_reduction", []):
-            th = getattr(m.params, "theta0_deg", None)
+        for m in sim.selected("dimension_reduction"):
+            th = m.plate_contact_angle()
             if th is not None and not math.isclose(th, self.params.theta0, abs_tol=1e-9):
-                self._model_notes.append(f"{m.name}: theta0_deg = {th:g} deg on the top/bottom plates differs from "
-                                         f"scene.params.theta0 = {self.params.theta0:g} deg on the pillars")
+                self._model_notes.append(f"{m.name}: the contact angle {th:g} deg on the top/bottom plates differs "
+                                         f"from scene.params.theta0 = {self.params.theta0:g} deg on the pillars")
 
     def build(self, sim) -> SceneSetup:
-        from porescale.builtin.scenes.wetting import _materials
+        from porescale.builtin.scenes.wetting_common import _materials
         from porescale.geometry import square_lattice
 
         P = self.params
@@ -292,14 +297,14 @@ class MicromodelDrainage(SceneBase):
         inflow = f & (x >= 0.0) & (x < self.params.inflow_length)
         u_in = float(np.mean(p.velocity[inflow, 0])) if inflow.any() else 0.0
         p_in, p_out = self.p_in(), float(self.params.p_out)
-        handler = open_boundary_handler(sim, required=False)  # the pressures in force (a controller may set them)
-        if handler is not None and getattr(handler, "planes", None):
+        handler = sim.open_boundary_handler  # the pressures in force (a controller may set them)
+        if handler is not None and handler.open_planes():
             p_in, p_out = float(handler.plane("inlet").pressure), float(handler.plane("outlet").pressure)
         return {"S_w": v_w / v_all if v_all > 0 else 0.0, "inflow_velocity": u_in, "p_in": p_in, "p_out": p_out}
 
     def diagnostics(self, sim) -> dict[str, float]:
         m = self._measure(sim)
-        self._dp_max = max(getattr(self, "_dp_max", -math.inf), m["p_in"] - m["p_out"])
+        self._dp_max = max(self._dp_max, m["p_in"] - m["p_out"])
         return m
 
     # ---- checks (the module docstring) --------------------------------------------------
@@ -309,11 +314,15 @@ class MicromodelDrainage(SceneBase):
         c = self.params.sigma * math.cos(math.radians(self.params.theta0))
         return c * (2.0 / np.asarray(widths) + (2.0 / depth if depth else 0.0))
 
-    @staticmethod
-    def vertical_depth(model_params: dict) -> float | None:
-        """The depth of the ``vertical_curvature`` term among ``model_params`` (name -> params), or None."""
-        prm = model_params.get("vertical_curvature")
-        return float(prm.depth) if prm is not None and getattr(prm, "depth", None) else None
+    def vertical_depth(self, terms) -> float | None:
+        """The depth a of Eq. 29-30: the ``cell_depth()`` of the first dimension-reduction term among
+        ``terms`` that adds a capillary pressure jump (``pressure_jump(sigma) != 0``, e.g.
+        ``vertical_curvature``), or None."""
+        for m in terms:
+            depth = m.cell_depth()
+            if depth and m.pressure_jump(float(self.params.sigma)) != 0.0:
+                return float(depth)
+        return None
 
     def throat_segments(self) -> np.ndarray:
         """The pillar model's throat segments (``MicroModel.throat_segments``) in domain coordinates."""
@@ -334,7 +343,7 @@ class MicromodelDrainage(SceneBase):
         mm = self.micromodel()
         pore = mm.porosity() * mm.length * self.width
         out = {}
-        handler = open_boundary_handler(sim, required=False)
+        handler = sim.open_boundary_handler
         if handler is not None:
             d = handler.diagnostics(sim)
             v_in = d["inlet_inserted_volume"] - d["inlet_removed_volume"]
@@ -343,9 +352,8 @@ class MicromodelDrainage(SceneBase):
         if not mm.is_image:
             real = ~p.is_ghost
             widths, invaded = self.invaded_throats(p.position[real], p.phase[real], sim.dx)
-            dp = getattr(self, "_dp_max", self.p_in() - self.params.p_out)
-            dim_red = getattr(sim, "model_lists", {}).get("dimension_reduction", [])
-            pe = self.entry_pressures(widths, self.vertical_depth({m.name: m.params for m in dim_red}))
+            dp = self._dp_max if self._dp_max > -math.inf else self.p_in() - self.params.p_out
+            pe = self.entry_pressures(widths, self.vertical_depth(sim.selected("dimension_reduction")))
             out["invaded_above_entry_pressure"] = float(np.sum(invaded & (pe > dp)))
         return out
 

@@ -14,11 +14,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.references.poiseuille import poiseuille_velocity, steady_centreline
-from porescale.builtin.boundaries.mirrored_dirichlet import OpenBoundary
-from porescale.engine import SceneSetup
 from porescale.geometry import square_lattice
 from porescale.hooks import hookimpl
-from porescale.interfaces import SceneBase
+from porescale.interfaces import OpenBoundary, SceneBase, SceneSetup
 from porescale.particles import ParticleSet, Phase
 
 
@@ -28,7 +26,7 @@ class PoiseuilleParams(BaseModel):
     length: float | None = Field(None, gt=0.0, description="channel length L [m]; default 3 D")
     rho: float = Field(1000.0, gt=0.0, description="density [kg/m^3]")
     mu: float = Field(1.0e-3, gt=0.0, description="dynamic viscosity [Pa s]")
-    dp: float = Field(9.964, description="pressure difference inlet - outlet [Pa] (Kunz: dp* = 5.06, Re = 7.1)")
+    dp: float = Field(9.964, description="pressure difference inlet - outlet [Pa]")
     particles_across: int = Field(50, ge=8, description="particles across D when resolution.dx is not given")
     wall_layers: int = Field(5, ge=1, description="layers of wall particles")
 
@@ -38,6 +36,7 @@ class Poiseuille(SceneBase):
 
     name = "poiseuille"
     Params = PoiseuilleParams
+    capabilities = SceneBase.capabilities.replace(scene_provides=("wall_distance", "open_boundaries"))
     diagnostic_names = ("velocity_error_mean", "pressure_error_max", "pressure_profile_error", "t_star")
 
     def _L(self) -> float:
@@ -111,8 +110,8 @@ class Poiseuille(SceneBase):
         """x at which each real fluid particle's pressure was solved (NaN: not in the last solve)."""
         p = sim.particles
         f = p.real_fluid_mask
-        rec = next((b.solved_at for b in getattr(sim.scheme, "boundaries", [])
-                    if getattr(b, "solved_at", None) is not None), None)
+        handler = sim.open_boundary_handler
+        rec = handler.solved_at() if handler is not None else None
         if rec is None or len(rec[0]) == 0:
             return p.position[f, 0].copy()
         ids, xs = rec

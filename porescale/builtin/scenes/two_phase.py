@@ -28,9 +28,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from porescale.engine import SceneSetup
 from porescale.hooks import hookimpl
-from porescale.interfaces import SceneBase
+from porescale.interfaces import SceneBase, SceneSetup
 from porescale.particles import ParticleSet, Phase
 
 
@@ -74,7 +73,7 @@ class _DropScene(SceneBase):
         raise NotImplementedError
 
     def drop_phase(self) -> Phase:
-        return Phase.WETTING if getattr(self.params, "drop_phase", "n") == "w" else Phase.NONWETTING
+        return Phase.WETTING if self.params.drop_phase == "w" else Phase.NONWETTING
 
     def in_drop(self, pos: np.ndarray) -> np.ndarray:  # pragma: no cover - per scene
         raise NotImplementedError

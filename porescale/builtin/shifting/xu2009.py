@@ -366,8 +366,8 @@ class FickianShift(_ShiftBase):
 
 class InterfaceParams(XuParams):
     band_reference: float = Field(0.1, gt=0.0, le=10.0,
-                                  description="|n_wn| h at which the normal part is removed in full; the weight is "
-                                              "min(1, |n_wn| h / band_reference)")
+                                  description="|n_wn| h from which the normal part is removed in full (linear "
+                                              "weight below)")
 
 
 class XuInterfaceShift(XuShift):

@@ -49,26 +49,17 @@ class CSFParams(BaseModel):
         "morris", description="discretisation of kappa = -div n^ (Eq. 10-11)")
     normal_threshold: float = Field(0.01, gt=0.0, lt=1.0,
                                     description="valid normal where |n_wn| > normal_threshold / h (Morris 2000)")
-    density_weighting: bool = Field(True, description="Brackbill et al. (1992) density-scaled delta: the force "
-                                                       "per volume times 2 rho_i / (rho_w + rho_n), so the "
-                                                       "acceleration sigma kappa n 2 / (rho_w + rho_n) is the same on "
-                                                       "both sides (identity at equal densities; without it a light "
-                                                       "phase next to a heavy one gets rho_heavy / rho_light times "
-                                                       "the acceleration)")
-    contact_line_normals: bool = Field(True, description="next to walls use the interface normals of the selected "
-                                                          "contact-line model (clf with angle=wall_colour: the "
-                                                          "wall-colour normals), so that CSF and CLF see the same "
-                                                          "interface at the line (docs/models.md)")
+    density_weighting: bool = Field(True, description="Brackbill et al. (1992) density-scaled delta: acceleration "
+                                                      "sigma kappa n 2 / (rho_w + rho_n)")
+    contact_line_normals: bool = Field(True, description="next to walls use the selected contact-line model's "
+                                                         "contact_normals (the CLF's normals)")
     curvature_smoothing: int = Field(0, ge=0, le=4, description="passes of a Shepard average of kappa over the "
                                                                "valid neighbours (0: none)")
     normal_ramp: float = Field(0.0, ge=0.0, le=1.0,
-                               description="width in |n_wn| h of a linear validity ramp psi from 0 at normal_threshold "
-                                           "to 1; psi_j replaces the indicator N_j in the curvature sums and scales "
-                                           "the force, so a particle entering or leaving the band switches on or "
-                                           "off continuously (0: Morris' hard switch)")
-    ramp_force: bool = Field(False, description="with normal_ramp: scale the force by psi_i too (False: psi_j weights "
-                                               "only the curvature sums; the force keeps sigma kappa n_wn, so the "
-                                               "integral of the delta is unchanged)")
+                               description="width in |n_wn| h of a linear validity ramp psi above normal_threshold "
+                                           "(0: Morris' hard switch)")
+    ramp_force: bool = Field(False, description="with normal_ramp: scale the force by psi_i too (False: psi weights "
+                                                "only the curvature sums)")
 
 
 class CSF(SurfaceTensionBase):
@@ -77,20 +68,26 @@ class CSF(SurfaceTensionBase):
     name = "csf"
     Params = CSFParams
     requires = ("colour_normal",)
-    #: the kit's static-drop run (50 across, R/dx = 12.5, t = 0.1) measured 1.53 %; the settled
-    #: jump drifts to +2.0 % over 1e4 steps (docs/validation/20-two-phase.md)
-    laplace_tolerance = 0.03
-    conserves_momentum = False
+    #: laplace_tolerance: the kit's static-drop run (50 across, R/dx = 12.5, t = 0.1) measured
+    #: 1.53 %; the settled jump drifts to +2.0 % over 1e4 steps (docs/validation/20-two-phase.md)
+    capabilities = SurfaceTensionBase.capabilities.replace(laplace_tolerance=0.03, conserves_momentum=False)
+
+    def __init__(self, params=None):
+        super().__init__(params)
+        self._psi = None  # the validity ramp of the last interface_state (normal_ramp > 0)
+        self._last = (0, 0.0)  # (interface particles, median curvature) of the last force
 
     def interface_state(self, sim):
         """(n_wn, valid, n^, kappa) at the current pairs (kappa includes the curvature offsets)."""
         p = sim.particles
         pairs = sim.pairs
         normal = sim.fields["colour_normal"]
-        cl = sim.models.get("contact_line")
-        if (self.params.contact_line_normals and cl is not None and hasattr(cl, "contact_normals")
-                and sim.setup.contact_angle is not None):
-            normal = cl.contact_normals(sim)
+        if self.params.contact_line_normals and sim.setup.contact_angle is not None:
+            for cl in sim.selected("contact_line"):
+                cn = cl.contact_normals(sim)
+                if cn is not None:
+                    normal = cn
+                    break
         valid = np.empty(p.count, dtype=np.bool_)
         unit = np.empty((p.count, 2))
         unit_normals(normal, self.params.normal_threshold / sim.h, valid, unit)
@@ -116,7 +113,7 @@ class CSF(SurfaceTensionBase):
             else:
                 shepard_average(pairs.ptr, pairs.idx, pairs.w, p.volume, valid, kappa, smoothed)
             kappa = smoothed
-        offset = sum(d.curvature_offset(sim) for d in sim.model_lists.get("dimension_reduction", []))
+        offset = sum(d.curvature_offset(sim) for d in sim.selected("dimension_reduction"))
         if offset:
             kappa[valid] += offset
         return normal, valid, unit, kappa
@@ -147,7 +144,7 @@ class CSF(SurfaceTensionBase):
         return float(np.mean(rho))
 
     def diagnostics(self, sim) -> dict[str, float]:
-        n, k = getattr(self, "_last", (0, 0.0))
+        n, k = self._last
         return {"interface_particles": float(n), "curvature_median": k, "mixing_index": mixing_index(sim)}
 
 

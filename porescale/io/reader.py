@@ -1,0 +1,219 @@
+"""Reading a run file: :func:`open_run` and the :class:`Run` / :class:`Snapshot` views.
+
+``open_run`` reads the file back, also while the writer is still running or after it was killed;
+it trusts the ``/commit`` record only (see :mod:`porescale.io.writer`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from porescale.io.format import _POOLS, CORE_FIELDS, FORMAT, _from_pool, _read_str
+
+
+class Snapshot:
+    """One snapshot: ``time``, ``step``, ``index`` and the per-particle arrays in ``fields``."""
+
+    __slots__ = ("index", "time", "step", "fields")
+
+    def __init__(self, index: int, time: float, step: int, fields: dict[str, np.ndarray]):
+        self.index = index
+        self.time = time
+        self.step = step
+        self.fields = fields
+
+    position = property(lambda self: self.fields["position"])
+    velocity = property(lambda self: self.fields["velocity"])
+    pressure = property(lambda self: self.fields["pressure"])
+    phase = property(lambda self: self.fields["phase"])
+    ident = property(lambda self: self.fields["ident"])
+
+    @property
+    def count(self) -> int:
+        return int(self.fields["position"].shape[0])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.fields[name]
+
+    def __repr__(self) -> str:
+        return (f"Snapshot(index={self.index}, time={self.time!r}, step={self.step}, "
+                f"count={self.count}, fields={sorted(self.fields)})")
+
+
+class SnapshotSequence(Sequence):
+    """The committed snapshots of a :class:`Run`; each access reads the snapshot from disk."""
+
+    def __init__(self, run: "Run"):
+        self._run = run
+
+    def __len__(self) -> int:
+        return self._run._n_snapshots
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        n = len(self)
+        i = int(i)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError(f"snapshot index out of range (have {n})")
+        return self._run._read_snapshot(i)
+
+    def __iter__(self) -> Iterator[Snapshot]:
+        for i in range(len(self)):
+            yield self._run._read_snapshot(i)
+
+    @property
+    def times(self) -> np.ndarray:
+        return self._run._snap_time.copy()
+
+    @property
+    def steps(self) -> np.ndarray:
+        return self._run._snap_step.copy()
+
+
+class Run:
+    """A run file opened for reading (use :func:`open_run`).
+
+    Attributes: ``config``, ``metadata`` (dicts), ``attrs`` (file attributes: format and library
+    versions), ``diagnostics`` (name -> array over the committed rows, including ``time`` and
+    ``step``), ``snapshots`` (:class:`SnapshotSequence`), ``closed_cleanly`` (the writer called
+    ``close()``).  ``refresh()`` picks up what a still-running writer has committed since.
+    """
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        try:
+            self._file = h5py.File(self.path, "r", libver="latest", swmr=True)
+        except OSError:
+            # not written in SWMR mode (e.g. copied/repacked by another tool)
+            self._file = h5py.File(self.path, "r")
+        try:
+            f = self._file
+            fmt = f.attrs.get("format")
+            if isinstance(fmt, bytes):
+                fmt = fmt.decode()
+            if fmt != FORMAT:
+                raise ValueError(f"{self.path} is not a porescale run file (format={fmt!r})")
+            self.attrs = {k: (v.decode() if isinstance(v, bytes) else
+                              v.item() if isinstance(v, np.generic) else v)
+                          for k, v in f.attrs.items()}
+            self.config = json.loads(_read_str(f["config"]))
+            self.metadata = json.loads(_read_str(f["metadata"]))
+            self.snapshots = SnapshotSequence(self)
+            self._ds: dict[str, h5py.Dataset] = {}
+            self.refresh()
+        except BaseException:
+            self._file.close()
+            raise
+
+    def refresh(self) -> None:
+        """Re-read the commit record (and schema, index, diagnostics) from the file."""
+        f = self._file
+        swmr = f.swmr_mode
+        handles = self._ds
+
+        def ds(name):
+            d = handles.get(name)
+            if d is None:
+                d = handles[name] = f[name]
+            elif swmr:
+                d.refresh()
+            return d
+
+        commit = ds("commit")[()]
+        n_snap, n_diag, n_schema, closed = (int(x) for x in commit)
+        # defensive clamps (a consistent file never needs them)
+        snap = {k: ds(f"snapshots/{k}") for k in ("time", "step", "offset", "count")}
+        n_snap = min([n_snap] + [d.shape[0] for d in snap.values()])
+        schema_ds = ds("schema")
+        raw = bytes(schema_ds[: min(n_schema, schema_ds.shape[0])])
+        extras: dict[str, dict] = {}
+        diag_cols: dict[str, int] = {}
+        for line in raw.decode("utf-8", errors="replace").split("\n"):
+            if not line.strip():
+                continue
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                break  # a torn record can only be the last one
+            if rec.get("kind") == "extra":
+                extras[rec["name"]] = rec
+            elif rec.get("kind") == "diagnostic":
+                diag_cols[rec["name"]] = int(rec["column"])
+
+        self._snap_time = snap["time"][:n_snap]
+        self._snap_step = snap["step"][:n_snap]
+        self._snap_offset = snap["offset"][:n_snap]
+        self._snap_count = snap["count"][:n_snap]
+        n_rows = min(ds(f"particles/{name}").shape[0] for name in CORE_FIELDS)
+        for key, (dsname, _, _) in _POOLS.items():
+            ds(f"particles/{dsname}")
+        ok = self._snap_offset + self._snap_count <= n_rows
+        if not ok.all():
+            n_snap = int(np.argmin(ok))
+            self._snap_time, self._snap_step, self._snap_offset, self._snap_count = (
+                a[:n_snap] for a in (self._snap_time, self._snap_step, self._snap_offset,
+                                     self._snap_count))
+        self._n_snapshots = n_snap
+        present = ds("snapshots/extra_present")
+        self._present = (present[:n_snap] if present.shape[0] >= n_snap and present.size
+                         else np.zeros((n_snap, present.shape[1]), np.int8))
+        self._extras = extras
+        self.closed_cleanly = bool(closed)
+
+        dtime, dstep, dvals = (ds(f"diagnostics/{k}") for k in ("time", "step", "values"))
+        n_diag = min(n_diag, dtime.shape[0], dstep.shape[0], dvals.shape[0])
+        values = dvals[:n_diag] if dvals.shape[1] else np.zeros((n_diag, 0))
+        diagnostics = {"time": dtime[:n_diag], "step": dstep[:n_diag]}
+        for name, col in sorted(diag_cols.items(), key=lambda kv: kv[1]):
+            diagnostics[name] = (values[:, col].copy() if col < values.shape[1]
+                                 else np.full(n_diag, np.nan))
+        self.diagnostics = diagnostics
+
+    @property
+    def extra_fields(self) -> list[str]:
+        """Names of the extra per-particle fields (in order of first appearance)."""
+        return sorted(self._extras, key=lambda k: self._extras[k]["index"])
+
+    def _read_snapshot(self, i: int) -> Snapshot:
+        ds = self._ds
+        off, n = int(self._snap_offset[i]), int(self._snap_count[i])
+        fields = {name: ds[f"particles/{name}"][off:off + n] for name in CORE_FIELDS}
+        for name in self.extra_fields:
+            rec = self._extras[name]
+            idx = rec["index"]
+            if idx >= self._present.shape[1] or not self._present[i, idx]:
+                continue
+            dsname = _POOLS[rec["pool"]][0]
+            c, w = rec["column"], rec["width"]
+            block = ds[f"particles/{dsname}"][off:off + n, c:c + w]
+            block = block.reshape((n,) + tuple(rec["shape"]))
+            fields[name] = _from_pool(block, np.dtype(rec["dtype"]))
+        return Snapshot(i, float(self._snap_time[i]), int(self._snap_step[i]), fields)
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> "Run":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return (f"Run({str(self.path)!r}, snapshots={len(self.snapshots)}, "
+                f"diagnostic_rows={len(self.diagnostics['time'])}, "
+                f"closed_cleanly={self.closed_cleanly})")
+
+
+def open_run(path: str | os.PathLike) -> Run:
+    """Open a run file read-only (works while the writer runs and after it was killed)."""
+    return Run(path)

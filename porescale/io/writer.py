@@ -1,0 +1,355 @@
+"""Writing a run file: :class:`RunWriter`.
+
+Writing
+-------
+``RunWriter(path, config, metadata)`` creates ``path`` (HDF5) and ``path.with_suffix(".xdmf")``.
+``write_snapshot`` stores the live particle fields, ``append_diagnostics`` appends one row of
+scalar time series; both are *committed* before they return (see "Robustness").  ``open_run``
+reads the file back, also while the writer is still running or after it was killed.
+
+Robustness
+----------
+The file is written in SWMR (single-writer/multiple-reader) mode with ``libver="latest"``.
+This is not optional: a ``libver="latest"`` file (superblock v3) that is open for ordinary
+writing carries a "file open for write" flag, and if the writer is SIGKILLed the flag stays set
+and HDF5 refuses to open the file at all (``h5clear`` needed).  Under SWMR, HDF5 orders its
+metadata writes so that the file on disk is consistent at every moment, and a SWMR reader may
+open a file whose writer is alive or dead.  SWMR forbids creating new objects after it has
+started, which is why the layout is fixed at creation: fields and diagnostic names that appear
+later become new *columns* of pre-created 2-D datasets (resizing is allowed) named in the
+append-only ``/schema`` log, rather than new datasets.
+
+Every write first extends and fills the data datasets, flushes, and only then writes the new
+counts into ``/commit`` and flushes again.  Readers trust ``/commit`` only, so a snapshot or
+diagnostics row that was being written when the writer died is ignored.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from porescale.io.format import (
+    _POOLS,
+    _RESERVED_DIAGNOSTICS,
+    _STR,
+    CORE_FIELDS,
+    FORMAT,
+    FORMAT_VERSION,
+    _as_plain_dict,
+    _dumps,
+    _extra_pool,
+    _to_pool,
+)
+from porescale.io.xdmf import _xdmf_grid, _XdmfText
+
+
+class RunWriter:
+    """Write one run: config, metadata, particle snapshots and diagnostics (see module doc).
+
+    Parameters
+    ----------
+    path:
+        The HDF5 file to create (parent folders are created; an existing file is replaced
+        unless ``overwrite=False``).  The XDMF file is ``path.with_suffix(".xdmf")``.
+    config, metadata:
+        JSON-serialisable dicts (numpy values allowed; a pydantic model or an object with
+        ``to_dict()`` is converted).  Read back as ``run.config`` / ``run.metadata``; tuples
+        come back as lists.
+    chunk_rows:
+        Chunk length (rows) of the particle datasets.
+    xdmf:
+        Write the XDMF index next to the HDF5 file.
+    diagnostics_buffer:
+        Diagnostics rows kept in memory before they are written as one block (1: every row is
+        written and committed at once).  The buffer is also written before every snapshot, by
+        :meth:`flush_diagnostics` and on :meth:`close`, so a run that stops with an error keeps
+        every row; only a killed process loses the rows since the last write.  Writing a row
+        at a time costs ~1 ms (HDF5 resize + two flushes), a tenth of a Taylor-Green step.
+    """
+
+    def __init__(self, path: str | os.PathLike, config: Any, metadata: Any | None = None, *,
+                 chunk_rows: int = 8192, xdmf: bool = True, overwrite: bool = True,
+                 diagnostics_buffer: int = 1):
+        self.path = Path(path)
+        self._diag_buffer: list[tuple[float, int, dict]] = []
+        self._diag_buffer_rows = max(1, int(diagnostics_buffer))
+        self.xdmf_path = self.path.with_suffix(".xdmf") if xdmf else None
+        config = _as_plain_dict(config, "config")
+        metadata = _as_plain_dict(metadata, "metadata")
+        config_json, metadata_json = _dumps(config), _dumps(metadata)  # fail before creating
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+
+        import porescale
+
+        f = h5py.File(self.path, "w" if overwrite else "w-", libver="latest")
+        self._file = f
+        try:
+            f.attrs["format"] = FORMAT
+            f.attrs["format_version"] = FORMAT_VERSION
+            f.attrs["porescale_version"] = getattr(porescale, "__version__", "unknown")
+            f.attrs["h5py_version"] = h5py.version.version
+            f.attrs["hdf5_version"] = h5py.version.hdf5_version
+            f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            f.create_dataset("config", data=config_json, dtype=_STR)
+            f.create_dataset("metadata", data=metadata_json, dtype=_STR)
+            self._commit = f.create_dataset("commit", data=np.zeros(4, np.int64), chunks=(4,),
+                                            maxshape=(4,))
+            self._schema = f.create_dataset("schema", shape=(0,), maxshape=(None,), dtype=np.uint8,
+                                            chunks=(4096,))
+
+            rows = max(int(chunk_rows), 1)
+
+            def grow(group, name, trailing, dtype, chunk, fill=None):
+                return group.create_dataset(name, shape=(0,) + trailing,
+                                            maxshape=(None,) * (1 + len(trailing)),
+                                            chunks=(chunk,) + (1,) * len(trailing),
+                                            dtype=dtype, fillvalue=fill)
+
+            g = f.create_group("snapshots")
+            self._snap = {
+                "time": g.create_dataset("time", shape=(0,), maxshape=(None,), dtype=np.float64,
+                                         chunks=(256,)),
+                "step": g.create_dataset("step", shape=(0,), maxshape=(None,), dtype=np.int64,
+                                         chunks=(256,)),
+                "offset": g.create_dataset("offset", shape=(0,), maxshape=(None,),
+                                           dtype=np.int64, chunks=(256,)),
+                "count": g.create_dataset("count", shape=(0,), maxshape=(None,), dtype=np.int64,
+                                          chunks=(256,)),
+            }
+            self._present = grow(g, "extra_present", (0,), np.int8, 256, 0)
+
+            g = f.create_group("particles")
+            self._core = {}
+            for name, (trailing, dtype) in CORE_FIELDS.items():
+                self._core[name] = g.create_dataset(
+                    name, shape=(0,) + trailing, maxshape=(None,) + trailing,
+                    chunks=(rows,) + trailing, dtype=dtype)
+            self._pool = {key: grow(g, dsname, (0,), dtype, rows, fill)
+                          for key, (dsname, dtype, fill) in _POOLS.items()}
+
+            g = f.create_group("diagnostics")
+            self._diag_time = g.create_dataset("time", shape=(0,), maxshape=(None,),
+                                               dtype=np.float64, chunks=(1024,))
+            self._diag_step = g.create_dataset("step", shape=(0,), maxshape=(None,),
+                                               dtype=np.int64, chunks=(1024,))
+            self._diag_values = grow(g, "values", (0,), np.float64, 1024, np.nan)
+            f.flush()
+            f.swmr_mode = True
+        except BaseException:
+            f.close()
+            raise
+
+        self._n_snapshots = 0
+        self._n_rows = 0  # particle rows
+        self._n_diag = 0
+        self._schema_nbytes = 0
+        self._extras: dict[str, dict] = {}  # name -> schema record
+        self._pool_width = {"float": 0, "int": 0}
+        self._diag_columns: dict[str, int] = {}
+        self._xdmf = _XdmfText()
+        self._closed = False
+        self._write_commit()
+        self._write_xdmf()
+
+    # ---- internals ---------------------------------------------------------------------
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError(f"RunWriter for {self.path} is closed")
+
+    def _append_schema(self, record: dict) -> None:
+        data = np.frombuffer((json.dumps(record) + "\n").encode("utf-8"), dtype=np.uint8)
+        start = self._schema_nbytes
+        self._schema.resize((start + data.size,))
+        self._schema[start:start + data.size] = data
+        self._schema_nbytes += data.size
+
+    def _write_commit(self, closed: int = 0) -> None:
+        self._file.flush()  # data first ...
+        self._commit[:] = np.array([self._n_snapshots, self._n_diag, self._schema_nbytes, closed],
+                                   dtype=np.int64)
+        self._file.flush()  # ... then the counts that make it visible
+
+    # ---- snapshots ---------------------------------------------------------------------
+    def write_snapshot(self, time: float, step: int, particles, extra: Mapping[str, Any] | None = None
+                       ) -> int:
+        """Write the live particles (and ``extra`` per-particle arrays); returns the snapshot index.
+
+        ``particles`` is a :class:`~porescale.particles.ParticleSet` (anything with
+        ``position``, ``velocity``, ``pressure``, ``phase`` and ``ident`` attributes).  Each
+        extra array has shape (n,) or (n, k) with n the live particle count; its name, shape
+        and dtype are fixed by its first appearance (later values are cast to that dtype).
+        """
+        self._check_open()
+        self._write_diagnostics_block()
+        core = {}
+        for name, (trailing, dtype) in CORE_FIELDS.items():
+            core[name] = np.asarray(getattr(particles, name))
+        n = core["position"].shape[0] if core["position"].ndim == 2 else -1
+        for name, (trailing, dtype) in CORE_FIELDS.items():
+            if core[name].shape != (n,) + trailing:
+                raise ValueError(f"particle field {name!r} has shape {core[name].shape}, "
+                                 f"expected {(n,) + trailing}")
+        extras = {}
+        for name, value in (extra or {}).items():
+            name = str(name)
+            if name in CORE_FIELDS or not name:
+                raise ValueError(f"invalid extra field name {name!r}")
+            arr = np.asarray(value)
+            if arr.ndim not in (1, 2) or arr.shape[0] != n:
+                raise ValueError(f"extra field {name!r} has shape {arr.shape}; expected ({n},) "
+                                 f"or ({n}, k)")
+            rec = self._extras.get(name)
+            if rec is not None:
+                if list(arr.shape[1:]) != rec["shape"]:
+                    raise ValueError(f"extra field {name!r} has shape {arr.shape}; it was first "
+                                     f"written with trailing shape {tuple(rec['shape'])}")
+                try:
+                    arr = arr.astype(np.dtype(rec["dtype"]), casting="same_kind")
+                except TypeError as exc:
+                    raise TypeError(f"extra field {name!r}: {exc}") from None
+            else:
+                _extra_pool(arr.dtype)  # validates the dtype
+            extras[name] = arr
+
+        # new extras: schema records and pool columns
+        for name, arr in extras.items():
+            if name in self._extras:
+                continue
+            pool = _extra_pool(arr.dtype)
+            width = 1 if arr.ndim == 1 else int(arr.shape[1])
+            rec = {"kind": "extra", "name": name, "index": len(self._extras), "pool": pool,
+                   "column": self._pool_width[pool], "width": width,
+                   "shape": list(arr.shape[1:]), "dtype": arr.dtype.str}
+            self._pool_width[pool] += width
+            self._extras[name] = rec
+            self._append_schema(rec)
+
+        s, r0, r1 = self._n_snapshots, self._n_rows, self._n_rows + n
+        for name, ds in self._core.items():
+            ds.resize(r1, axis=0)
+            if n:
+                ds[r0:r1] = core[name].astype(CORE_FIELDS[name][1], copy=False)
+        for key, ds in self._pool.items():
+            ds.resize((r1, self._pool_width[key]))
+        for name, arr in extras.items():
+            rec = self._extras[name]
+            if n:
+                c = rec["column"]
+                block = _to_pool(arr, rec["pool"]).reshape(n, rec["width"])
+                self._pool[rec["pool"]][r0:r1, c:c + rec["width"]] = block
+        present = np.zeros(len(self._extras), dtype=np.int8)
+        for name in extras:
+            present[self._extras[name]["index"]] = 1
+        self._present.resize((s + 1, len(self._extras)))
+        if present.size:
+            self._present[s, :] = present
+        for key, value in (("time", float(time)), ("step", int(step)), ("offset", r0),
+                           ("count", n)):
+            ds = self._snap[key]
+            ds.resize((s + 1,))
+            ds[s] = value
+        self._n_snapshots += 1
+        self._n_rows = r1
+        self._write_commit()
+        if self.xdmf_path is not None:
+            self._xdmf.add(_xdmf_grid(self.path.name, s, float(time), int(step), r0, n,
+                                      [self._extras[name] for name in extras]), self._pool_width)
+            self._write_xdmf()
+        return s
+
+    # ---- diagnostics -------------------------------------------------------------------
+    def append_diagnostics(self, time: float, step: int, values: Mapping[str, float]) -> int:
+        """Append one row (``time``, ``step`` and scalar ``values``); returns the row index.
+
+        A name not seen before becomes a new column whose earlier rows are NaN; a name missing
+        from a row is NaN in that row.  Values are stored as float64.
+        """
+        self._check_open()
+        row = {}
+        for name, value in values.items():
+            name = str(name)
+            if name in _RESERVED_DIAGNOSTICS or not name:
+                raise ValueError(f"invalid diagnostic name {name!r}")
+            arr = np.asarray(value)
+            if arr.size != 1 or arr.dtype.kind not in "biuf":
+                raise ValueError(f"diagnostic {name!r} must be a real scalar, got {value!r}")
+            row[name] = float(arr.reshape(()))
+        self._diag_buffer.append((float(time), int(step), row))
+        t = self._n_diag + len(self._diag_buffer) - 1
+        if len(self._diag_buffer) >= self._diag_buffer_rows:
+            self.flush_diagnostics()
+        return t
+
+    def flush_diagnostics(self) -> None:
+        """Write the buffered diagnostics rows and commit them (no-op when none are waiting)."""
+        if self._diag_buffer and not self._closed:
+            self._write_diagnostics_block()
+            self._write_commit()
+
+    def _write_diagnostics_block(self) -> None:
+        rows = self._diag_buffer
+        if not rows:
+            return
+        for _, _, row in rows:
+            for name in row:
+                if name not in self._diag_columns:
+                    self._diag_columns[name] = len(self._diag_columns)
+                    self._append_schema({"kind": "diagnostic", "name": name,
+                                         "column": self._diag_columns[name]})
+        t0, k = self._n_diag, len(rows)
+        block = np.full((k, len(self._diag_columns)), np.nan)
+        for r, (_, _, row) in enumerate(rows):
+            for name, value in row.items():
+                block[r, self._diag_columns[name]] = value
+        self._diag_values.resize((t0 + k, len(self._diag_columns)))
+        if block.size:
+            self._diag_values[t0:t0 + k, :] = block
+        self._diag_time.resize((t0 + k,))
+        self._diag_time[t0:t0 + k] = np.array([r[0] for r in rows])
+        self._diag_step.resize((t0 + k,))
+        self._diag_step[t0:t0 + k] = np.array([r[1] for r in rows], dtype=np.int64)
+        self._n_diag += k
+        self._diag_buffer = []
+
+    # ---- XDMF --------------------------------------------------------------------------
+    def _write_xdmf(self) -> None:
+        if self.xdmf_path is None:
+            return
+        text = self._xdmf.text(self._n_rows)
+        tmp = self.xdmf_path.with_name(self.xdmf_path.name + ".tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, self.xdmf_path)
+
+    # ---- closing -----------------------------------------------------------------------
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def snapshot_count(self) -> int:
+        return self._n_snapshots
+
+    def close(self) -> None:
+        """Mark the run as cleanly closed and close the file (idempotent)."""
+        if self._closed:
+            return
+        try:
+            self._write_diagnostics_block()
+            self._write_commit(closed=1)
+        finally:
+            self._closed = True
+            self._file.close()
+
+    def __enter__(self) -> "RunWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

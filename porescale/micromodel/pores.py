@@ -1,0 +1,48 @@
+"""Pore bodies of an image: diameters of the maximal inscribed disks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def mask_pore_diameters(mask: np.ndarray, pixel: float) -> np.ndarray:
+    """Pore bodies of an image: the fluid pixels whose distance r to the solid edge (walls above and
+    below the image are solid, the open ends are not) is the largest within a square of half-size
+    >= r around them (centres of maximal inscribed disks; the square is evaluated for 24
+    geometric bands of r with the band's upper edge as half-size), a connected plateau counting
+    once; a peak inside the inscribed disk of a larger one is dropped (same pore body).  Returns
+    2 r [m] per pore body.  Needs about 20 pixels across the narrowest throat: coarser images show
+    spurious ridge maxima (on the default model the mean was 176, 174, 160, 149 um and the count
+    38, 38, 43, 49 at 2.5, 5, 7.5, 10 um pixels)."""
+    from scipy.ndimage import distance_transform_edt, label, maximum, maximum_filter, maximum_position
+
+    ny, nx = mask.shape
+    m = np.ones((ny + 2, nx), dtype=bool)
+    m[1:-1] = mask
+    r = distance_transform_edt(~m)[1:-1] - 0.5  # distance of a pixel centre to the solid edge
+    rmax = float(r.max()) if r.size else 0.0
+    if rmax < 1.0:
+        return np.zeros(0)
+    los = np.unique(np.floor(np.geomspace(1.0, rmax, 24)))
+    peaks = np.zeros(mask.shape, dtype=bool)
+    for i, lo in enumerate(los):
+        hi = los[i + 1] if i + 1 < los.size else np.inf
+        half = int(np.ceil(min(hi, rmax)))
+        mf = maximum_filter(r, size=2 * half + 1, mode="constant", cval=-1.0)
+        peaks |= (r >= lo) & (r < hi) & (r >= mf) & ~mask
+    lab, n = label(peaks, structure=np.ones((3, 3)))
+    if n == 0:
+        return np.zeros(0)
+    idx = np.arange(1, n + 1)
+    val = np.asarray(maximum(r, lab, index=idx))
+    pos = np.asarray(maximum_position(r, lab, index=idx), dtype=float).reshape(-1, 2)
+    # a peak whose centre lies inside a larger inscribed disk is part of that pore body
+    order = np.argsort(-val, kind="stable")
+    kept: list[int] = []
+    for i in order:
+        if kept:
+            kp = pos[kept]
+            if np.any(np.hypot(kp[:, 0] - pos[i, 0], kp[:, 1] - pos[i, 1]) < val[kept]):
+                continue
+        kept.append(int(i))
+    return 2.0 * val[kept] * pixel
