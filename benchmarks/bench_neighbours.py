@@ -1,4 +1,4 @@
-"""Benchmark: cell-list neighbour search + pair cache (issue 2).
+"""Benchmark: cell-list neighbour search + pair cache.
 
 For each N a fresh child process builds a jittered square lattice (spacing dx, uniform jitter
 of +-0.2 dx in each coordinate, row-major order), h / dx = 2.1, Wendland C2 (search radius

@@ -39,7 +39,7 @@ window (its cost is excluded from all stages).
     NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 PYTHONPATH=. .venv/bin/python \\
         benchmarks/bench_step.py [--per-side 316] [--steps 30] [--warmup 5] [--set PATH=VALUE ...] [--json OUT]
 
-Two-phase with walls and contact lines (docs/performance.md, issue 4): ``--config
+Two-phase with walls and contact lines (docs/performance.md): ``--config
 configs/two_phase/wall_drop.yaml --size-param scene.params.particles_across --per-side 260 --dt 0``
 (99 864 particles, 7 450 of them wall).  ``us_per_particle_step_*`` divide by all particles, fluid
 and solid; ``us_per_fluid_particle_step_cpu`` by the fluid ones.

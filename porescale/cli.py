@@ -96,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.set_defaults(func=_cmd_plugins)
     s = sub.add_parser("config-schema", help="print the JSON schema of a run config")
     s.set_defaults(func=_cmd_schema)
-    # issue 5: comparisons and validation live in their own modules
+    # comparisons and validation live in their own modules
     from porescale.compare.command import add_parser as add_compare
     from porescale.geometry_cli import add_parser as add_geometry
     from porescale.validate import add_parser as add_validate

@@ -95,6 +95,8 @@ class Simulation:
         self.dt = 0.0
         self.dt_limits: dict[str, float] = {}
         self.last_diagnostics: dict[str, float] = {}
+        self._dt_first: float | None = None
+        self._dt_limit_first = np.inf
         self.nlist = None
         self.pairs: PairCache | None = None
         self.fields: dict[str, np.ndarray] = {}
@@ -328,7 +330,7 @@ class Simulation:
             dt = dt_limit
         else:
             raise SimulationError("no time-step limit is known: set time.dt", self.step_count, self.time, "no dt")
-        if self.step_count == 0 or not hasattr(self, "_dt_first"):
+        if self.step_count == 0 or self._dt_first is None:
             self._dt_first = dt
             self._dt_limit_first = dt_limit
         which = min(scaled, key=scaled.get) if scaled else "fixed"

@@ -10,27 +10,18 @@ import numba as nb
 import numpy as np
 
 
-def morris_viscous_acceleration(ptr, idx, rij, grad, volume, density, viscosity, velocity, eta2, out):
-    """Add the viscous acceleration of Morris et al. (1997), Kunz Eq. 5, into ``out`` (n, 2).
-
-    (1/rho grad . mu grad v)_i = sum_j V_j rho_j (mu_i + mu_j) / (rho_i rho_j)
-                                  * (r_ij . grad_i W_ij) / (r_ij^2 + eta^2) * v_ij
-
-    with m_j = rho_j V_j.  Kunz prints grad_j; with grad_j the term is anti-diffusive, so grad_i is
-    used (MODELS-REFERENCE section 0).  ``eta2`` regularises r -> 0 (Morris: 0.01 h^2).  Every row,
-    every neighbour; ``morris_viscous_masked`` restricts both.
-    """
-    n = ptr.shape[0] - 1
-    every = np.ones(n, dtype=np.bool_)
-    morris_viscous_masked(ptr, idx, rij, grad, volume, density, viscosity, velocity, eta2, every, every, out)
-
-
 @nb.njit(cache=True, parallel=True)
 def morris_viscous_masked(ptr, idx, rij, grad, volume, density, viscosity, velocity, eta2, row_mask,
                           neighbour_mask, out):
-    """Kunz Eq. 5 (as ``morris_viscous_acceleration``) for rows ``row_mask`` over neighbours
-    ``neighbour_mask`` only (the ISPH schemes: real fluid rows, fluid and ghost neighbours; the
-    wall part is added by the wall boundary plugin)."""
+    """Add the viscous acceleration of Morris et al. (1997), Kunz Eq. 5, into ``out`` (n, 2) for
+    rows ``row_mask`` over neighbours ``neighbour_mask`` (the ISPH predictor: real fluid rows,
+    fluid and ghost neighbours; the wall part is added by the wall boundary plugin):
+
+        (1/rho grad . mu grad v)_i = sum_j V_j rho_j (mu_i + mu_j) / (rho_i rho_j)
+                                      * (r_ij . grad_i W_ij) / (r_ij^2 + eta^2) * v_ij
+
+    with m_j = rho_j V_j.  Kunz prints grad_j; with grad_j the term is anti-diffusive, so grad_i is
+    used (MODELS-REFERENCE section 0).  ``eta2`` [m^2] regularises r -> 0 (Morris: 0.01 h^2)."""
     n = ptr.shape[0] - 1
     for i in nb.prange(n):
         if not row_mask[i]:

@@ -121,7 +121,7 @@ class ParticleSet:
 
     def ensure_field(self, name: str, shape: tuple[int, ...] = (), dtype=np.float64) -> np.ndarray:
         """Add a per-particle array owned by a model (zeros for the live rows) unless it exists;
-        it is kept through ``add``, ``remove``, ``reorder`` and ``reserve`` like the built-in
+        it is kept through ``add``, ``remove`` and ``reserve`` like the built-in
         fields.  Returns the view of the live rows."""
         if name not in self._data:
             self._data[name] = np.zeros((self._capacity,) + tuple(shape), dtype=dtype)
@@ -149,11 +149,6 @@ class ParticleSet:
         removed = self._count - n_keep
         self._count = n_keep
         return removed
-
-    def reorder(self, order: np.ndarray) -> None:
-        """Permute the live rows (used for spatial sorting)."""
-        for arr in self._data.values():
-            arr[: self._count] = arr[: self._count][order]
 
     # ---- access -------------------------------------------------------------------------
     @property

@@ -1,4 +1,4 @@
-"""Markdown rows of the spurious-current table (issue 4) from static-drop runs:
+"""Markdown rows of the spurious-current table from static-drop runs:
 Ca = mu |v|max / sigma at given steps, the largest Ca over each stretch between them, the jump and
 the mixing index at the last step.
 

@@ -1,4 +1,4 @@
-"""Per-step trace of the spurious currents of the static drop (issue 4, "Spurious currents over 1e4
+"""Per-step trace of the spurious currents of the static drop ("Spurious currents over 1e4
 steps"): where the fastest particle sits, how disordered the particles are, what the PPE and the
 shifting do.  Writes an .npz with one row per step and prints a summary every ``--every`` steps.
 

@@ -105,3 +105,44 @@ def test_broken_plugins_get_the_checks_of_their_kind():
     assert {"check_interface", "check_normalisation", "check_gradient_consistency"} <= names
     assert "check_manufactured_solution" in {c.__name__ for c in checks_for(OverconfidentJacobi)}
     assert "check_laplace_pressure" in {c.__name__ for c in checks_for(UpwardSurfaceTension)}
+
+
+def test_scene_geometry_must_be_declared_exactly():
+    """A scene's ``capabilities.scene_provides`` lists exactly the geometry methods it implements:
+    an undeclared ``wall_distance`` (the models would not use it) and a declared but missing one
+    are both caught by ``check_interface``."""
+    from porescale.interfaces import SceneBase
+    from porescale.testing import generic
+
+    class Undeclared(SceneBase):
+        """Implements wall_distance without declaring it (broken on purpose)."""
+
+        name = "broken_undeclared_walls"
+
+        def wall_distance(self, position):
+            return np.zeros(len(position)), np.zeros((len(position), 2))
+
+    class Missing(SceneBase):
+        """Declares open_boundaries without implementing them (broken on purpose)."""
+
+        name = "broken_missing_open_boundaries"
+        capabilities = SceneBase.capabilities.replace(scene_provides=("open_boundaries",))
+
+    with pytest.raises(AssertionError, match="without declaring"):
+        generic.check_interface(Undeclared)
+    with pytest.raises(AssertionError, match="does not implement"):
+        generic.check_interface(Missing)
+
+
+def test_boundary_without_a_channel_case_is_skipped():
+    from porescale.interfaces import BoundaryBase
+    from porescale.testing import channels
+
+    class NoChannel(BoundaryBase):
+        """A boundary that declares no channel case."""
+
+        name = "no_channel_boundary"
+        capabilities = BoundaryBase.capabilities.replace(conformance_case="none")
+
+    with pytest.raises(pytest.skip.Exception, match="no channel case applies"):
+        channels.check_channel_flow(NoChannel)

@@ -5,7 +5,7 @@ import numpy as np
 from porescale.builtin.kernels.standard import WendlandC2
 from porescale.geometry import square_lattice
 from porescale.neighbours import build_neighbours
-from porescale.operators import morris_viscous_acceleration
+from porescale.operators import morris_viscous_masked
 from porescale.pairs import PairCache
 
 
@@ -31,7 +31,8 @@ def test_morris_viscous_term_on_a_lattice():
     mu = np.full(n, 1e-3)
     vel = np.column_stack([pts[:, 0] ** 2 + pts[:, 1] ** 2, pts[:, 0] * pts[:, 1]])
     out = np.zeros((n, 2))
-    morris_viscous_acceleration(pc.ptr, pc.idx, pc.rij, pc.grad_w, vol, rho, mu, vel, 0.01 * h * h, out)
+    every = np.ones(n, dtype=bool)
+    morris_viscous_masked(pc.ptr, pc.idx, pc.rij, pc.grad_w, vol, rho, mu, vel, 0.01 * h * h, every, every, out)
     interior = np.all((pts > 12) & (pts < 28), axis=1)
     exact = 4.0 * 1e-3 / 1000.0
     assert np.max(np.abs(out[interior, 0] - exact)) < 0.02 * exact

@@ -33,7 +33,7 @@ def test_progress_silent_when_not_a_terminal():
     pr_on = Progress(1.0, "on", stream=buf, min_interval=0.0)
 
     class S:
-        time, dt, step = 0.5, 1e-3, 10
+        time, dt, step_count = 0.5, 1e-3, 10
 
     pr_on.update(S())
     pr_on.close()

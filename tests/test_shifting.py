@@ -237,7 +237,7 @@ def test_ghosts_are_not_moved():
 
 # ---------------------------------------------------------------------------------------------
 # PPE solver: the compiled ("numba") back end of pyamg_bicgstab / pyamg, added for the
-# Taylor-Green speed work of issue 3 (these tests belong with tests/test_ppe.py).
+# Taylor-Green speed work (these tests belong with tests/test_ppe.py).
 #
 # It runs pyamg's own V-cycle (symmetric Gauss-Seidel pre/post, pseudo-inverse on the coarsest
 # level) on pyamg's hierarchy, so one cycle must equal pyamg's to round-off (the Gauss-Seidel

@@ -1,4 +1,4 @@
-"""Options of the AMG PPE solvers added for the in-simulation cost (issue 3): the ``gs_fb``
+"""Options of the AMG PPE solvers added for the in-simulation cost: the ``gs_fb``
 smoother (one forward Gauss-Seidel sweep before the coarse correction, one backward sweep after)
 with smoothed aggregation and Ruge-Stuben, on both back ends.
 

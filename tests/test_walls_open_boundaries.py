@@ -138,7 +138,7 @@ def _pressure_profile_errors_from_steady(overrides, steps=40):
 
 
 def test_poiseuille_pressure_stays_linear_from_the_steady_profile():
-    """Regression test of the pressure linearity (issue 3, docs/validation.md "Poiseuille flow").
+    """Regression test of the pressure linearity (docs/validation.md "Poiseuille flow").
 
     Started from the exact steady profile, 16 across, 40 steps (t* ~ 0.9, ~10 s): the steady flow
     needs a linear pressure, so any deviation is discretisation error of the boundaries.

@@ -2,7 +2,7 @@
 # (configs/two_phase/laplace.yaml: Xu C = 0.3 for every model, csf normal_ramp 0.1; the
 # ramp is a csf parameter, so it is set on the csf variant only).
 #   porescale compare configs/compare/laplace_surface_tension_reference.yaml --workers 2
-title: Surface tension on the Laplace test, session-3 drop settings (Xu C = 0.3, csf normal_ramp 0.1)
+title: Surface tension on the Laplace test, drop settings (Xu C = 0.3, csf normal_ramp 0.1)
 base_config:
   scene: {name: laplace, params: {side: 0.6}}
   resolution: {h_over_dx: 2.1}

@@ -94,7 +94,7 @@ class RunWriter:
         try:
             f.attrs["format"] = FORMAT
             f.attrs["format_version"] = FORMAT_VERSION
-            f.attrs["porescale_version"] = getattr(porescale, "__version__", "unknown")
+            f.attrs["porescale_version"] = porescale.__version__
             f.attrs["h5py_version"] = h5py.version.version
             f.attrs["hdf5_version"] = h5py.version.hdf5_version
             f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")

@@ -13,7 +13,8 @@
   pointwise pressure error 1.5 % of dp (measured with ``mirrored_dirichlet``); bounds 2 % and 3 %.
 
 A boundary chooses its case with ``capabilities.conformance_case`` (``"wall_channel"``,
-``"open_channel"``; None: the wall channel when it ``handles_walls``, else the open channel).  A
+``"open_channel"``, ``"none"`` to skip with a reason; None: the wall channel when it
+``handles_walls``, else the open channel).  A
 dimension-reduction term is probed on the duct state with a non-zero velocity: if it adds no
 acceleration and no implicit damping there (e.g. ``vertical_curvature``, which only offsets the
 interface curvature), it is checked to leave single-phase channel flow unchanged; otherwise it must
@@ -55,6 +56,8 @@ POISEUILLE = {
     "time": {"t_end": 0.004},
     "output": {"every": 100000},
 }
+#: the ``capabilities.conformance_case`` of a boundary to which no channel case applies
+NO_CHANNEL_CASE = "none"
 KAPPA_TOL, PROFILE_TOL = 0.02, 0.03
 VELOCITY_TOL, PRESSURE_TOL = 0.02, 0.03
 
@@ -108,10 +111,12 @@ def check_channel_flow(cls) -> None:
     reg = _runs.registry_with(cls)
     caps = cls.capabilities
     case = caps.conformance_case or ("wall_channel" if caps.handles_walls else "open_channel")
+    if case == NO_CHANNEL_CASE:
+        _skip(f"{cls.name} declares conformance_case {NO_CHANNEL_CASE!r} (no channel case applies)")
     if case == "wall_channel":
         _check_duct(_duct(reg, boundary=cls), reg, cls.name)
         return
-    assert case == "open_channel", f"{cls.name}: unknown conformance_case {case!r} (wall_channel, open_channel)"
+    assert case == "open_channel", f"{cls.name}: unknown conformance_case {case!r} (wall_channel, open_channel, none)"
     wall = _wall_boundary(reg)
     if wall is None:
         _skip("no wall boundary plugin is registered (the open-channel case needs one)")

@@ -45,17 +45,16 @@ def _system(closed: bool = False, p_fixed_fn=None, seed: int = 3, perturb: float
     return system, pts
 
 
-def _has_tol(cls) -> bool:
-    """Whether the solver's ``Params`` schema has a ``tol`` field (the kit then sets it to TOL)."""
-    return "tol" in cls.Params.model_fields
-
-
 def _solver(cls):
-    return cls(cls.Params(tol=TOL) if _has_tol(cls) else None)
+    """The solver with ``tol = TOL`` where its ``Params`` schema has a ``tol`` field, else its defaults."""
+    return cls(cls.Params(tol=TOL) if "tol" in cls.Params.model_fields else None)
 
 
 def _declared_tol(solver) -> float:
-    return float(solver.params.tol) if _has_tol(type(solver)) else TOL
+    """The residual a converged solve of ``solver`` promises: its declared ``tolerance()``, or TOL
+    for a direct solver (None: round-off, far below TOL on these systems)."""
+    tol = solver.tolerance()
+    return TOL if tol is None else float(tol)
 
 
 def _smooth(pts):

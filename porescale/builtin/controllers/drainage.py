@@ -36,7 +36,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
-from porescale.interfaces import ControllerBase
+from porescale.interfaces import ControllerBase, require_open_boundary_handler
 from porescale.particles import Phase
 
 
@@ -44,18 +44,6 @@ def _frame(plane):
     n = np.asarray(plane.normal, dtype=float)
     n = n / np.linalg.norm(n)
     return np.asarray(plane.point, dtype=float), n
-
-
-def open_boundary_handler(sim):
-    """``sim.open_boundary_handler`` (the boundary that owns the open planes); a ConfigError names
-    the need when none is selected."""
-    handler = sim.open_boundary_handler
-    if handler is None:
-        from porescale.errors import ConfigError
-
-        raise ConfigError(["models.controllers: this controller needs an open-boundary handler with set_pressure "
-                           "(e.g. models.boundaries: [..., mirrored_dirichlet])"])
-    return handler
 
 
 def wetting_saturation(sim) -> float:
@@ -99,7 +87,7 @@ class InletVelocityPI(ControllerBase):
         P = self.params
         if P.p_min >= P.p_max:
             raise ConfigError([f"models.params.{self.name}.p_min: must be below p_max ({P.p_min} >= {P.p_max})"])
-        self.handler = open_boundary_handler(sim)
+        self.handler = require_open_boundary_handler(sim, f"models.controllers: {self.name}")
         self.plane = self.handler.plane(P.boundary)
         self.ref_plane = self.handler.plane(P.reference) if P.reference is not None else None
         self.integral = (self.plane.pressure - self.p_ref()) / P.ki if P.ki > 0 else 0.0
@@ -209,7 +197,8 @@ class BreakthroughStop(ControllerBase):
     Params = BreakthroughStopParams
 
     def setup(self, sim) -> None:
-        self.plane = open_boundary_handler(sim).plane(self.params.boundary)
+        handler = require_open_boundary_handler(sim, f"models.controllers: {self.name}")
+        self.plane = handler.plane(self.params.boundary)
         self.gap = np.inf
         self.reached = False
 

@@ -47,6 +47,9 @@ class Direct(PressureSolverBase):
         self._lu = None
         self._key = None
 
+    def tolerance(self) -> float:
+        return float(self.params.tol)
+
     def solve(self, matrix, rhs, x0=None) -> SolveResult:
         A, b, _ = _prepare(matrix, rhs, x0)
         prm = self.params

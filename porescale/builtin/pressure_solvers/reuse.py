@@ -62,10 +62,14 @@ class _ReusingSolver(PressureSolverBase):
 
     def __init__(self, params=None):
         super().__init__(params)
+        self._known_residual = None
         self.reset()
 
     def reports_fallback(self) -> bool:
         return self.params.fallback == "direct"
+
+    def tolerance(self) -> float:
+        return float(self.params.tol)
 
     def reset(self) -> None:
         """Forget the kept setup (the next solve builds a fresh one)."""
@@ -153,7 +157,7 @@ class _ReusingSolver(PressureSolverBase):
     def _explicit_residual(self, A, b, x, normb) -> float:
         """||b - A x|| / ||b||; an ``_iterate`` that has just computed it for this ``x`` leaves it in
         ``self._known_residual`` (the numba loops do), which saves one product."""
-        known = getattr(self, "_known_residual", None)
+        known = self._known_residual
         self._known_residual = None
         if known is not None and known[0] is x:
             return known[1]

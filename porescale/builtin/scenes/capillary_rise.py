@@ -1,4 +1,4 @@
-"""The ``capillary_rise`` scene (Kunz Sect. 4.1.2; issue 4).
+"""The ``capillary_rise`` scene (Kunz Sect. 4.1.2).
 
 ``capillary_rise``
     Kunz Sect. 4.1.2 (Fig. 6-7): two vertical plates d = 1.55 mm apart, H = 9.3 mm, water

@@ -344,11 +344,10 @@ class MicromodelDrainage(SceneBase):
         pore = mm.porosity() * mm.length * self.width
         out = {}
         handler = sim.open_boundary_handler
-        if handler is not None:
-            d = handler.diagnostics(sim)
-            v_in = d["inlet_inserted_volume"] - d["inlet_removed_volume"]
-            v_out = d["outlet_removed_volume"] - d["outlet_inserted_volume"]
-            out["volume_balance_error"] = abs(v_in - v_out) / pore
+        volumes = handler.open_plane_volumes() if handler is not None else {}
+        if "inlet" in volumes and "outlet" in volumes:
+            (in_ins, in_rem), (out_ins, out_rem) = volumes["inlet"], volumes["outlet"]
+            out["volume_balance_error"] = abs((in_ins - in_rem) - (out_rem - out_ins)) / pore
         if not mm.is_image:
             real = ~p.is_ghost
             widths, invaded = self.invaded_throats(p.position[real], p.phase[real], sim.dx)

@@ -1,4 +1,4 @@
-"""The ``static_meniscus`` scene: the entry pressure of a throat (Kunz Eq. 27-30, Sect. 4.2; issue 4)."""
+"""The ``static_meniscus`` scene: the entry pressure of a throat (Kunz Eq. 27-30, Sect. 4.2)."""
 
 from __future__ import annotations
 
@@ -73,8 +73,7 @@ class StaticMeniscus(CapillaryRise):
         d = super().diagnostics(sim)
         p_top, p_bot = self._plane_pressures(sim)
         pc = p_top - p_bot  # non-wetting side (top) minus wetting side (bottom)
-        # t_end is not part of the SimulationView (/tmp/contract_requests.md): read from the config
-        t0 = self.params.average_after if self.params.average_after is not None else 0.6 * sim.config.time.t_end
+        t0 = self.params.average_after if self.params.average_after is not None else 0.6 * sim.t_end
         if sim.time > t0 and sim.dt > 0.0:
             self._pc_sum += pc * sim.dt
             self._pc_time += sim.dt

@@ -1,4 +1,4 @@
-"""Two-phase scenes without walls (Kunz Sect. 4.1.2 preliminaries; issue 4):
+"""Two-phase scenes without walls (Kunz Sect. 4.1.2 preliminaries):
 
 ``laplace``
     a square of the non-wetting phase (side ``side``) in a periodic box of the wetting phase

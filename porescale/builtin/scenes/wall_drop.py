@@ -1,4 +1,4 @@
-"""The ``wall_drop`` scene (Kunz Sect. 3.1.2 Eq. 12; issue 4).
+"""The ``wall_drop`` scene (Kunz Sect. 3.1.2 Eq. 12).
 
 ``wall_drop``
     a drop (phase ``drop_phase``, default the wetting phase w) on the bottom wall of a closed box

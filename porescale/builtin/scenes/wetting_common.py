@@ -1,5 +1,5 @@
-"""Helpers of the two-phase scenes with wetting walls (Kunz Sect. 3.1.2 Eq. 12 and Sect. 4.1.2;
-issue 4): cap geometry, circle fits, the Shepard-smoothed colour and its 1/2 crossings, materials.
+"""Helpers of the two-phase scenes with wetting walls (Kunz Sect. 3.1.2 Eq. 12 and Sect. 4.1.2):
+cap geometry, circle fits, the Shepard-smoothed colour and its 1/2 crossings, materials.
 
 The scenes: ``wall_drop`` (:mod:`.wall_drop`), ``capillary_rise`` (:mod:`.capillary_rise`) and
 ``static_meniscus`` (:mod:`.static_meniscus`).

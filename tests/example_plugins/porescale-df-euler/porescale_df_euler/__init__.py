@@ -1,0 +1,1 @@
+"""A first-order divergence-free ISPH scheme for porescale (scheme ``df_euler``)."""

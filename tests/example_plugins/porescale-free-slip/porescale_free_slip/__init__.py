@@ -1,0 +1,1 @@
+"""Free-slip solid walls for porescale (boundary ``free_slip_wall``)."""
