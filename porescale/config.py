@@ -88,9 +88,8 @@ class OutputConfig(_Strict):
     every: int = Field(10, ge=1, description="write a snapshot every this many steps (and at the end)")
     times: list[float] = Field(default_factory=list, description="also write a snapshot at the first step at or "
                                                                  "after each of these simulated times [s]")
-    diagnostics_buffer: int = Field(50, ge=1, description="diagnostics rows (one a step) kept in memory and written "
-                                                          "as one block; also written with every snapshot and when "
-                                                          "the run ends or stops (1: every row at once)")
+    diagnostics_buffer: int = Field(50, ge=1, description="diagnostics rows kept in memory before a block is written "
+                                                          "(flushed with every snapshot and at the end)")
     progress: Literal["auto", "on", "off"] = "auto"
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import logging
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +30,6 @@ from porescale.errors import SimulationError
 from porescale.interfaces import KINDS, SCENE_NEEDS, SceneSetup  # noqa: F401  (SceneSetup: the contract's)
 from porescale.neighbours import build_neighbours
 from porescale.pairs import PairCache
-from porescale.particles import ParticleSet
 
 log = logging.getLogger("porescale")
 

@@ -11,7 +11,7 @@ Fields the kernel correction provides itself (``shepard``, ``correction_matrix``
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np

@@ -49,7 +49,3 @@ def check_wall_layers(layers: int, dx: float, support: float) -> None:
 
         raise ConfigError([f"scene.params.wall_layers: {layers} layers ({layers * dx:g} m) do not cover the "
                            f"kernel support {support:g} m; need {math.ceil(support / dx - 1e-9)}"])
-
-
-# the micro-model geometry (Kunz Sect. 2.1) lives in its own module; re-exported here
-from porescale.micromodel import MicroModel, random_micromodel  # noqa: E402,F401

@@ -123,8 +123,11 @@ class SolveResult:
 class SimulationView(Protocol):
     """What a plugin may read of the run (``porescale.engine.Simulation`` implements it).
 
-    State: ``particles`` (``porescale.particles.ParticleSet``), ``pairs`` (``PairCache`` of the
-    current positions), ``fields`` (the shared fields of ``requires``, by name, plus ``v_star``
+    State: ``particles`` (``porescale.particles.ParticleSet``), ``pairs`` (the pair cache of the
+    current positions, aligned with a CSR neighbour list that includes the self pair: the pairs of
+    particle i are ``ptr[i]:ptr[i+1]``, with ``idx`` the neighbour j, ``rij = r_i - r_j``, ``r``,
+    ``w`` = W_ij, ``grad_w`` = grad_i W_ij, ``w_corr`` / ``grad_corr`` the corrected ones),
+    ``fields`` (the shared fields of ``requires``, by name, plus ``v_star``
     [m/s] during a projection), ``dx``, ``h``, ``support_radius`` [m], ``dt`` [s] (the step being
     taken), ``t_end`` [s] (the configured end time), ``time`` [s] and ``step_count`` (completed steps; at the start of a step), ``setup`` (:class:`SceneSetup`),
     ``scene`` (the scene model), ``pressure_offsets`` (per phase [Pa], see ``physical_pressure``),
@@ -478,7 +481,8 @@ class DimensionReductionBase(ModelBase):
 
     * ``add_acceleration(sim, acc)`` adds an explicit acceleration [m/s^2];
     * ``implicit_damping(sim)``: per-particle ``c_i`` [1/s] (or None) of a linear drag treated
-      implicitly in the predictor, ``v* = (v + dt acc) / (1 + dt c)``;
+      implicitly in the predictor, ``v* = (v + dt acc) / (1 + dt c)``; the projection that follows
+      is not damped, so the split carries an O(c dt) error (MODELS-REFERENCE 11.1);
     * ``curvature_offset(sim)``: a constant added to the interface curvature [1/m] (Eq. 29-30);
     * ``phase_pressure_offsets(sigma)``: {phase: offset [Pa]} of the reduced pressure
       p' = p - offset[phase] the projection solves for (a constant jump between the phases);

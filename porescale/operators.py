@@ -122,8 +122,6 @@ def lattice_number_density(kernel, h: float, dx: float) -> float:
     The reference number density of the density-invariant source (MODELS-REFERENCE 4.2).  It is
     the lattice sum, not 1/dx^2: for Wendland C2 at h = 2.1 dx they differ by a small amount that
     would otherwise act as a permanent compression source."""
-    import numpy as np
-
     m = int(np.ceil(kernel.support_radius(h) / dx)) + 1
     k = np.arange(-m, m + 1, dtype=float) * dx
     X, Y = np.meshgrid(k, k)

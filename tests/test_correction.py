@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from porescale.builtin.kernels.standard import WendlandC2
-from porescale.correction import correct, gradient_difference, gradient_sum
+from _correction_oracles import gradient_difference, gradient_sum
+from porescale.correction import correct
 from porescale.geometry import jittered, square_lattice
 from porescale.neighbours import build_neighbours
 from porescale.pairs import PairCache
@@ -121,7 +122,8 @@ def test_fused_bonet_lok_equals_the_two_passes():
     first-order pass (Eq. 13-16) to round-off (1e-12 relative: the fused form sums the matrix
     from two sums instead of the Shepard gradients, a reassociation of O(60) terms), with a
     partial ``include`` mask and rows that fall back."""
-    from porescale.correction import first_order_correction, shepard_kernel
+    from _correction_oracles import first_order_correction
+    from porescale.correction import shepard_kernel
 
     pts, dx = _free_block(4, jitter=0.3)
     pts = np.vstack([pts, [[60.0, 60.0], [60.4, 60.0]]])  # an isolated pair: singular M

@@ -135,12 +135,13 @@ def test_packages_registered_through_their_entry_points():
 
 @porescale.testing.parametrize_with_checks([FreeSlipWall, DarcyBrinkman, DFEuler], registry=REGISTRY)
 def test_conformance(plugin, check):
-    """The kit's checks for each class.  What the kit offers them (see the report /
-    ``/tmp/contract_requests.md``): interface and defaults for all three; the wall channel of the
-    kit is the no-slip Table 1 duct, which a free-slip wall cannot reproduce, so ``free_slip_wall``
-    declares ``conformance_case = "none"`` (skipped with the reason); the kit's drag check needs a
-    ``cell_depth()`` (a Hele-Shaw gap), which a porous-medium drag does not have (skipped with the
-    reason); there are no scheme checks beyond the generic ones."""
+    """The kit's checks for each class: interface and defaults for all three.  The kit's wall
+    channel is the no-slip Table 1 duct, which a free-slip wall cannot reproduce (measured: kappa
+    8.318e-10 m^2, the pure Hele-Shaw a^2/12 within 0.2 %, 55 % above the no-slip reduced model), so
+    ``free_slip_wall`` declares ``conformance_case = "none"`` (skipped with the reason); the kit's
+    drag check needs a ``cell_depth()`` (a Hele-Shaw gap), which a porous-medium drag does not have
+    (skipped with the reason); there are no scheme checks beyond the generic ones.  The physics of
+    all three is checked by the tests below."""
     check(plugin)
 
 
@@ -184,6 +185,33 @@ def test_free_slip_wall_gives_plug_flow(tmp_path):
     assert mean_ns < 0.9, mean_ns
 
 
+def test_free_slip_walls_with_darcy_drag_give_uniform_darcy_flow(tmp_path):
+    """Both plugins together in the periodic duct of Kunz Table 1 (``configs/kunz2015/
+    duct_permeability.yaml``: b = 160 um, body force F = -dp / (rho l) = 187.5 m/s^2 along the
+    walls, Xu shifting) with plates (``depth: null``, no Hele-Shaw term), ``free_slip_wall`` and
+    ``darcy_brinkman`` at k = a^2 / 12 = 8.33e-10 m^2 (c = mu / (rho k) = 1200 1/s); 10 across,
+    to t = 5 ms (c t = 6, 80 steps).  Without wall shear the flow is uniform Darcy flow from rest,
+    u(t) = (F / c) (1 - exp(-c t)) = 0.1559 m/s at t_end.
+
+    Measured: mean u / u(t) - 1 = -3.0e-4, spread (max - min) / mean = 6.5e-3 (1.7e-5 without
+    shifting: the shifting's velocity correction near the walls), max |v| / u = 7.9e-5.  Bounds:
+    mean 5e-3 (a 1 % error in k or c fails), spread 2e-2 (three times the measured; no-slip
+    ``morris_wall`` in the same case: 0.87), max |v| 1e-3."""
+    k = 100.0e-6 ** 2 / 12.0
+    sim, _ = _run(ROOT / "configs" / "kunz2015" / "duct_permeability.yaml",
+                  ["scene.params.depth=null", "scene.params.particles_across=10", "models.boundaries=[free_slip_wall]",
+                   "models.dimension_reduction=[darcy_brinkman]", "models.params.hele_shaw=null",
+                   "models.params.morris_wall=null", f"models.params.darcy_brinkman.permeability={k!r}"], tmp_path)
+    p = sim.particles
+    f = p.real_fluid_mask
+    u = p.velocity[f, 0]
+    c = sim.scene.params.mu / (sim.scene.params.rho * k)
+    expected = sim.setup.gravity[0] / c * (1.0 - math.exp(-c * sim.time))
+    assert abs(u.mean() / expected - 1.0) < 5e-3, (u.mean(), expected)
+    assert (u.max() - u.min()) / u.mean() < 2e-2, (u.min(), u.max())
+    assert np.abs(p.velocity[f, 1]).max() < 1e-3 * expected
+
+
 # ---------------------------------------------------------------------------------------------
 # darcy_brinkman and df_euler: the Taylor-Green vortex
 # ---------------------------------------------------------------------------------------------
@@ -211,8 +239,8 @@ def test_darcy_brinkman_taylor_green_decay(tmp_path):
     mode amplitudes (sum v . e / sum e . e) is +2.5 % at dt = 0.01, +0.9 % at 0.005, +0.5 % at
     0.0025 (first order); with negligible pressure (U = 0.01, Re = 1) it is +0.6 % (the backward
     Euler drag alone: N (c dt)^2 / 2 = +0.31 %).  Bounds: the ratio within 4 % of exp(-c t)
-    (measured 1.6 % plus the splitting error's 2.5 %); the drag run within |no-drag error| + 4 %.
-    A 10 % error in c moves the ratio by 8 %, a missing drag by 120 %."""
+    (1.6 x the larger of the two measures of the splitting error, 2.5 %); the drag run within
+    |no-drag error| + 4 %.  A 10 % error in c moves the ratio by 7.6 %, a missing drag by 120 %."""
     k = 1.0e-2 / LAMBDA  # mu = rho nu = 1 * U L / Re = 0.01 Pa s
     free, _ = _max_speed(tmp_path, "free", [])
     damped, diag = _max_speed(tmp_path, "darcy", ["models.dimension_reduction=[darcy_brinkman]",
@@ -232,12 +260,13 @@ def test_df_euler_matches_builtin_df_with_end_velocity_drift(tmp_path):
     """``df_euler`` is the built-in ``df`` with ``position_update: end_velocity``, rebuilt from the
     public predictor and projection: on the Taylor-Green vortex (20 x 20, Re = 100, Xu shifting,
     dt = 0.01 to t = 1, PPE tolerance 1e-8) the two give the same final max |v| and L1 error.
-    Measured: relative differences below 1e-5 (pyamg's randomised setup changes the solutions within
-    the tolerance); bound 1e-4.  The trapezoidal drift of ``df`` differs by 1 % (next test)."""
+    Measured: relative differences 5e-11 - 5e-10 in both (pyamg's randomised setup changes the
+    solutions within the tolerance); bound 1e-7.  The trapezoidal drift of ``df`` differs by 1.0 %
+    in max |v| (next test)."""
     mine, d_mine = _max_speed(tmp_path, "df_euler", DF + ["models.scheme=df_euler"])
     ref, d_ref = _max_speed(tmp_path, "df", DF + ["models.scheme=df", "models.params.df.position_update=end_velocity"])
-    assert mine == pytest.approx(ref, rel=1e-4)
-    assert d_mine["velocity_l1_error"] == pytest.approx(d_ref["velocity_l1_error"], rel=1e-4)
+    assert mine == pytest.approx(ref, rel=1e-7)
+    assert d_mine["velocity_l1_error"] == pytest.approx(d_ref["velocity_l1_error"], rel=1e-7)
 
 
 def test_df_euler_taylor_green_decay_converges_in_time(tmp_path):

@@ -30,7 +30,6 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
 from porescale.interfaces import BoundaryBase, OpenBoundary  # noqa: F401  (OpenBoundary: the contract's)
-from porescale.particles import Phase
 
 
 class MirroredDirichletParams(BaseModel):

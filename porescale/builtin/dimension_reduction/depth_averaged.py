@@ -67,12 +67,6 @@ def drag_coefficient(mu, rho, depth: float):
     return 12.0 * np.asarray(mu, dtype=float) / (np.asarray(rho, dtype=float) * depth * depth)
 
 
-def explicit_drag_max_dt(mu, rho, depth: float) -> float:
-    """Stability limit dt < 2/c_max of the explicit (forward-Euler) Hele-Shaw drag."""
-    c = float(np.max(drag_coefficient(mu, rho, depth)))
-    return 2.0 / c if c > 0 else math.inf
-
-
 class HeleShawParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
     depth: float = Field(100e-6, gt=0.0, description="gap (micromodel depth) a [m]")

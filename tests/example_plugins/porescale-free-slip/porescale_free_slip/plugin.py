@@ -12,8 +12,11 @@
       p_b - sum_f p_f W_bf / S_b = sum_f rho_f [g . r_bf + (a_f . n)(n . r_bf)] W_bf / S_b,
 
   S_b = sum_f W_bf, r_bf = r_b - r_f, a_f = v*_f / dt - g, n the wall normal of b (the scene's
-  ``wall_distance``).  For an auxiliary solve (homogeneous data) the right-hand side is zero.
-  Wall particles without fluid neighbours are not unknowns.
+  ``wall_distance``).  The mirrored ghosts of open boundaries are in the average too, with their
+  eliminated pressure p_g = 2 p_w - (1 - theta) p_a - theta p_b (Eq. 22, ``ghost_pressure_map`` of
+  the boundary that owns them), so that the average stays two-sided next to an open plane.  For
+  an auxiliary solve (homogeneous data) the right-hand side and p_w are zero.  Wall particles
+  without fluid neighbours are not unknowns.
 """
 
 from __future__ import annotations
