@@ -16,7 +16,7 @@ $(VENV)/.installed: pyproject.toml $(wildcard plugins/*/pyproject.toml)
 install: $(VENV)/.installed
 
 demo: $(VENV)/.installed
-	$(VENV)/bin/porescale run configs/demo/rotating_disk.yaml
+	$(VENV)/bin/porescale run configs/demo/rotating_disk.yaml --overwrite
 
 test: $(VENV)/.installed
 	$(PY) -m pytest -q tests $(foreach p,$(PLUGIN_DIRS),$(p)/tests)

@@ -18,11 +18,13 @@ reported as one line ``field.path: message``.
 from __future__ import annotations
 
 import copy
+import math
+import numbers
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from porescale.errors import ConfigError, UnknownPluginError
 
@@ -38,7 +40,9 @@ class SceneConfig(_Strict):
 
 class ResolutionConfig(_Strict):
     dx: float | None = Field(None, gt=0.0, description="initial particle spacing [m]; None: the scene's default")
-    h_over_dx: float = Field(2.1, gt=0.5, le=6.0, description="smoothing length over spacing (Kunz: h = 2.1 dx)")
+    h_over_dx: float = Field(2.1, gt=0.5, le=6.0, description="smoothing length over spacing (Kunz: h = 2.1 dx); "
+                             "at least 2 / (the kernel's support factor): 1.0 for the support-2h kernels "
+                             "(checked before the run, porescale.preflight)")
 
 
 class ModelsConfig(_Strict):
@@ -81,16 +85,29 @@ class TimeConfig(_Strict):
     max_steps: int | None = Field(None, ge=1, description="stop after this many steps")
     min_dt_ratio: float = Field(1e-3, gt=0.0, lt=1.0,
                                 description="stop (CFL breach) when dt falls below this fraction of the first dt")
+    allow_unstable_dt: bool = Field(False, description="run with a fixed time.dt above a stability limit at t = 0 "
+                                                       "(a warning in the log and the summary instead of an error)")
 
 
 class OutputConfig(_Strict):
     dir: str | None = Field(None, description="output folder; default out/<scene name>")
     every: int = Field(10, ge=1, description="write a snapshot every this many steps (and at the end)")
-    times: list[float] = Field(default_factory=list, description="also write a snapshot at the first step at or "
-                                                                 "after each of these simulated times [s]")
+    times: list[Annotated[float, Field(ge=0.0)]] = Field(
+        default_factory=list, description="also write a snapshot at the first step at or after each of these "
+                                          "simulated times [s] (>= 0)")
     diagnostics_buffer: int = Field(50, ge=1, description="diagnostics rows kept in memory before a block is written "
                                                           "(flushed with every snapshot and at the end)")
-    progress: Literal["auto", "on", "off"] = "auto"
+    progress: Literal["auto", "on", "off"] = Field("auto", description="progress line on a terminal: auto (when "
+                                                                       "stderr is a terminal), on or off")
+    checkpoint_interval: float = Field(600.0, gt=0.0, description="write a restart checkpoint every this many "
+                                                                  "wall-clock seconds (and when the run stops)")
+    checkpoint_every: int | None = Field(None, ge=1, description="also write a checkpoint every this many steps")
+
+    @field_validator("progress", mode="before")
+    @classmethod
+    def _yaml_boolean(cls, v):
+        """YAML reads an unquoted off / on (no / yes, false / true) as a boolean."""
+        return ("on" if v else "off") if isinstance(v, bool) else v
 
 
 class RunConfig(_Strict):
@@ -124,6 +141,29 @@ def _loc(loc: tuple) -> str:
     return out
 
 
+#: pydantic error types of a number's bounds: for a NaN or infinite input the cause is named instead
+_BOUND_ERRORS = {"greater_than", "greater_than_equal", "less_than", "less_than_equal", "multiple_of", "finite_number"}
+
+
+def _non_finite(value: Any) -> float | None:
+    """``value`` as a float when it is a NaN or an infinity (a number or its text), else None."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, str):
+        try:
+            value = float(value.strip())
+        except ValueError:
+            return None
+    if not isinstance(value, numbers.Real):
+        return None
+    f = float(value)
+    return None if math.isfinite(f) else f
+
+
+def _not_finite_message(value: float) -> str:
+    return f"not a finite number ({value!r})"
+
+
 def error_lines(exc: ValidationError, prefix: str = "") -> list[str]:
     lines = []
     for err in exc.errors():
@@ -133,8 +173,48 @@ def error_lines(exc: ValidationError, prefix: str = "") -> list[str]:
         msg = err["msg"]
         if err["type"] == "extra_forbidden":
             msg = "unknown field"
-        lines.append(f"{path or '<root>'}: {msg}")
+        elif err["type"] in _BOUND_ERRORS and (bad := _non_finite(err.get("input"))) is not None:
+            msg = _not_finite_message(bad)
+        line = f"{path or '<root>'}: {msg}"
+        if line not in lines:
+            lines.append(line)
     return lines
+
+
+def non_finite_lines(value: Any, path: str = "", skip: tuple[str, ...] = ()) -> list[str]:
+    """One ``path: not a finite number (nan)`` line for every NaN or infinity in a validated value:
+    pydantic models (every field, nested models, dicts and lists included), mappings, sequences,
+    numpy arrays.  Paths in ``skip`` (validated elsewhere) are left out."""
+    import numpy as np
+
+    if path in skip:
+        return []
+    if isinstance(value, BaseModel):
+        out = []
+        items = [(name, getattr(value, name)) for name in type(value).model_fields]
+        items += list((value.model_extra or {}).items())
+        for name, v in items:
+            out += non_finite_lines(v, f"{path}.{name}" if path else str(name), skip)
+        return out
+    if isinstance(value, dict):
+        out = []
+        for k, v in value.items():
+            out += non_finite_lines(v, f"{path}.{k}" if path else str(k), skip)
+        return out
+    if isinstance(value, (list, tuple)):
+        out = []
+        for i, v in enumerate(value):
+            out += non_finite_lines(v, f"{path}[{i}]", skip)
+        return out
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fc":
+        bad = np.argwhere(~np.isfinite(value))
+        if bad.size:
+            idx = "".join(f"[{int(i)}]" for i in bad[0])
+            return [f"{path}{idx}: {_not_finite_message(float(value[tuple(bad[0])].real))}"]
+        return []
+    if isinstance(value, float) and not math.isfinite(value):
+        return [f"{path or '<root>'}: {_not_finite_message(value)}"]
+    return []
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
@@ -170,10 +250,15 @@ def apply_overrides(raw: dict, overrides: list[str]) -> dict:
 
 def load_raw(path: str | Path) -> dict:
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError([f"{path}: is a folder, not a config file"])
     if not path.is_file():
         raise ConfigError([f"{path}: no such config file"])
     try:
         data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        why = getattr(exc, "strerror", None) or exc
+        raise ConfigError([f"{path}: cannot be read as a text file ({why})"]) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
@@ -237,7 +322,9 @@ def validate_config(raw: dict, registry=None) -> ResolvedConfig:
     except ValidationError as exc:
         raise ConfigError(error_lines(exc) + _lenient_name_check(raw, registry)) from None
 
-    lines: list[str] = []
+    # no NaN or infinity anywhere (pydantic's floats take both): the run config here, the plugins'
+    # parameters below with their own Params
+    lines: list[str] = non_finite_lines(cfg, skip=("scene.params", "models.params"))
     model_params: dict[str, BaseModel] = {}
     selected_names = set()
     scene_params = None
@@ -245,6 +332,7 @@ def validate_config(raw: dict, registry=None) -> ResolvedConfig:
         scene_cls = registry.get("scene", cfg.scene.name)
         try:
             scene_params = scene_cls.Params.model_validate(cfg.scene.params)
+            lines += non_finite_lines(scene_params, "scene.params")
         except ValidationError as exc:
             lines += error_lines(exc, "scene.params")
     except UnknownPluginError as exc:
@@ -259,15 +347,46 @@ def validate_config(raw: dict, registry=None) -> ResolvedConfig:
         selected_names.add(name)
         try:
             model_params[name] = cls.Params.model_validate(cfg.models.params.get(name, {}))
+            lines += non_finite_lines(model_params[name], f"models.params.{name}")
         except ValidationError as exc:
             lines += error_lines(exc, f"models.params.{name}")
     for name in cfg.models.params:
         if name not in selected_names and not any(line.startswith(f"models.") and f"'{name}'" in line for line in lines):
             lines.append(f"models.params.{name}: parameters given for a plugin that is not selected "
                          f"(remove them with --set models.params.{name}=null)")
+    if not lines:
+        lines += _resolution_lines(cfg, registry, model_params)
     if lines:
         raise ConfigError(lines)
     return ResolvedConfig(cfg, scene_params, model_params)
+
+
+#: the fewest spacings a kernel's support must reach: support radius >= 2 dx.  On a square
+#: lattice a particle then has the 12 points within 2 dx in its support (pi (2 dx)^2 / dx^2 ~ 12),
+#: 8 of them inside it with a weight.  Wendland C2 (support 2h) on the lattice: partition of
+#: unity sum W V - 1 = +11.4 % at h/dx = 0.8, +5.8 % at 0.9, +3.8 % at 1.0, +1.8 % at 1.2,
+#: +0.1 % at 2.1; the Morris Laplacian of r^2 is 24 % off at 0.8, 8.8 % at 0.9, 2.4 % at 1.0,
+#: 0.07 % at 2.1 (at 0.8 the 4 diagonal neighbours sit at q = 1.77 with almost no weight).  The
+#: static drop's Laplace jump at h/dx = 0.8 is 38 % off.
+MIN_SUPPORT_OVER_DX = 2.0
+
+
+def _resolution_lines(cfg: RunConfig, registry, model_params: dict[str, BaseModel]) -> list[str]:
+    """``resolution.h_over_dx`` against the selected kernel's support (see MIN_SUPPORT_OVER_DX)."""
+    name = cfg.models.kernel
+    try:
+        kernel = registry.get("kernel", name)(model_params.get(name))
+        support_over_h = float(kernel.support_radius(1.0))
+    except Exception:  # noqa: BLE001 - a kernel that cannot say its support is the conformance kit's concern
+        return []
+    if not (math.isfinite(support_over_h) and support_over_h > 0.0):
+        return []
+    least = MIN_SUPPORT_OVER_DX / support_over_h
+    if cfg.resolution.h_over_dx < least * (1.0 - 1e-12):
+        return [f"resolution.h_over_dx: {cfg.resolution.h_over_dx:g} is below {least:.3g}, the least for kernel "
+                f"{name!r} (support {support_over_h:g} h): its support must reach {MIN_SUPPORT_OVER_DX:g} dx, about "
+                f"12 neighbours a particle"]
+    return []
 
 
 def load_config(path: str | Path | None = None, overrides: list[str] | None = None, raw: dict | None = None,

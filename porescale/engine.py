@@ -14,8 +14,11 @@ step, the time and the cause; the outputs written before remain readable.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
+import signal
+import threading
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +29,8 @@ from porescale import __version__
 from porescale import fields as field_defs
 from porescale import interface_fields as _interface_fields  # noqa: F401  (registers the two-phase fields)
 from porescale.config import ResolvedConfig
-from porescale.errors import SimulationError
+from porescale import preflight
+from porescale.errors import ConfigError, SimulationError
 from porescale.interfaces import KINDS, SCENE_NEEDS, SceneSetup  # noqa: F401  (SceneSetup: the contract's)
 from porescale.neighbours import build_neighbours
 from porescale.pairs import PairCache
@@ -65,6 +69,8 @@ class Simulation:
         self.out_dir = Path(out_dir or cfg.output.dir or Path("out") / cfg.scene.name)
         # models
         self.scene = registry.get("scene", cfg.scene.name)(resolved.scene_params)
+        # every input checked before any work (size estimate, finite values, ...): one-line errors
+        self.preflight_warnings: list[str] = preflight.check_config(resolved, registry, scene=self.scene)
         self.models: dict[str, object] = {}
         self.model_lists: dict[str, list] = {}
         for path, kind, name in cfg.selected_models():
@@ -84,8 +90,12 @@ class Simulation:
         self.dx = cfg.resolution.dx or self.scene.default_dx()
         self.h = cfg.resolution.h_over_dx * self.dx
         self.support_radius = self.kernel.support_radius(self.h)
-        self.setup: SceneSetup = self.scene.build(self)
+        try:
+            self.setup: SceneSetup = self.scene.build(self)
+        except MemoryError as exc:
+            raise ConfigError([preflight.memory_error_line(resolved, exc, registry)]) from None
         self.particles = self.setup.particles
+        preflight.check_built(self)
         self._leave_out_unneeded_models()
         self._setup_pressure_offsets()
 
@@ -94,6 +104,8 @@ class Simulation:
         self.dt = 0.0
         self.dt_limits: dict[str, float] = {}
         self.last_diagnostics: dict[str, float] = {}
+        self.resumed_at: int | None = None  # the step a resumed run continues from
+        self._signal: int | None = None
         self._dt_first: float | None = None
         self._dt_limit_first = np.inf
         self.nlist = None
@@ -109,6 +121,7 @@ class Simulation:
         self.update_pairs()
         for c in self.controllers:
             c.setup(self)
+        self.preflight_warnings += preflight.check_run(self)
 
     # ---- what plugins read (porescale.interfaces.SimulationView) ----------------------------
     def selected(self, kind: str) -> list:
@@ -421,6 +434,75 @@ class Simulation:
         """Stop with a ``SimulationError`` (step, time, first bad particle) on a non-finite state."""
         self._check_finite()
 
+    def close(self) -> None:
+        """Unregister this run's observers (``run()`` does it at its end; a run driven by
+        ``step()`` alone calls this when done)."""
+        for obs in self._observers:
+            if self.pm.is_registered(obs):
+                self.pm.unregister(obs)
+
+    # ---- checkpoint and restart ---------------------------------------------------------
+    _ENGINE_STATE = ("time", "step_count", "dt", "dt_limits", "_dt_first", "_dt_limit_first", "counters", "timers",
+                     "last_diagnostics")
+
+    def checkpoint_state(self) -> dict:
+        """The run's state as one object graph (``porescale.checkpoint``)."""
+        return {"particles": self.particles, "setup": self.setup, "scene": self.scene, "models": self.models,
+                "model_lists": self.model_lists,
+                "engine": {k: getattr(self, k) for k in self._ENGINE_STATE}}  # noqa: the engine's own fields
+
+    def restore_state(self, state: dict) -> None:
+        """Continue from ``checkpoint_state()`` of a run of the same config: the models and
+        particles of the checkpoint replace the freshly built ones, and the pairs of the
+        restored positions are made (the counters keep the checkpoint's values)."""
+        self.particles = state["particles"]
+        self.setup = state["setup"]
+        self.scene = state["scene"]
+        self.models = state["models"]
+        self.model_lists = state["model_lists"]
+        self.kernel = self.models["kernel"]
+        self.correction = self.models["correction"]
+        self.scheme = self.models["scheme"]
+        self.diagnostics = self.model_lists.get("diagnostic", [])
+        self.controllers = self.model_lists.get("controller", [])
+        for k, v in state["engine"].items():
+            setattr(self, k, v)
+        counters, timers = dict(self.counters), dict(self.timers)
+        self.nlist = self.pairs = None
+        self.update_pairs()
+        self.counters, self.timers = counters, timers
+        self.resumed_at = self.step_count
+
+    @classmethod
+    def resume(cls, out_dir: str | Path, registry=None, overrides: list[str] | None = None,
+               observers: list | None = None) -> "Simulation":
+        """The run of ``out_dir`` rebuilt from its checkpoint, ready to ``run()`` on.  ``overrides``
+        (``--set`` syntax) may change what does not alter the state, e.g. ``time.t_end``,
+        ``time.max_steps`` or ``output.*``."""
+        from porescale import checkpoint
+        from porescale.config import apply_overrides, validate_config
+
+        if registry is None:
+            from porescale.registry import get_registry
+
+            registry = get_registry()
+        record = checkpoint.read(checkpoint.path_in(out_dir))
+        raw = apply_overrides(record["config"], list(overrides or []))
+        sim = cls(validate_config(raw, registry), registry, out_dir=out_dir, observers=observers)
+        sim.restore_state(record["state"])
+        return sim
+
+    def write_checkpoint(self) -> None:
+        """Write ``checkpoint.pkl`` in the output folder (the HDF5 output is flushed first, so the
+        checkpoint never runs ahead of the file)."""
+        from porescale import checkpoint
+
+        t0 = _time.perf_counter()
+        self.pm.hook.porescale_checkpoint(sim=self)
+        checkpoint.write(self, checkpoint.path_in(self.out_dir))
+        self.counters["checkpoints"] = self.counters.get("checkpoints", 0) + 1
+        self.timers["checkpoint"] = self.timers.get("checkpoint", 0.0) + _time.perf_counter() - t0
+
     # ---- one step and the loop ----------------------------------------------------------
     def metadata(self) -> dict:
         from porescale.io import git_revision
@@ -470,8 +552,10 @@ class Simulation:
 
     def finished(self) -> str | None:
         """Why the loop ends now ("finished": t_end reached, "max_steps", "stopped": a controller's
-        request), or None while it runs on."""
+        request, "interrupted": SIGINT or SIGTERM), or None while it runs on."""
         cfg = self.config.time
+        if self._signal is not None:
+            return "interrupted"
         if self._stop_reason is not None:
             return "stopped"
         if self.time >= cfg.t_end * (1 - 1e-12):
@@ -483,36 +567,63 @@ class Simulation:
     def run(self, progress=None) -> dict:
         """The loop of :meth:`step` until :meth:`finished`, with the HDF5 output (``run.h5``) and
         ``progress`` (a ``porescale.progress.Progress``, optional) as lifecycle observers; writes
-        ``summary.json`` and returns the summary.  A failed step raises its ``SimulationError``
-        after the summary is written; the outputs up to the last good step stay readable."""
+        a checkpoint every ``output.checkpoint_interval`` wall seconds (or ``checkpoint_every``
+        steps) and when the run stops, then ``summary.json``, and returns the summary.
+
+        SIGINT and SIGTERM (in the main thread) end the run after the current step with status
+        ``interrupted``.  A failed step, or an I/O error while writing, raises its
+        ``SimulationError`` after the summary is written; the outputs up to the last good step
+        and the last checkpoint stay on disk.  A fresh run removes an earlier run's summary and
+        checkpoint from the folder; a resumed one (:meth:`resume`) continues its ``run.h5``."""
+        from porescale import checkpoint
         from porescale.io import write_summary
         from porescale.observers import HDF5Output, ProgressDisplay
 
         cfg = self.config
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        resumed = self.resumed_at is not None
+        if not resumed:  # nothing of an earlier run in this folder stays beside this run's files
+            for name in ("summary.json", checkpoint.NAME, checkpoint.NAME + ".tmp"):
+                (self.out_dir / name).unlink(missing_ok=True)
         output = HDF5Output(self.out_dir / "run.h5", every=cfg.output.every, times=cfg.output.times,
-                            diagnostics_buffer=cfg.output.diagnostics_buffer)
+                            diagnostics_buffer=cfg.output.diagnostics_buffer, resume_step=self.resumed_at)
         run_observers = [output] + ([ProgressDisplay(progress)] if progress is not None else [])
         wall0 = _time.perf_counter()
         status, failure = "finished", None
         for obs in run_observers:
             self.pm.register(obs)
         try:
-            self.update_pairs()
-            self.last_diagnostics = self.compute_diagnostics()
-            self.pm.hook.porescale_start(sim=self)
-            try:
-                while (reason := self.finished()) is None:
-                    self.step()
-                status = reason
-            except SimulationError as exc:
-                status, failure = "failed", exc
+            with _stop_on_signals(self):
+                try:
+                    if not resumed:
+                        self.update_pairs()
+                        self.last_diagnostics = self.compute_diagnostics()
+                    self.pm.hook.porescale_start(sim=self)
+                    last_checkpoint = _time.perf_counter()
+                    every = cfg.output.checkpoint_every
+                    while (reason := self.finished()) is None:
+                        self.step()
+                        now = _time.perf_counter()
+                        if now - last_checkpoint >= cfg.output.checkpoint_interval or (
+                                every is not None and self.step_count % every == 0):
+                            self.write_checkpoint()
+                            last_checkpoint = _time.perf_counter()
+                    status = reason
+                    self.write_checkpoint()  # the state the run stopped at: it can be continued
+                except SimulationError as exc:
+                    status, failure = "failed", exc
+                except OSError as exc:  # disk full, file removed, permission lost
+                    status, failure = "failed", _io_failure(self, exc)
             wall = _time.perf_counter() - wall0
             summary = {
                 "status": status,
                 "failure": None if failure is None else {"message": str(failure), "step": failure.step,
                                                          "time": failure.time, "cause": failure.cause},
+                "signal": self._signal,
+                "resumed_from_step": self.resumed_at,
+                "warnings": list(self.preflight_warnings),
                 "scene": self.scene.name,
+                "scene_summary": self.scene.summary(self) if failure is None else {},
                 "wall_time_s": wall,
                 "steps": self.step_count,
                 "time": self.time,
@@ -526,7 +637,12 @@ class Simulation:
                 "timers_s": dict(self.timers),
                 "output": str(output.path),
             }
-            write_summary(self.out_dir / "summary.json", summary)
+            try:
+                write_summary(self.out_dir / "summary.json", summary)
+            except OSError as exc:  # the run's own failure (a full disk) is what is reported
+                log.debug("could not write %s: %s", self.out_dir / "summary.json", exc)
+                if failure is None:
+                    failure = _io_failure(self, exc)
             self.pm.hook.porescale_finish(sim=self, summary=summary)
         finally:
             output.close()
@@ -543,6 +659,36 @@ class Simulation:
         if np.any(self.pressure_offsets):
             extras["pressure_physical"] = np.array(self.physical_pressure(), copy=True)
         return extras
+
+
+def _io_failure(sim: Simulation, exc: OSError) -> SimulationError:
+    """The one-line failure of a run whose output could not be written."""
+    what = exc.strerror if exc.strerror and exc.filename is None else str(exc)
+    if exc.filename is not None:
+        what = f"{Path(exc.filename).name}: {exc.strerror or exc}"
+    return SimulationError(f"step {sim.step_count}, t = {sim.time:.6g} s: I/O error in {sim.out_dir}: {what}",
+                           sim.step_count, sim.time, "I/O error")
+
+
+@contextlib.contextmanager
+def _stop_on_signals(sim: Simulation):
+    """SIGINT and SIGTERM set ``sim``'s stop flag (the loop ends after the current step) while the
+    run is in the main thread; the previous handlers come back afterwards."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        if sim._signal is None:
+            sim._signal = int(signum)
+            log.info("%s: stopping after step %d", signal.Signals(signum).name, sim.step_count + 1)
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
 def summary_json(summary: dict) -> str:

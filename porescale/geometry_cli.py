@@ -38,9 +38,21 @@ def _flag(field: str) -> str:
     return "--" + {"image": "from-png"}.get(field, field).replace("_", "-")
 
 
-def cmd_micromodel(args) -> int:
-    from porescale.micromodel import GeometryError, MicroModel, random_micromodel
+_FLOAT_ARGS = ("length", "width", "porosity", "radius_min", "radius_max", "min_throat", "dx", "pixel_size")
 
+
+def cmd_micromodel(args) -> int:
+    import math
+
+    from porescale.micromodel import GeometryError, MicroModel, random_micromodel
+    from porescale.preflight import check_output_file
+
+    bad = [f"{_flag(f)}: {getattr(args, f)!r} is not a finite number" for f in _FLOAT_ARGS
+           if getattr(args, f) is not None and not math.isfinite(getattr(args, f))]
+    if bad:
+        raise ConfigError(bad)
+    if args.png:
+        check_output_file(args.png, "--png")  # before the (possibly long) generation
     try:
         if args.from_png is not None:
             if args.pixel_size is None:
@@ -53,7 +65,10 @@ def cmd_micromodel(args) -> int:
         if args.png:
             if not args.dx > 0.0:
                 raise GeometryError("dx", f"{args.dx!r} must be a positive pixel size [m]")
-            mm.write_png(args.png, None if mm.is_image else args.dx)
+            try:
+                mm.write_png(args.png, None if mm.is_image else args.dx)
+            except OSError as exc:
+                raise ConfigError([f"--png: cannot write {args.png} ({exc.strerror or exc})"]) from None
     except GeometryError as exc:
         raise ConfigError([f"{_flag(exc.field)}: {exc.message}"]) from None
     s = mm.stats()

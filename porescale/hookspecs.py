@@ -118,5 +118,11 @@ def porescale_after_step(sim):
 
 
 @hookspec
+def porescale_checkpoint(sim):
+    """Called before a restart checkpoint is written: observers flush what they buffer, so that
+    their output is complete up to ``sim.step_count`` (``porescale.checkpoint``)."""
+
+
+@hookspec
 def porescale_finish(sim, summary):
     """Called once at the end of a run (also after a failure) with the summary dict."""

@@ -138,8 +138,9 @@ class SimulationView(Protocol):
     The configured gradient: ``gradient`` (``pairs.grad_corr`` when the scheme uses the corrected
     gradient, else ``pairs.grad_w``) and ``viscous_regulariser`` (eta^2 [m^2] of the Morris
     viscous term).
+    ``last_diagnostics``: the scalars of the last step (what the ``after_step`` hooks see).
     Actions: ``update_pairs()``, ``move_fluid(displacement)``, ``wrap_periodic()``,
-    ``request_stop(reason)``.
+    ``request_stop(reason)``, ``physical_pressure()`` (the pressure with the per-phase offsets).
     """
 
     particles: Any
@@ -156,6 +157,7 @@ class SimulationView(Protocol):
     scene: Any
     pressure_offsets: np.ndarray
     counters: dict
+    last_diagnostics: dict
     kernel: Any
     correction: Any
     scheme: Any
@@ -184,8 +186,8 @@ class NoParams(BaseModel):
 class ModelBase:
     """Common part of every plugin implementation.
 
-    Every model may report time-step limits (``max_dt``) and scalars of the last step
-    (``diagnostics``); the engine collects both from every selected model after each step.
+    Every model may report time-step limits (``max_dt``, collected at the start of each step) and
+    scalars of the last step (``diagnostics``, collected after each step) from every selected model.
     """
 
     name: ClassVar[str] = ""
@@ -393,7 +395,7 @@ class BoundaryBase(ModelBase):
     (``sim.move_fluid``): ``after_move(sim)`` and ``before_pairs(sim)`` (remove outflow
     particles, insert inflow particles, refresh mirrored ghosts) before the neighbour search.
     The predictor calls ``add_viscous(sim, acc)`` (the boundary's part of the viscous
-    acceleration; the scheme's own viscous sum skips solid and ghost neighbours).  The core
+    acceleration; the predictor's own viscous sum skips solid neighbours, ghosts included).  The core
     projection (``porescale.projection``) calls, for each solve:
 
     * ``adjust_divergence(sim, velocity, div)``: how the boundary enters the Eq. 19 source;
@@ -539,7 +541,7 @@ class SceneBase(ModelBase):
     * ``reference_errors(sim)``: error metrics against the scene's reference at the end of the
       run (an empty dict when it has none);
     * ``snapshot_fields(sim)``: extra per-particle arrays written with each snapshot;
-    * ``summary(sim)``: extra entries of ``summary.json`` under ``scene``.
+    * ``summary(sim)``: extra entries of ``summary.json`` under ``scene_summary``.
 
     Geometry, each declared in ``capabilities.scene_provides`` when implemented:
     ``wall_distance(position) -> (d, n)`` (signed distance to the wall surface, positive in the

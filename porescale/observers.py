@@ -5,9 +5,36 @@ observer is an object with the same ``@hookimpl`` methods, passed as ``Simulatio
 
 from __future__ import annotations
 
+import functools
+import logging
 from pathlib import Path
 
 from porescale.hooks import hookimpl
+
+log = logging.getLogger("porescale")
+
+#: writers whose file failed: kept referenced, because releasing the HDF5 objects of a file that
+#: cannot be written any more makes h5py report (and retry) the failed write on every object
+_FAILED_WRITERS: list = []
+
+
+def _io(method):
+    """Writes of the run file: an HDF5 error (disk full, file removed, permission lost) becomes an
+    ``OSError`` naming the file, and the writer is dropped so that nothing writes to it again."""
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        try:
+            return method(self, *args, **kwargs)
+        except (OSError, RuntimeError) as exc:
+            _FAILED_WRITERS.append(self.writer)
+            self.writer = None  # a failed HDF5 file is not written or flushed again
+            msg = str(exc).split("(")[0].strip() or type(exc).__name__
+            if "No space left" in str(exc) or "errno = 28" in str(exc):
+                msg = "no space left on the device"
+            raise OSError(f"{self.path.name}: {msg}") from exc
+
+    return wrapper
 
 
 class HDF5Output:
@@ -15,8 +42,10 @@ class HDF5Output:
     at the first step at or after each of ``times`` [s], the last state of a run that did not fail,
     and every step's diagnostics.  Each write is flushed, so a failed run keeps what was written."""
 
-    def __init__(self, path: str | Path, every: int, times=(), diagnostics_buffer: int = 1):
+    def __init__(self, path: str | Path, every: int, times=(), diagnostics_buffer: int = 1,
+                 resume_step: int | None = None):
         self.path = Path(path)
+        self.resume_step = resume_step
         self.every = int(every)
         self.pending_times = sorted(float(t) for t in times)
         self.diagnostics_buffer = diagnostics_buffer
@@ -26,18 +55,32 @@ class HDF5Output:
         self.writer.write_snapshot(sim.time, sim.step_count, sim.particles, sim.snapshot_extras())
 
     @hookimpl
+    @_io
     def porescale_start(self, sim):
         from porescale.io import RunWriter
 
+        if self.resume_step is not None:  # continue the file of the checkpointed run
+            self.writer = RunWriter.resume(self.path, self.resume_step, diagnostics_buffer=self.diagnostics_buffer)
+            self.pending_times = [t for t in self.pending_times if t * (1 - 1e-12) > sim.time]
+            return
         self.writer = RunWriter(self.path, sim.resolved.to_dict(), sim.metadata(),
                                 diagnostics_buffer=self.diagnostics_buffer)
-        self.writer.__enter__()
         self._snapshot(sim)
         self.writer.append_diagnostics(sim.time, sim.step_count, sim.last_diagnostics)
 
+    @hookimpl
+    @_io
+    def porescale_checkpoint(self, sim):
+        if self.writer is not None:
+            self.writer.flush_diagnostics()
+
     @hookimpl(trylast=True)
     def porescale_after_step(self, sim):
-        sim.check_finite()  # an earlier observer may have changed the state: never write a bad one
+        sim.check_finite()
+        self._after_step(sim)
+
+    @_io
+    def _after_step(self, sim):  # an earlier observer may have changed the state: never write a bad one
         self.writer.append_diagnostics(sim.time, sim.step_count, sim.last_diagnostics)
         due = [t for t in self.pending_times if sim.time >= t * (1 - 1e-12)]
         if due:
@@ -52,14 +95,22 @@ class HDF5Output:
         try:
             if summary["status"] != "failed" and sim.step_count % self.every != 0:
                 self._snapshot(sim)
+        except (OSError, RuntimeError) as exc:
+            log.error("%s: the last snapshot was not written (%s)", self.path, str(exc).split("(")[0].strip())
+            _FAILED_WRITERS.append(self.writer)
+            self.writer = None
         finally:
             self.close()
 
     def close(self) -> None:
-        """Close the file (idempotent; ``Simulation.run`` calls it on any way out)."""
-        if self.writer is not None:
-            self.writer.__exit__(None, None, None)
-            self.writer = None
+        """Close the file (idempotent; ``Simulation.run`` calls it on any way out).  A close that
+        fails (a full disk) leaves the file as it was last committed."""
+        writer, self.writer = self.writer, None
+        if writer is not None:
+            try:
+                writer.close()
+            except (OSError, RuntimeError) as exc:
+                log.debug("closing %s: %s", self.path, exc)
 
 
 class ProgressDisplay:

@@ -2,14 +2,18 @@
 
 Built-in models are registered exactly like third-party ones: each module under
 ``porescale.builtin`` is a pluggy plugin whose hook functions return implementation classes.
-Entry points of the group ``porescale`` are loaded next.  Every implementation is then indexed by
-``(kind, name)``; a name offered by two packages is a ``DuplicatePluginError`` naming both.
+Entry points of the group ``porescale`` are loaded next, one at a time: an entry point that fails
+to import (or a third-party hook that raises or returns something that is not a model class) is
+left out with one ``warning:`` line on stderr naming the entry point and its package, and the rest
+of porescale works on (``Registry.load_warnings`` keeps the lines).  Every implementation is then
+indexed by ``(kind, name)``; a name offered by two packages is a ``DuplicatePluginError`` naming both.
 """
 
 from __future__ import annotations
 
 import difflib
 import importlib
+import sys
 from dataclasses import dataclass
 from importlib import metadata as importlib_metadata
 from typing import Iterable
@@ -72,16 +76,64 @@ class PluginEntry:
         return out
 
 
+def _warn(line: str) -> None:
+    print(f"warning: {line}", file=sys.stderr, flush=True)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+class PluginManager(pluggy.PluginManager):
+    """pluggy's manager with entry points loaded one by one: one that fails to import is left out
+    with a warning instead of failing every command."""
+
+    def __init__(self, project_name: str):
+        super().__init__(project_name)
+        #: (plugin, distribution) of every entry point loaded by :meth:`load_entry_points`
+        self.entry_point_distributions: list[tuple[object, importlib_metadata.Distribution | None]] = []
+        #: one line per entry point left out
+        self.load_warnings: list[str] = []
+
+    def load_entry_points(self, group: str) -> int:
+        """Import and register every entry point of ``group``; returns how many were registered."""
+        count = 0
+        for ep in importlib_metadata.entry_points(group=group):
+            if self.has_plugin(ep.name) or self.is_blocked(ep.name):
+                continue
+            dist = getattr(ep, "dist", None)  # EntryPoint.dist: Python >= 3.10, None for odd installs
+            package = dist.metadata["name"] if dist is not None else ep.value.split(":")[0].split(".")[0]
+            try:
+                plugin = ep.load()
+                self.register(plugin, name=ep.name)
+            except Exception as exc:  # noqa: BLE001 - any failure of a third-party import is reported
+                line = (f"plugin entry point {ep.name!r} = {ep.value!r} of package {package!r} failed to load and "
+                        f"is left out: {_one_line(exc)}")
+                self.load_warnings.append(line)
+                _warn(line)
+                continue
+            self.entry_point_distributions.append((plugin, dist))
+            count += 1
+        return count
+
+
 class Registry:
     """All implementations of every kind, looked up by name."""
 
     def __init__(self, pm: pluggy.PluginManager):
         self.pm = pm
         self._entries: dict[str, dict[str, PluginEntry]] = {kind: {} for kind in KINDS}
+        #: one line per third-party plugin (or hook) left out, also printed as a warning on stderr
+        self.load_warnings: list[str] = list(pm.load_warnings) if isinstance(pm, PluginManager) else []
         self._collect()
 
     # ---- building -----------------------------------------------------------------------
     def _package_of(self, plugin: object) -> tuple[str, str]:
+        if isinstance(self.pm, PluginManager):
+            for plug, dist in self.pm.entry_point_distributions:
+                if plug is plugin and dist is not None:
+                    return dist.metadata["name"], dist.version
         for plug, dist in self.pm.list_plugin_distinfo():
             if plug is plugin:
                 return dist.metadata["name"], dist.version
@@ -97,19 +149,33 @@ class Registry:
             return top, "unknown"
 
     def _collect(self) -> None:
+        entry_points = self.pm.entry_point_distributions if isinstance(self.pm, PluginManager) else []
         for kind, (hook_name, base) in KINDS.items():
             caller = getattr(self.pm.hook, hook_name)
             for impl in caller.get_hookimpls():
                 package, version = self._package_of(impl.plugin)
-                result = impl.function() or []
+                # an entry point (installed third-party package) is left out on failure; the
+                # built-ins and plugins registered by the caller raise
+                strict = not any(p is impl.plugin for p, _ in entry_points)
+                try:
+                    result = list(impl.function() or [])
+                except Exception as exc:  # noqa: BLE001 - a third-party hook must not break every command
+                    if strict:
+                        raise
+                    self._left_out(f"package {package!r}: hook {hook_name} of plugin {impl.plugin_name!r} failed "
+                                   f"and is left out: {_one_line(exc)}")
+                    continue
                 for cls in result:
+                    problem = None
                     if not (isinstance(cls, type) and issubclass(cls, base)):
-                        raise PluginError(
-                            f"package {package!r}: hook {hook_name} returned {cls!r}, "
-                            f"which is not a subclass of {base.__name__}"
-                        )
-                    if not cls.name:
-                        raise PluginError(f"package {package!r}: {cls.__name__} has no name")
+                        problem = f"hook {hook_name} returned {cls!r}, which is not a subclass of {base.__name__}"
+                    elif not cls.name:
+                        problem = f"{cls.__name__} has no name"
+                    if problem is not None:
+                        if strict:
+                            raise PluginError(f"package {package!r}: {problem}")
+                        self._left_out(f"package {package!r}: {problem}; left out")
+                        continue
                     existing = self._entries[kind].get(cls.name)
                     if existing is not None and existing.cls is not cls:
                         raise DuplicatePluginError(
@@ -118,6 +184,10 @@ class Registry:
                             f"and {package!r} ({cls.__module__}.{cls.__name__})"
                         )
                     self._entries[kind][cls.name] = PluginEntry(kind, cls.name, cls, package, version)
+
+    def _left_out(self, line: str) -> None:
+        self.load_warnings.append(line)
+        _warn(line)
 
     # ---- lookup -------------------------------------------------------------------------
     def kinds(self) -> list[str]:
@@ -158,13 +228,13 @@ def unknown_name_message(kind: str, name: str, available: Iterable[str]) -> str:
     return msg
 
 
-def make_plugin_manager(load_entry_points: bool = True, extra_plugins: Iterable[object] = ()) -> pluggy.PluginManager:
-    pm = pluggy.PluginManager(PROJECT)
+def make_plugin_manager(load_entry_points: bool = True, extra_plugins: Iterable[object] = ()) -> PluginManager:
+    pm = PluginManager(PROJECT)
     pm.add_hookspecs(hookspecs)
     for modname in BUILTIN_MODULES:
         pm.register(importlib.import_module(modname), name=modname)
     if load_entry_points:
-        pm.load_setuptools_entrypoints(PROJECT)
+        pm.load_entry_points(PROJECT)
     for plugin in extra_plugins:
         pm.register(plugin)
     return pm

@@ -10,8 +10,10 @@ reference (they override ``reference_errors``) but no case are listed as not cov
 The runs go through the same Dask execution as ``porescale compare`` (one task per case, resumable
 in ``--out``).  The report, ``docs/validation.md`` by default, starts with the command and the
 generated tables and figures, followed verbatim by the hand-written fragments
-``docs/validation/*.md`` in sorted filename order.  Exit status 1 when a case misses a bound
-or fails.
+``docs/validation/*.md`` in sorted filename order.  A run of only some cases (``--case``, or
+another ``--cases`` index) writes its report next to the run folders (``OUT/validation.md``)
+unless ``--doc`` names one, so the full report is never replaced by a partial one.  Exit status 1
+when a case misses a bound or fails (with one ``error:`` line saying how many).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from porescale.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "configs" / "validation" / "cases.yaml"
+DOC = ROOT / "docs" / "validation.md"
 FRAGMENTS = ROOT / "docs" / "validation"
 
 
@@ -49,25 +52,56 @@ class Case:
 
 def _case(entry: dict, where: str, base_dir: Path) -> Case:
     known = {"name", "title", "config", "quick", "bounds", "quick_bounds"}
-    bad = [k for k in entry if k not in known]
+    if not isinstance(entry, dict):
+        raise ConfigError([f"{where}: a case must be a mapping with name and config; got {entry!r}"])
+    bad = [str(k) for k in entry if k not in known]
     if bad or "name" not in entry or "config" not in entry:
         raise ConfigError([f"{where}: a case needs name and config (known keys: {', '.join(sorted(known))}); "
-                           f"got {', '.join(entry)}"])
+                           f"got {', '.join(map(str, entry))}"])
+    quick = entry.get("quick") or []
+    if not isinstance(quick, list) or not all(isinstance(q, str) for q in quick):
+        raise ConfigError([f"{where}.quick: must be a list of PATH=VALUE overrides"])
+    bounds = {}
+    for key in ("bounds", "quick_bounds"):
+        value = entry.get(key) or {}
+        if not isinstance(value, dict):
+            raise ConfigError([f"{where}.{key}: must be a mapping of error name to its largest value"])
+        bounds[key] = {}
+        for k, v in value.items():
+            try:
+                b = float(v)
+            except (TypeError, ValueError):
+                b = math.nan
+            if isinstance(v, bool) or not (math.isfinite(b) and b >= 0.0):
+                raise ConfigError([f"{where}.{key}.{k}: {v!r} is not a finite number >= 0"])
+            bounds[key][str(k)] = b
     cfg = Path(str(entry["config"]))
     return Case(str(entry["name"]), str(entry.get("title", entry["name"])),
-                cfg if cfg.is_absolute() else (base_dir / cfg).resolve(), [str(s) for s in entry.get("quick") or []],
-                {k: float(v) for k, v in (entry.get("bounds") or {}).items()},
-                {k: float(v) for k, v in (entry.get("quick_bounds") or {}).items()})
+                cfg if cfg.is_absolute() else (base_dir / cfg).resolve(), list(quick),
+                bounds["bounds"], bounds["quick_bounds"])
 
 
 def load_cases(path: Path = CASES, registry=None) -> list[Case]:
     """The cases of the index file plus those declared by registered scenes."""
+    path = Path(path)
     if not path.is_file():
         raise ConfigError([f"{path}: no such case index"])
-    data = yaml.safe_load(path.read_text()) or {}
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except (OSError, UnicodeDecodeError) as exc:
+        why = getattr(exc, "strerror", None) or exc
+        raise ConfigError([f"{path}: cannot be read as a text file ({why})"]) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError([f"{path}:{where} not valid YAML ({' '.join(str(getattr(exc, 'problem', exc)).split())})"]) \
+            from None
     if not isinstance(data, dict) or not isinstance(data.get("cases"), list):
         raise ConfigError([f"{path}: expected a mapping with a list 'cases'"])
     cases = [_case(e, f"{path}: cases[{i}]", path.parent) for i, e in enumerate(data["cases"])]
+    missing = [f"{path}: case {c.name}: config {c.config}: no such file" for c in cases if not c.config.is_file()]
+    if missing:
+        raise ConfigError(missing)
     if registry is None:
         from porescale.registry import get_registry
 
@@ -202,7 +236,10 @@ def add_parser(sub) -> None:
     v.add_argument("--quick", action="store_true", help="coarse resolutions (< 10 min on 2 cores)")
     v.add_argument("--case", action="append", default=[], metavar="NAME", help="only these cases (repeatable)")
     v.add_argument("--cases", default=str(CASES), help="case index (default: configs/validation/cases.yaml)")
-    v.add_argument("--doc", default=str(ROOT / "docs" / "validation.md"), help="report to write")
+    v.add_argument("--doc", default=None,
+                   help="report to write (default: docs/validation.md for every case of the standard index; "
+                        "OUT/validation.md for a part of them, --case or --cases, so that the full report is never "
+                        "replaced by a partial one)")
     v.add_argument("--out", default=None, help="run folders (default: out/validate or out/validate-quick)")
     v.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler")
     v.add_argument("--workers", type=int, default=None, help="workers of the local cluster (default: cores)")
@@ -218,19 +255,28 @@ def cmd_validate(args) -> int:
     from porescale.config import load_raw
     from porescale.registry import get_registry
 
+    from porescale.preflight import check_output_dir, check_output_file
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError([f"--workers {args.workers}: must be at least 1"])
     registry = get_registry()
     cases = load_cases(Path(args.cases), registry)
+    n_all = len(cases)
     if args.case:
         unknown = [n for n in args.case if n not in {c.name for c in cases}]
         if unknown:
             raise ConfigError([f"--case {n}: no such case; cases: {', '.join(c.name for c in cases)}" for n in unknown])
         cases = [c for c in cases if c.name in args.case]
+    out = Path(args.out or Path("out") / ("validate-quick" if args.quick else "validate"))
+    check_output_dir(out, "--out" if args.out else "the run folder (default out/validate[-quick]; set --out)")
+    partial = len(cases) < n_all or Path(args.cases).resolve() != CASES.resolve()
+    doc_path = Path(args.doc) if args.doc else (out / "validation.md" if partial else DOC)
+    check_output_file(doc_path, "--doc")
     specs = []
     for c in cases:
         base = load_raw(c.config)
         specs.append(RunSpec(c.name, {}, None, "", list(c.quick) if args.quick else [], base=base))
     matrix = Matrix(Path(args.cases), "validation", {}, [], {}, None, None, specs)
-    out = Path(args.out or Path("out") / ("validate-quick" if args.quick else "validate"))
     print(f"porescale validate{' --quick' if args.quick else ''}: {len(cases)} cases -> {out}")
     if not args.resume:  # a finished run from older code would otherwise be reported as current
         import shutil
@@ -242,7 +288,13 @@ def cmd_validate(args) -> int:
     elapsed = time.perf_counter() - t0
     results = [(c, row, out.resolve() / "runs" / c.name) for c, (_, row) in zip(cases, rows)]
     command = "porescale validate" + (" --quick" if args.quick else "") + "".join(f" --case {n}" for n in args.case)
-    doc, n_bad = write_report(Path(args.doc), command, args.quick, results, uncovered_scenes(cases, registry),
+    doc, n_bad = write_report(doc_path, command, args.quick, results, uncovered_scenes(cases, registry),
                               elapsed_s=elapsed)
-    print(f"wrote {doc}: {len(cases) - n_bad} of {len(cases)} cases within their bounds")
+    note = ""
+    if partial and not args.doc:
+        note = f" (a partial report; {DOC.relative_to(ROOT)} is written only by a run of every case)"
+    print(f"wrote {doc}: {len(cases) - n_bad} of {len(cases)} cases within their bounds{note}")
+    if n_bad:
+        print(f"error: {n_bad} of {len(cases)} validation cases failed or are out of their bounds (see {doc})",
+              file=sys.stderr)
     return 1 if n_bad else 0

@@ -142,3 +142,29 @@ def test_task_recomputed_after_its_result_was_lost_does_not_run_again(tmp_path, 
     fresh = run_task(base, "r", ["time.t_end=0.002", "output.every=1000"], str(d), submission="s2")
     assert fresh["attempts"] == 2 and (d / "summary.json").stat().st_mtime_ns != mtime
     assert numba.get_num_threads() == threads
+
+
+def _fake_rows(matrix, out, **kwargs):
+    """run_matrix without Dask: the first run finishes, every other one fails."""
+    from porescale.compare.execute import failed_row
+
+    (Path(out) / "runs").mkdir(parents=True, exist_ok=True)
+    ok = {"status": "ok", "stable": True, "failure": "", "wall_time_s": 1.0, "steps": 3, "particles": 10,
+          "ppe_iterations_mean": float("nan"), "errors": {"position_error_max": 1e-6}, "attempts": 1}
+    return [(spec, ok if i == 0 else failed_row("step 3: non-finite velocity", 1))
+            for i, spec in enumerate(matrix.runs)]
+
+
+def test_cli_exits_1_and_counts_the_failed_runs(tmp_path, monkeypatch, capsys):
+    """A matrix with a failed run is not a success: exit 1 and one line saying how many failed."""
+    from porescale.cli import main
+    from porescale.compare import execute
+
+    monkeypatch.setattr(execute, "run_matrix", _fake_rows)
+    p = _write(tmp_path, f"base: {DISK}\naxes: {{scene.params.particles_per_radius: [4, 5, 6]}}\n")
+    assert main(["compare", str(p), "--out", str(tmp_path / "o")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: 2 of 3 runs failed (reasons in {tmp_path / 'o' / 'results.md'})"]
+    monkeypatch.setattr(execute, "run_matrix", lambda m, out, **kw: _fake_rows(m, out)[:1])
+    p1 = _write(tmp_path, f"base: {DISK}\naxes: {{scene.params.particles_per_radius: [4]}}\n", "one.yaml")
+    assert main(["compare", str(p1), "--out", str(tmp_path / "o1")]) == 0

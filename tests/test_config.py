@@ -96,3 +96,39 @@ def test_yaml_scientific_notation_without_dot(tmp_path, demo_config):
     raw["resolution"]["dx"] = "5e-6"
     r = load_config(raw=raw)
     assert r.config.resolution.dx == 5e-6
+
+
+def test_non_finite_numbers_are_refused_with_their_path(demo_config):
+    """pydantic's floats take NaN and infinity; a config takes neither, anywhere (nested lists,
+    plugin parameters, numbers under a bound), each line naming the field."""
+    import math
+
+    import numpy as np
+    from pydantic import BaseModel
+
+    from porescale.config import non_finite_lines
+
+    class Inner(BaseModel):
+        v: list[tuple[float, float]] = []
+
+    class Outer(BaseModel):
+        a: float = 1.0
+        inner: Inner = Inner()
+        d: dict[str, float] = {}
+        arr: object = None
+
+    o = Outer(a=math.inf, inner=Inner(v=[(1.0, 2.0), (math.nan, 3.0)]), d={"k": -math.inf},
+              arr=np.array([[1.0, 2.0], [np.nan, 0.0]]))
+    assert non_finite_lines(o, "x") == ["x.a: not a finite number (inf)", "x.inner.v[1][0]: not a finite number (nan)",
+                                        "x.d.k: not a finite number (-inf)", "x.arr[1][0]: not a finite number (nan)"]
+    with pytest.raises(ConfigError) as exc:
+        load_config(demo_config, ["scene.params.omega=.nan", "scene.params.radius=.inf", "time.t_end=.inf"])
+    assert exc.value.lines == ["time.t_end: not a finite number (inf)", "scene.params.radius: not a finite number (inf)",
+                               "scene.params.omega: not a finite number (nan)"]
+
+
+def test_h_over_dx_floor_follows_the_kernel_support(demo_config):
+    load_config(demo_config, ["resolution.h_over_dx=1.0"])
+    load_config(demo_config, ["resolution.h_over_dx=0.7", "models.kernel=quintic_spline"])  # support 3h
+    with pytest.raises(ConfigError, match=r"^resolution.h_over_dx: 0.9 is below 1, the least for kernel 'wendland_c2'"):
+        load_config(demo_config, ["resolution.h_over_dx=0.9"])

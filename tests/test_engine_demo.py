@@ -108,7 +108,7 @@ def test_cfl_breach_stops_a_run_with_fixed_dt(demo_config, tmp_path):
     """With ``time.dt`` fixed the time step cannot collapse, so the stable limits themselves are
     watched: speeds 1e5 times larger shrink the advective limit h/|v| by 1e5 < min_dt_ratio = 1e-3
     (seen before this check: an unshifted Taylor-Green run reached |v| ~ 1e12 and 'finished')."""
-    r = load_config(demo_config, ["output.every=2", "time.dt=1.0e-3"])
+    r = load_config(demo_config, ["output.every=2", "time.dt=1.0e-3", "time.allow_unstable_dt=true"])
     sim = Simulation(r, out_dir=tmp_path / "out", observers=[_Kick()])
     with pytest.raises(SimulationError) as exc:
         sim.run()

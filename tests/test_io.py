@@ -19,7 +19,6 @@ import pytest
 
 from porescale.io import (
     RunWriter,
-    clear_status_flags,
     git_revision,
     open_run,
     read_summary,
@@ -320,13 +319,9 @@ def test_sigkill_leaves_readable_file(tmp_path):
     # the XDMF index is valid XML at any time
     grids = ET.parse(path.with_suffix(".xdmf")).getroot().findall("Domain/Grid/Grid")
     assert len(grids) >= reported
-    # ordinary (non-SWMR) HDF5 readers need the status flags cleared after the kill
-    with pytest.raises(OSError):
-        h5py.File(path, "r")
-    assert clear_status_flags(path) is True
+    # ordinary HDF5 readers open the killed writer's file as it is (no repair step)
     with h5py.File(path, "r") as f:
         assert f["commit"][0] >= reported
-    assert clear_status_flags(path) is False
     check_killed_run(path, reported)
 
 
@@ -341,7 +336,7 @@ def test_partially_written_snapshot_is_ignored(tmp_path):
             proc.kill()
         proc.stdout.close()
         proc.stderr.close()
-    with h5py.File(path, "r", swmr=True) as f:
+    with h5py.File(path, "r") as f:
         assert f["snapshots/count"].shape == (4,)  # the torn entry is there ...
     assert check_killed_run(path, 3) == 3  # ... and ignored
 

@@ -96,3 +96,52 @@ def test_entry_point_plugin_in_process(entry_point_site, monkeypatch):
     reg = build_registry()
     assert reg.entry("kernel", "test_wendland_copy").package == "porescale-testplugin"
     sys.modules.pop("porescale_testplugin", None)
+
+
+BROKEN_HOOK_SRC = '''
+from porescale.hooks import hookimpl
+
+
+@hookimpl
+def porescale_kernels():
+    raise RuntimeError("kernel table missing")
+
+
+@hookimpl
+def porescale_schemes():
+    return ["not a class"]
+'''
+
+
+def _dist(site, module, source, dist_name, ep_name):
+    (site / module).mkdir(parents=True)
+    (site / module / "__init__.py").write_text(source)
+    info = site / f"{module}-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {dist_name}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[porescale]\n{ep_name} = {module}\n")
+    (info / "RECORD").write_text("")
+
+
+def test_broken_entry_points_are_left_out_with_one_warning_each(tmp_path, monkeypatch, capsys):
+    """An entry point that fails to import, and one whose hooks raise or return a non-class, are
+    left out with one warning line each naming the entry point / package; the built-ins and the
+    good third-party plugin stay usable."""
+    site = tmp_path / "site"
+    _dist(site, "porescale_noimport", "raise ImportError('needs libfoo')\n", "porescale-noimport", "noimport")
+    _dist(site, "porescale_badhook", BROKEN_HOOK_SRC, "porescale-badhook", "badhook")
+    _dist(site, "porescale_testplugin", PLUGIN_SRC, "porescale-testplugin", "testplugin")
+    monkeypatch.syspath_prepend(str(site))
+    try:
+        reg = build_registry()
+    finally:
+        for m in ("porescale_noimport", "porescale_badhook", "porescale_testplugin"):
+            sys.modules.pop(m, None)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and all(line.startswith("warning: ") for line in err), err
+    assert any("entry point 'noimport'" in l and "'porescale-noimport'" in l and "needs libfoo" in l for l in err)
+    assert any("'porescale-badhook'" in l and "porescale_kernels" in l and "kernel table missing" in l for l in err)
+    assert any("'porescale-badhook'" in l and "not a subclass of SchemeBase" in l for l in err)
+    assert reg.load_warnings == [l[len("warning: "):] for l in err]
+    assert reg.entry("kernel", "test_wendland_copy").package == "porescale-testplugin"
+    assert "wendland_c2" in reg.names("kernel")

@@ -58,3 +58,28 @@ def test_validate_cli_quick_one_case(tmp_path, cli):
     assert again.returncode == 0 and "already finished" not in again.stdout
     resumed = cli(args + ["--resume"])
     assert resumed.returncode == 0 and "1 of 1 runs already finished" in resumed.stdout
+
+
+def test_partial_run_never_replaces_the_full_report(tmp_path, monkeypatch, capsys):
+    """`validate --case X` without --doc writes its report next to the run folders and says so;
+    docs/validation.md is untouched."""
+    from porescale import validate
+    from porescale.cli import main
+    from porescale.compare import execute
+
+    def fake(matrix, out, **kwargs):
+        ok = {"status": "ok", "stable": True, "failure": "", "wall_time_s": 1.0, "steps": 3, "particles": 10,
+              "ppe_iterations_mean": float("nan"), "errors": {}, "attempts": 1}
+        return [(spec, ok) for spec in matrix.runs]
+
+    monkeypatch.setattr(execute, "run_matrix", fake)
+    full = validate.DOC
+    before = full.stat().st_mtime_ns if full.exists() else None
+    out = tmp_path / "o"
+    assert main(["validate", "--quick", "--case", "rotating_disk", "--out", str(out)]) == 1  # no errors: no bound met
+    text = capsys.readouterr()
+    assert (out / "validation.md").is_file()
+    assert f"wrote {out / 'validation.md'}" in text.out and "a partial report" in text.out
+    assert text.err.strip().splitlines() == [f"error: 1 of 1 validation cases failed or are out of their bounds "
+                                             f"(see {out / 'validation.md'})"]
+    assert (full.stat().st_mtime_ns if full.exists() else None) == before

@@ -23,11 +23,14 @@ def cmd_compare(args) -> int:
     from porescale.compare.report import write_reports
     from porescale.errors import ConfigError
 
-    matrix = load_matrix(args.matrix)
+    from porescale.preflight import check_output_dir
+
     if args.workers is not None and args.workers < 1:
         raise ConfigError([f"--workers {args.workers}: must be at least 1"])
-    _precheck(matrix)
+    matrix = load_matrix(args.matrix)
     out = Path(args.out or Path("out") / "compare" / Path(args.matrix).stem)
+    check_output_dir(out, "--out" if args.out else "the output folder (default out/compare/<matrix>; set --out)")
+    _precheck(matrix)
     print(f"porescale compare: {matrix.title}: {len(matrix.runs)} runs -> {out}")
     rows = run_matrix(matrix, out, scheduler=args.scheduler, n_workers=args.workers, stream=sys.stdout)
     command = "porescale compare " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 \
@@ -35,6 +38,9 @@ def cmd_compare(args) -> int:
     files = write_reports(matrix, rows, out, command)
     n_fail = sum(r["status"] != "ok" for _, r in rows)
     print(f"finished: {len(rows)} runs, {n_fail} failed; " + ", ".join(str(p) for p in files.values()))
+    if n_fail:
+        print(f"error: {n_fail} of {len(rows)} runs failed (reasons in {files.get('md', out)})", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -47,12 +53,17 @@ def _precheck(matrix) -> None:
     """
     from porescale.config import load_config
     from porescale.errors import ConfigError
+    from porescale.preflight import check_config
+    from porescale.registry import get_registry
 
+    registry = get_registry()
     problems: list[str] = []
     valid = 0
     for spec in matrix.runs:
         try:
-            load_config(raw=matrix.base, overrides=spec.overrides)
+            resolved = load_config(raw=matrix.base if spec.base is None else spec.base, overrides=spec.overrides,
+                                   registry=registry)
+            check_config(resolved, registry)  # e.g. a resolution whose estimate exceeds the memory
             valid += 1
         except ConfigError as exc:
             for line in exc.lines:

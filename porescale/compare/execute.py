@@ -79,6 +79,7 @@ def run_task(base: dict, run_id: str, overrides: list[str], run_dir: str, testin
     from porescale.config import load_config
     from porescale.engine import Simulation
     from porescale.errors import PorescaleError, SimulationError
+    from porescale.preflight import check_config, check_run, memory_error_line
 
     try:
         import numba
@@ -100,13 +101,20 @@ def run_task(base: dict, run_id: str, overrides: list[str], run_dir: str, testin
     if kill and attempt <= kill["attempts"]:
         observers.append(_KillOwnWorker(kill["at_step"]))
     t0 = time.perf_counter()
+    resolved = None
     try:
         resolved = load_config(raw=base, overrides=overrides)
-        Simulation(resolved, out_dir=d, observers=observers).run()
+        check_config(resolved)  # the input checks of `porescale run` (porescale.preflight)
+        sim = Simulation(resolved, out_dir=d, observers=observers)
+        check_run(sim)
+        sim.run()
     except SimulationError:
         pass  # the engine wrote summary.json with status "failed" and the reason
     except PorescaleError as exc:
         _write_failure(d, "; ".join(getattr(exc, "lines", None) or [str(exc)]), time.perf_counter() - t0)
+    except MemoryError as exc:
+        reason = memory_error_line(resolved, exc) if resolved is not None else f"out of memory: {exc}"
+        _write_failure(d, reason, time.perf_counter() - t0)
     except Exception as exc:  # a bug in a model: still a row, with the reason
         _write_failure(d, f"internal error: {type(exc).__name__}: {exc}", time.perf_counter() - t0)
     return collect_row(d, attempts=attempt)

@@ -128,11 +128,17 @@ def load_matrix(path: str | Path) -> Matrix:
     """Read and expand a matrix file (see the module docstring)."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError([f"{path}: no such matrix file"])
+        raise ConfigError([f"{path}: no such matrix file" + (" (a folder)" if path.is_dir() else "")])
     try:
         data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        why = getattr(exc, "strerror", None) or exc
+        raise ConfigError([f"{path}: cannot be read as a text file ({why})"]) from None
     except yaml.YAMLError as exc:
-        raise ConfigError([f"{path}: not valid YAML ({getattr(exc, 'problem', exc)})"]) from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError([f"{path}:{where} not valid YAML ({' '.join(str(getattr(exc, 'problem', exc)).split())})"]) \
+            from None
     if not isinstance(data, dict):
         raise ConfigError([f"{path}: a matrix must be a mapping with keys base, set, axes, ..."])
     errors = [f"{path}: {k}: unknown key (known: {', '.join(sorted(_KEYS))})" for k in data if k not in _KEYS]
@@ -246,6 +252,9 @@ def _testing_for(testing: dict, run_id: str) -> dict:
     """
     out = {}
     kw = testing.get("kill_worker")
-    if isinstance(kw, dict) and re.search(str(kw.get("match", "")), run_id):
-        out["kill_worker"] = {"at_step": int(kw.get("at_step", 1)), "attempts": int(kw.get("attempts", 1))}
+    try:
+        if isinstance(kw, dict) and re.search(str(kw.get("match", "")), run_id):
+            out["kill_worker"] = {"at_step": int(kw.get("at_step", 1)), "attempts": int(kw.get("attempts", 1))}
+    except (re.error, TypeError, ValueError) as exc:
+        raise ConfigError([f"testing.kill_worker: {exc}"]) from None
     return out

@@ -14,7 +14,6 @@ The package is split by concern; the names below are re-exported here:
 * :mod:`porescale.io.writer` -- :class:`RunWriter` (and the robustness rules it follows)
 * :mod:`porescale.io.xdmf` -- the XDMF index for ParaView
 * :mod:`porescale.io.reader` -- :func:`open_run`, :class:`Run`, :class:`Snapshot`
-* :mod:`porescale.io.repair` -- :func:`clear_status_flags` (a port of ``h5clear -s``)
 * :mod:`porescale.io.summary` -- ``summary.json`` and :func:`git_revision`
 """
 
@@ -22,10 +21,9 @@ from __future__ import annotations
 
 from porescale.io.format import CORE_FIELDS, FORMAT, FORMAT_VERSION
 from porescale.io.reader import Run, Snapshot, SnapshotSequence, open_run
-from porescale.io.repair import clear_status_flags
 from porescale.io.summary import git_revision, read_summary, write_summary
 from porescale.io.writer import RunWriter
 
 __all__ = ["RunWriter", "Run", "Snapshot", "SnapshotSequence", "open_run", "write_summary",
-           "read_summary", "git_revision", "clear_status_flags", "FORMAT", "FORMAT_VERSION",
+           "read_summary", "git_revision", "FORMAT", "FORMAT_VERSION",
            "CORE_FIELDS"]

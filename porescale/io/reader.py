@@ -90,11 +90,12 @@ class Run:
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
+        # no file lock: the writer of a running simulation keeps the file open (the reader trusts
+        # the /commit record only); a file written in SWMR mode by an earlier version is opened so
         try:
-            self._file = h5py.File(self.path, "r", libver="latest", swmr=True)
+            self._file = h5py.File(self.path, "r", libver="latest", swmr=True, locking=False)
         except OSError:
-            # not written in SWMR mode (e.g. copied/repacked by another tool)
-            self._file = h5py.File(self.path, "r")
+            self._file = h5py.File(self.path, "r", locking=False)
         try:
             f = self._file
             fmt = f.attrs.get("format")

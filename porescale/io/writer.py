@@ -9,19 +9,18 @@ reads the file back, also while the writer is still running or after it was kill
 
 Robustness
 ----------
-The file is written in SWMR (single-writer/multiple-reader) mode with ``libver="latest"``.
-This is not optional: a ``libver="latest"`` file (superblock v3) that is open for ordinary
-writing carries a "file open for write" flag, and if the writer is SIGKILLed the flag stays set
-and HDF5 refuses to open the file at all (``h5clear`` needed).  Under SWMR, HDF5 orders its
-metadata writes so that the file on disk is consistent at every moment, and a SWMR reader may
-open a file whose writer is alive or dead.  SWMR forbids creating new objects after it has
-started, which is why the layout is fixed at creation: fields and diagnostic names that appear
-later become new *columns* of pre-created 2-D datasets (resizing is allowed) named in the
-append-only ``/schema`` log, rather than new datasets.
-
-Every write first extends and fills the data datasets, flushes, and only then writes the new
-counts into ``/commit`` and flushes again.  Readers trust ``/commit`` only, so a snapshot or
-diagnostics row that was being written when the writer died is ignored.
+The file uses the default (oldest compatible) HDF5 format and is kept open for the run; every
+write is flushed to disk before the writer returns.  That format has no "file open for write"
+flag, so a file whose writer was killed (SIGKILL, a crash, a batch system's hard limit) opens in
+plain ``h5py.File(path)``, ParaView or VTK without a repair step (a ``libver="latest"`` file keeps
+that flag set after a kill and HDF5 then refuses to open it).  The writer holds no state on disk
+that a reader needs besides ``/commit``: every write first extends and fills the data datasets,
+flushes, and only then writes the new counts into ``/commit`` and flushes again.  Readers trust
+``/commit`` only, so a snapshot or diagnostics row that was being written when the writer died is
+ignored.  The layout is fixed at creation: fields and diagnostic names that appear later become
+new *columns* of pre-created 2-D datasets (resizing is allowed) named in the append-only
+``/schema`` log, rather than new datasets.  :meth:`RunWriter.resume` reopens a file to continue a
+run from a checkpoint: it keeps what was committed up to that checkpoint's step and writes on.
 """
 
 from __future__ import annotations
@@ -89,7 +88,7 @@ class RunWriter:
 
         import porescale
 
-        f = h5py.File(self.path, "w" if overwrite else "w-", libver="latest")
+        f = h5py.File(self.path, "w" if overwrite else "w-")
         self._file = f
         try:
             f.attrs["format"] = FORMAT
@@ -142,7 +141,6 @@ class RunWriter:
                                                dtype=np.int64, chunks=(1024,))
             self._diag_values = grow(g, "values", (0,), np.float64, 1024, np.nan)
             f.flush()
-            f.swmr_mode = True
         except BaseException:
             f.close()
             raise
@@ -158,6 +156,65 @@ class RunWriter:
         self._closed = False
         self._write_commit()
         self._write_xdmf()
+
+    @classmethod
+    def resume(cls, path: str | os.PathLike, step: int, *, xdmf: bool = True,
+               diagnostics_buffer: int = 1) -> "RunWriter":
+        """Reopen the run file ``path`` to continue it after step ``step``: the snapshots and
+        diagnostics rows committed for steps <= ``step`` are kept, later ones are dropped (a
+        run killed after its last checkpoint wrote them; the continued run writes them anew)."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        self._diag_buffer = []
+        self._diag_buffer_rows = max(1, int(diagnostics_buffer))
+        self.xdmf_path = self.path.with_suffix(".xdmf") if xdmf else None
+        f = h5py.File(self.path, "r+")
+        self._file = f
+        try:
+            self._commit = f["commit"]
+            self._schema = f["schema"]
+            g = f["snapshots"]
+            self._snap = {k: g[k] for k in ("time", "step", "offset", "count")}
+            self._present = g["extra_present"]
+            g = f["particles"]
+            self._core = {name: g[name] for name in CORE_FIELDS}
+            self._pool = {key: g[dsname] for key, (dsname, _, _) in _POOLS.items()}
+            g = f["diagnostics"]
+            self._diag_time, self._diag_step, self._diag_values = g["time"], g["step"], g["values"]
+            n_snap, n_diag, n_schema, _ = (int(x) for x in self._commit[()])
+            steps = self._snap["step"][:n_snap]
+            keep = int(np.count_nonzero(steps <= step))
+            self._n_snapshots = keep
+            self._n_rows = int(self._snap["offset"][keep - 1] + self._snap["count"][keep - 1]) if keep else 0
+            self._n_diag = int(np.count_nonzero(self._diag_step[:n_diag] <= step))
+            self._schema_nbytes = n_schema
+            self._extras, self._diag_columns = {}, {}
+            self._pool_width = {"float": 0, "int": 0}
+            raw = bytes(self._schema[:n_schema]).decode("utf-8")
+            for line in raw.split("\n"):
+                if not line.strip():
+                    continue
+                rec = json.loads(line)
+                if rec["kind"] == "extra":
+                    self._extras[rec["name"]] = rec
+                    self._pool_width[rec["pool"]] = max(self._pool_width[rec["pool"]], rec["column"] + rec["width"])
+                elif rec["kind"] == "diagnostic":
+                    self._diag_columns[rec["name"]] = rec["column"]
+            self._xdmf = _XdmfText()
+            by_index = sorted(self._extras.values(), key=lambda r: r["index"])
+            for s in range(keep):
+                present = self._present[s, :] if self._present.shape[1] else np.zeros(0)
+                ex = [r for r in by_index if r["index"] < present.size and present[r["index"]]]
+                self._xdmf.add(_xdmf_grid(self.path.name, s, float(self._snap["time"][s]), int(self._snap["step"][s]),
+                                          int(self._snap["offset"][s]), int(self._snap["count"][s]), ex),
+                               self._pool_width)
+            self._closed = False
+            self._write_commit()
+            self._write_xdmf()
+        except BaseException:
+            f.close()
+            raise
+        return self
 
     # ---- internals ---------------------------------------------------------------------
     def _check_open(self) -> None:

@@ -12,10 +12,8 @@ referenced rows are still the right ones, and VTK's XDMF reader accepts this.)  
 checked with VTK's ``vtkXdmfReader`` (ParaView's "XDMF Reader"): times, point counts and
 values match; an empty snapshot (0 particles) reads as an empty grid, with warnings.
 
-ParaView, ``h5ls`` and other tools open HDF5 files non-SWMR, so they refuse the file while the
-writer is running, and also after it was killed (its "open for SWMR write" flag is still set)
-until :func:`clear_status_flags` (the equivalent of ``h5clear -s``) has been run on it.  A cleanly
-closed file has no flags set.
+ParaView, ``h5ls`` and other tools open the file as it is, also after its writer was killed (the
+format has no "open for write" flag; see :mod:`porescale.io.writer`).
 """
 
 from __future__ import annotations

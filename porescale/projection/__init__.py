@@ -12,6 +12,7 @@
 
 from porescale.projection.boundary_terms import PPETerms, RowReplacement
 from porescale.projection.core import PressureProjection
-from porescale.projection.ppe_matrix import GhostPairs, ghost_coefficients
+from porescale.projection.ppe_matrix import GhostPairs, SingularMatrixError, ghost_coefficients
 
-__all__ = ["PressureProjection", "PPETerms", "RowReplacement", "GhostPairs", "ghost_coefficients"]
+__all__ = ["PressureProjection", "PPETerms", "RowReplacement", "GhostPairs", "ghost_coefficients",
+           "SingularMatrixError"]

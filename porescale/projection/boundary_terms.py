@@ -1,7 +1,7 @@
 """What boundary plugins contribute to the PPE of an ISPH step (part of the public API through
 ``porescale.projection``: ``PPETerms``, ``RowReplacement``).
 
-The core projection creates one ``PPETerms`` per solve, lets every selected boundary plugin add to it
+``PressureProjection.solve`` creates one ``PPETerms`` per solve, lets every selected boundary plugin add to it
 (``BoundaryBase.ppe_terms(sim, terms)``), then assembles with ``porescale.projection.ppe_matrix.assemble_ppe``:
 
 * ``unknown`` (n,) bool: particles that are PPE unknowns.  Default: every particle that is not a

@@ -60,6 +60,10 @@ class PressureProjection:
         self.last: dict[str, object] = {}  # the last SolveResult of each label
         self._system_cache = None
 
+    def __getstate__(self):
+        """A checkpoint drops the assembled system: the next solve is on new pairs anyway."""
+        return dict(self.__dict__, _system_cache=None)
+
     @classmethod
     def for_simulation(cls, sim, **options) -> "PressureProjection":
         """The projection with the run's selected pressure solver (a ConfigError lists the

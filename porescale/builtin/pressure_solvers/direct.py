@@ -47,6 +47,10 @@ class Direct(PressureSolverBase):
         self._lu = None
         self._key = None
 
+    def __getstate__(self):
+        """A checkpoint keeps the parameters, not the LU factors (SuperLU objects do not pickle)."""
+        return dict(self.__dict__, _lu=None, _key=None)
+
     def tolerance(self) -> float:
         return float(self.params.tol)
 

@@ -65,6 +65,12 @@ class _ReusingSolver(PressureSolverBase):
         self._known_residual = None
         self.reset()
 
+    def __getstate__(self):
+        """A checkpoint keeps the parameters, not the setup (a hierarchy is rebuilt on the next solve)."""
+        state = dict(self.__dict__)
+        state.update(_setup=None, _key=None, _rate0=None, _stale=False, _known_residual=None)
+        return state
+
     def reports_fallback(self) -> bool:
         return self.params.fallback == "direct"
 

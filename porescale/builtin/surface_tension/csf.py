@@ -9,9 +9,9 @@ Only particles with a valid normal, |n_wn,i| > eps / h (Morris 2000 Eq. 20-21; K
 get a curvature and a force, and the curvature sums run over valid neighbours only.  Three
 discretisations of Eq. 10 are selectable (``curvature``):
 
-* ``reproducing`` (default): the reproducing divergence of Adami et al. (2010b), exact for a
-  linear n^ field on the truncated neighbour set of the interface band;
-* ``morris``: Morris (2000) Eq. 22-24, normalised by sum_j N_j V_j W_ij;
+* ``reproducing``: the reproducing divergence of Adami et al. (2010b), exact for a linear n^
+  field on the truncated neighbour set of the interface band;
+* ``morris`` (default): Morris (2000) Eq. 22-24, normalised by sum_j N_j V_j W_ij;
 * ``kunz``: Eq. 11 as printed (no normalisation; it under-estimates kappa where the band cuts
   the support).
 
