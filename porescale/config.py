@@ -26,6 +26,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from porescale.yamlfile import read_yaml
 from porescale.errors import ConfigError, UnknownPluginError
 
 
@@ -102,12 +103,28 @@ class OutputConfig(_Strict):
     checkpoint_interval: float = Field(600.0, gt=0.0, description="write a restart checkpoint every this many "
                                                                   "wall-clock seconds (and when the run stops)")
     checkpoint_every: int | None = Field(None, ge=1, description="also write a checkpoint every this many steps")
+    fields: list[str] = Field(
+        default_factory=lambda: ["position", "velocity", "pressure", "phase", "ident", "pressure_reduced",
+                                 "ghost_of", "scene_fields"],
+        description="per-particle fields of the snapshots (position, velocity, pressure [physical], phase and "
+                    "ident are always written): pressure_reduced, ghost_of, density, volume, viscosity, colour, "
+                    "colour_normal, wall_normal, curvature, contact_line, scene_fields (all of the scene's, or "
+                    "each by name), default (this default list); checked when the run starts "
+                    "(porescale.io.fields)")
 
     @field_validator("progress", mode="before")
     @classmethod
     def _yaml_boolean(cls, v):
         """YAML reads an unquoted off / on (no / yes, false / true) as a boolean."""
         return ("on" if v else "off") if isinstance(v, bool) else v
+
+    @field_validator("fields")
+    @classmethod
+    def _field_names(cls, v):
+        names = [str(n).strip() for n in v]
+        if any(not n for n in names):
+            raise ValueError("field names must not be empty")
+        return names
 
 
 class RunConfig(_Strict):
@@ -248,21 +265,80 @@ def apply_overrides(raw: dict, overrides: list[str]) -> dict:
     return raw
 
 
-def load_raw(path: str | Path) -> dict:
+# ---- where config files are ----------------------------------------------------------------
+#: the folder above the package: the repository root in a checkout (or an editable install),
+#: site-packages in an installed one
+PACKAGE_PARENT = Path(__file__).resolve().parents[1]
+#: the example configs inside an installed package (setup.py maps the repository's configs/ here)
+SHIPPED_EXAMPLES = Path(__file__).resolve().parent / "example_configs"
+
+
+def repository_root() -> Path | None:
+    """The repository this porescale runs from (``pyproject.toml`` and ``configs/`` next to the
+    package: a checkout or an editable install), or None for an installed package."""
+    root = PACKAGE_PARENT
+    return root if (root / "pyproject.toml").is_file() and (root / "configs").is_dir() else None
+
+
+def examples_dir() -> Path:
+    """The example configs: ``configs/`` of the repository, else the copy shipped in the package."""
+    root = repository_root()
+    return root / "configs" if root is not None else SHIPPED_EXAMPLES
+
+
+def example_name(path: str | Path) -> str | None:
+    """The name of a shipped example (``kunz2015/poiseuille.yaml``) that a relative path names,
+    with or without the leading ``configs/`` (None if it names none)."""
     path = Path(path)
+    if path.is_absolute() or not path.parts or ".." in path.parts:
+        return None
+    parts = path.parts[1:] if path.parts[0] == "configs" and len(path.parts) > 1 else path.parts
+    name = Path(*parts)
+    return name.as_posix() if (examples_dir() / name).is_file() else None
+
+
+def display_path(path: str | Path) -> str:
+    """A config file as a user types it: ``configs/NAME`` for an example (the repository's or the
+    shipped copy, which ``porescale run configs/NAME`` finds anywhere), else the path itself."""
+    path = Path(path)
+    for base in (examples_dir(), SHIPPED_EXAMPLES):
+        try:
+            return "configs/" + path.resolve().relative_to(base.resolve()).as_posix()
+        except ValueError:
+            continue
+    return str(path)
+
+
+def resolve_config_path(path: str | Path, note: bool = True) -> Path:
+    """``path`` itself if it exists; else, for a relative path that names an example
+    (``configs/kunz2015/poiseuille.yaml`` or ``kunz2015/poiseuille.yaml``), that example of
+    :func:`examples_dir`, with a one-line note in the log (on the console at the default
+    verbosity, porescale.logs).  So every ``porescale run configs/...`` of the README works in any
+    folder after a plain ``pip install``; a file in the working directory always wins."""
+    path = Path(path)
+    if path.exists():
+        return path
+    name = example_name(path)
+    if name is None:
+        return path
+    found = examples_dir() / name
+    if note:
+        import logging
+
+        logging.getLogger("porescale.config").info(
+            "note: %s: not in %s; using porescale's example %s (`porescale examples copy %s` copies it here)",
+            path, Path.cwd(), found, name)
+    return found
+
+
+def load_raw(path: str | Path) -> dict:
+    path = resolve_config_path(path)
     if path.is_dir():
         raise ConfigError([f"{path}: is a folder, not a config file"])
     if not path.is_file():
-        raise ConfigError([f"{path}: no such config file"])
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        why = getattr(exc, "strerror", None) or exc
-        raise ConfigError([f"{path}: cannot be read as a text file ({why})"]) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError([f"{path}:{where} not valid YAML ({getattr(exc, 'problem', exc)})"]) from None
+        raise ConfigError([f"{path}: no such config file" + ("" if path.is_absolute() else
+                           " (`porescale examples` lists the example configs that ship with porescale)")])
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise ConfigError([f"{path}: a config must be a mapping with sections scene, resolution, models, time, output"])
     return data
@@ -400,6 +476,71 @@ def load_config(path: str | Path | None = None, overrides: list[str] | None = No
     return validate_config(raw, registry)
 
 
-def config_schema() -> dict:
-    """JSON schema of the run config (plugin parameters are documented by `porescale plugins`)."""
-    return RunConfig.model_json_schema()
+def config_schema(registry=None) -> dict:
+    """JSON schema of the run config with every installed plugin, so that an editor can complete
+    and check a config: ``models.params.<name>`` is the schema of that plugin's parameters (all
+    installed plugins of every kind but scenes), ``scene.params`` follows ``scene.name`` (one
+    ``if``/``then`` per scene), and the model fields (``models.kernel``, ``models.boundaries`` ...)
+    and ``scene.name`` list the installed names (``enum``)."""
+    import json
+
+    if registry is None:
+        from porescale.registry import get_registry
+
+        registry = get_registry()
+    schema = RunConfig.model_json_schema()
+    defs = schema.setdefault("$defs", {})
+
+    def params_schema(kind: str, entry) -> dict:
+        s = entry.cls.Params.model_json_schema()
+        text = json.dumps(s)
+        for key, value in s.get("$defs", {}).items():  # nested models go to the root $defs
+            new = key if defs.get(key, value) == value else f"{kind}_{entry.name}_{key}"
+            text = text.replace(f'"#/$defs/{key}"', f'"#/$defs/{new}"')
+        s = json.loads(text)
+        for key, value in s.pop("$defs", {}).items():
+            new = key if defs.get(key, value) == value else f"{kind}_{entry.name}_{key}"
+            defs[new] = value
+        s["title"] = f"{entry.name} ({kind}) parameters"
+        try:
+            described = entry.cls.describe()
+        except Exception:  # noqa: BLE001 - a plugin's description never breaks the schema
+            described = ""
+        s["description"] = f"{described} [{entry.package} {entry.version}]".strip()
+        return s
+
+    models = defs["ModelsConfig"]
+    plugin_params = {}
+    for kind in registry.kinds():
+        if kind == "scene":
+            continue
+        for entry in registry.entries(kind):
+            plugin_params.setdefault(entry.name, params_schema(kind, entry))
+    models["properties"]["params"] = {
+        "title": "Params", "type": "object", "default": {}, "additionalProperties": False,
+        "description": "plugin name -> its parameters (`porescale plugins` lists them)",
+        "properties": dict(sorted(plugin_params.items()))}
+    for field_name, kind in MODEL_FIELDS.items():
+        names = [e.name for e in registry.entries(kind)]
+        prop = models["properties"].get(field_name)
+        if prop is None or not names:
+            continue
+        if prop.get("type") == "array":
+            prop["items"] = {"type": "string", "enum": names}
+        elif prop.get("type") == "string":
+            prop["enum"] = names
+        elif "anyOf" in prop:
+            for alt in prop["anyOf"]:
+                if alt.get("type") == "string":
+                    alt["enum"] = names
+    scenes = registry.entries("scene")
+    scene = defs.get("SceneConfig")
+    if scene is not None and scenes:
+        scene["properties"]["name"]["enum"] = [e.name for e in scenes]
+        rules = []
+        for entry in scenes:
+            s = params_schema("scene", entry)
+            rules.append({"if": {"properties": {"name": {"const": entry.name}}, "required": ["name"]},
+                          "then": {"properties": {"params": s}}})
+        scene["allOf"] = rules
+    return schema

@@ -205,7 +205,7 @@ class Simulation:
             p.pressure[:] -= self.pressure_offsets[p.phase]
             note = ("reduced pressure p' = p - offset[phase] in the projection (offsets: " + ", ".join(
                 f"{name} {self.pressure_offsets[i]:.6g} Pa" for i, name in ((0, "w"), (1, "n"))
-                if self.pressure_offsets[i]) + "); snapshots carry pressure_physical")
+                if self.pressure_offsets[i]) + "); snapshots: pressure is the physical pressure, pressure_reduced is p'")
             self.setup.notes.append(note)
             log.info(note)
 
@@ -575,6 +575,12 @@ class Simulation:
         ``SimulationError`` after the summary is written; the outputs up to the last good step
         and the last checkpoint stay on disk.  A fresh run removes an earlier run's summary and
         checkpoint from the folder; a resumed one (:meth:`resume`) continues its ``run.h5``."""
+        from porescale.logs import run_log
+
+        with run_log(self.out_dir, append=self.resumed_at is not None, preamble=self.plan_text()):
+            return self._run(progress)
+
+    def _run(self, progress) -> dict:
         from porescale import checkpoint
         from porescale.io import write_summary
         from porescale.observers import HDF5Output, ProgressDisplay
@@ -653,12 +659,12 @@ class Simulation:
             raise failure
         return summary
 
-    def snapshot_extras(self) -> dict[str, np.ndarray]:
-        extras = dict(self.scene.snapshot_fields(self))
-        extras["ghost_of"] = self.particles.ghost_of.copy()
-        if np.any(self.pressure_offsets):
-            extras["pressure_physical"] = np.array(self.physical_pressure(), copy=True)
-        return extras
+    def snapshot_extras(self, selection=None) -> dict[str, np.ndarray]:
+        """The extra per-particle fields of a snapshot (``output.fields``; porescale.io.fields); the
+        snapshot's ``pressure`` is :meth:`physical_pressure`."""
+        from porescale.io.fields import snapshot_fields
+
+        return snapshot_fields(self, selection)
 
 
 def _io_failure(sim: Simulation, exc: OSError) -> SimulationError:
@@ -681,7 +687,7 @@ def _stop_on_signals(sim: Simulation):
     def handler(signum, frame):
         if sim._signal is None:
             sim._signal = int(signum)
-            log.info("%s: stopping after step %d", signal.Signals(signum).name, sim.step_count + 1)
+            log.info("%s: stopping after the current step (%d completed)", signal.Signals(signum).name, sim.step_count)
 
     previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:

@@ -336,6 +336,11 @@ class SurfaceTensionBase(ModelBase):
     def max_dt(self, sim) -> dict[str, float]:
         return capillary_dt(sim)
 
+    def interface_curvature(self, sim) -> np.ndarray | None:
+        """The curvature kappa [1/m] the model applies per particle at the current pairs (0 off the
+        interface), for output; None when the model has no such field."""
+        return None
+
 
 class ContactLineBase(ModelBase):
     """A force at the wns contact line (Kunz Eq. 12); only selected for scenes with walls.
@@ -351,6 +356,11 @@ class ContactLineBase(ModelBase):
         raise NotImplementedError
 
     def contact_normals(self, sim) -> np.ndarray | None:
+        return None
+
+    def contact_line_particles(self, sim) -> np.ndarray | None:
+        """Bool per particle: where the last force evaluation acted (the wns line), for output;
+        None when the model does not record it."""
         return None
 
 

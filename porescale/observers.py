@@ -40,23 +40,41 @@ def _io(method):
 class HDF5Output:
     """Writes ``run.h5`` (+ ``run.xdmf``): the initial state, a snapshot every ``every`` steps and
     at the first step at or after each of ``times`` [s], the last state of a run that did not fail,
-    and every step's diagnostics.  Each write is flushed, so a failed run keeps what was written."""
+    and every step's diagnostics.  Each write is flushed, so a failed run keeps what was written.
+
+    A snapshot holds the core fields with the *physical* pressure (``sim.physical_pressure()``)
+    and the extra fields selected by ``fields`` (None: the run config's ``output.fields``; see
+    :mod:`porescale.io.fields`), checked when the run starts: an unknown name stops it with one
+    ``output.fields: ...`` line (``ConfigError``) before the file is created."""
 
     def __init__(self, path: str | Path, every: int, times=(), diagnostics_buffer: int = 1,
-                 resume_step: int | None = None):
+                 resume_step: int | None = None, fields=None):
         self.path = Path(path)
         self.resume_step = resume_step
         self.every = int(every)
         self.pending_times = sorted(float(t) for t in times)
         self.diagnostics_buffer = diagnostics_buffer
+        self.fields = None if fields is None else list(fields)
+        self.selection: list[str] | None = None  # the concrete extra-field names, from porescale_start
         self.writer = None
 
     def _snapshot(self, sim) -> None:
-        self.writer.write_snapshot(sim.time, sim.step_count, sim.particles, sim.snapshot_extras())
+        from porescale.io.fields import snapshot_fields
+
+        extra = snapshot_fields(sim, self.selection)
+        self.writer.write_snapshot(sim.time, sim.step_count, sim.particles, extra,
+                                   pressure=sim.physical_pressure())
 
     @hookimpl
-    @_io
     def porescale_start(self, sim):
+        from porescale.io.fields import resolve_selection
+
+        names = self.fields if self.fields is not None else sim.config.output.fields
+        self.selection = resolve_selection(sim, names)  # a ConfigError before anything is written
+        self._start(sim)
+
+    @_io
+    def _start(self, sim):
         from porescale.io import RunWriter
 
         if self.resume_step is not None:  # continue the file of the checkpointed run
@@ -114,10 +132,17 @@ class HDF5Output:
 
 
 class ProgressDisplay:
-    """Shows a ``porescale.progress.Progress`` line after each step; closes it at the end."""
+    """Drives a ``porescale.progress.Progress``: its start-up status from the start of the run
+    until the first step completes, the bar after each step, and at the end the bar completed to
+    the limit that ended the run.  ``progress`` has the methods of ``Progress`` that it calls:
+    ``start(sim)``, ``update(sim)`` and ``close(status, sim)``."""
 
     def __init__(self, progress):
         self.progress = progress
+
+    @hookimpl
+    def porescale_start(self, sim):
+        self.progress.start(sim)
 
     @hookimpl
     def porescale_after_step(self, sim):
@@ -125,4 +150,4 @@ class ProgressDisplay:
 
     @hookimpl
     def porescale_finish(self, sim, summary):
-        self.progress.close()
+        self.progress.close(summary.get("status"), sim)

@@ -5,8 +5,11 @@ Built-in models are registered exactly like third-party ones: each module under
 Entry points of the group ``porescale`` are loaded next, one at a time: an entry point that fails
 to import (or a third-party hook that raises or returns something that is not a model class) is
 left out with one ``warning:`` line on stderr naming the entry point and its package, and the rest
-of porescale works on (``Registry.load_warnings`` keeps the lines).  Every implementation is then
-indexed by ``(kind, name)``; a name offered by two packages is a ``DuplicatePluginError`` naming both.
+of porescale works on (``Registry.load_warnings`` keeps the lines).  So is a plugin module written
+for another plugin API: one that declares ``PORESCALE_PLUGIN_API = <int>`` other than
+``porescale.PLUGIN_API`` (the warning names the package and both versions).  Every
+implementation is then indexed by ``(kind, name)``; a name offered by two packages is a
+``DuplicatePluginError`` naming both.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import pluggy
 from porescale import hookspecs
 from porescale.errors import DuplicatePluginError, PluginError, UnknownPluginError
 from porescale.hooks import PROJECT
-from porescale.interfaces import KINDS, ModelBase
+from porescale.interfaces import KINDS, PLUGIN_API, ModelBase
 
 #: modules of the reference implementations, registered through the public hooks
 BUILTIN_MODULES = (
@@ -85,6 +88,30 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+#: the module-level constant by which a plugin module declares the plugin API it is written for
+PLUGIN_API_ATTRIBUTE = "PORESCALE_PLUGIN_API"
+
+
+def plugin_api_mismatch(plugin: object, package: str, version: str | None = None) -> str | None:
+    """Why ``plugin`` (an entry point's module or object) does not fit this porescale's plugin API
+    (``porescale.PLUGIN_API``), or None.  A plugin may declare ``PORESCALE_PLUGIN_API = <int>``;
+    one that declares nothing is taken to fit (its imports and hooks are checked as they load)."""
+    from porescale import __version__
+
+    declared = getattr(plugin, PLUGIN_API_ATTRIBUTE, None)
+    if declared is None:
+        return None
+    of = f"package {package!r}" + (f" {version}" if version else "")
+    if isinstance(declared, bool) or not isinstance(declared, int):
+        return (f"{of} declares {PLUGIN_API_ATTRIBUTE} = {declared!r}, not an integer (porescale {__version__} "
+                f"has plugin API {PLUGIN_API})")
+    if declared != PLUGIN_API:
+        return (f"{of} is written for porescale plugin API {declared}, but porescale {__version__} has plugin API "
+                f"{PLUGIN_API} (install a version of {package} for plugin API {PLUGIN_API}, or a porescale "
+                f"with plugin API {declared})")
+    return None
+
+
 class PluginManager(pluggy.PluginManager):
     """pluggy's manager with entry points loaded one by one: one that fails to import is left out
     with a warning instead of failing every command."""
@@ -106,10 +133,17 @@ class PluginManager(pluggy.PluginManager):
             package = dist.metadata["name"] if dist is not None else ep.value.split(":")[0].split(".")[0]
             try:
                 plugin = ep.load()
-                self.register(plugin, name=ep.name)
+                mismatch = plugin_api_mismatch(plugin, package, dist.version if dist is not None else None)
+                if mismatch is None:
+                    self.register(plugin, name=ep.name)
             except Exception as exc:  # noqa: BLE001 - any failure of a third-party import is reported
                 line = (f"plugin entry point {ep.name!r} = {ep.value!r} of package {package!r} failed to load and "
                         f"is left out: {_one_line(exc)}")
+                self.load_warnings.append(line)
+                _warn(line)
+                continue
+            if mismatch is not None:
+                line = f"plugin entry point {ep.name!r} = {ep.value!r}: {mismatch}; left out"
                 self.load_warnings.append(line)
                 _warn(line)
                 continue

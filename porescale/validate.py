@@ -29,12 +29,21 @@ from pathlib import Path
 
 import yaml
 
+from porescale.config import display_path, examples_dir, repository_root
+from porescale.yamlfile import read_yaml
 from porescale.errors import ConfigError
 
+#: the repository porescale runs from (a checkout or an editable install); None when installed
+REPO = repository_root()
+#: the folder above the package (the repository root, or site-packages)
 ROOT = Path(__file__).resolve().parents[1]
-CASES = ROOT / "configs" / "validation" / "cases.yaml"
-DOC = ROOT / "docs" / "validation.md"
-FRAGMENTS = ROOT / "docs" / "validation"
+#: the case index: configs/validation/cases.yaml of the repository, else the copy in the package
+CASES = examples_dir() / "validation" / "cases.yaml"
+#: the full report: docs/validation.md inside the repository, else validation.md in the current
+#: folder (never a file of the installed package)
+DOC = REPO / "docs" / "validation.md" if REPO is not None else Path("validation.md")
+#: the hand-written fragments of the report (only in the repository)
+FRAGMENTS = REPO / "docs" / "validation" if REPO is not None else None
 
 
 @dataclass
@@ -86,16 +95,7 @@ def load_cases(path: Path = CASES, registry=None) -> list[Case]:
     path = Path(path)
     if not path.is_file():
         raise ConfigError([f"{path}: no such case index"])
-    try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except (OSError, UnicodeDecodeError) as exc:
-        why = getattr(exc, "strerror", None) or exc
-        raise ConfigError([f"{path}: cannot be read as a text file ({why})"]) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError([f"{path}:{where} not valid YAML ({' '.join(str(getattr(exc, 'problem', exc)).split())})"]) \
-            from None
+    data = read_yaml(path) or {}
     if not isinstance(data, dict) or not isinstance(data.get("cases"), list):
         raise ConfigError([f"{path}: expected a mapping with a list 'cases'"])
     cases = [_case(e, f"{path}: cases[{i}]", path.parent) for i, e in enumerate(data["cases"])]
@@ -132,38 +132,87 @@ def uncovered_scenes(cases: list[Case], registry) -> list[str]:
 
 
 # ---------------------------------------------------------------------------------------------
-def _figure(case: Case, run_dir: Path, metrics: list[str], path: Path) -> Path | None:
-    """Each bounded error over simulated time (from the run's diagnostics), log scale."""
-    import matplotlib
+def _series_name(metric: str, diagnostics: dict) -> str | None:
+    """The diagnostic time series of a bounded error: the error itself, or for a late-time mean
+    (``laplace_error_mean_late``, ``contact_angle_error_mean_late_deg``) the error it averages."""
+    for name in (metric, metric.replace("_mean_late", "")):
+        if name in diagnostics:
+            return name
+    return None
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def _figure(case: Case, run_dir: Path, metrics: list[str], path: Path, errors: dict | None = None,
+            bounds: dict | None = None) -> Path | None:
+    """The case's bounded errors over simulated time, log scale, one panel per unit.
+
+    Each bounded error is drawn from its diagnostic time series (a late-time mean from the error it
+    averages), or, when the scene reports it only at the end, as one marker at the final time; its
+    bound is a dashed line of the same colour.  Values <= 0 are masked on the log axis (an error that
+    is exactly 0 at every step is named in the legend).  The units are the run file's own
+    (``diagnostics_units``), else ``porescale.plotting.unit_of``.  None (and no file) when no bounded
+    error has a positive time series (the case's table then holds all there is)."""
+    import textwrap
+
     import numpy as np
 
     from porescale.io import open_run
+    from porescale.plotting import axis_label, label_axis, new_figure, plot_series, save, unit_of
 
+    path = Path(path)
+    errors = errors or {}
+    bounds = bounds or {}
+    file_units: dict[str, str] = {}
     try:
         with open_run(run_dir / "run.h5") as run:
-            d = {k: np.asarray(v) for k, v in run.diagnostics.items()}
+            d = {k: np.asarray(v, dtype=float) for k, v in run.diagnostics.items()}
+            file_units = dict(getattr(run, "diagnostics_units", None) or {})
     except Exception:
+        d = {}
+    t = d.get("time")
+    if t is None or t.size == 0:
+        path.unlink(missing_ok=True)
         return None
-    shown = [m for m in metrics if m in d and np.any(np.asarray(d[m]) > 0)]
-    if not shown or "time" not in d:
+    items = []  # (metric, series name or None, unit)
+    for m in metrics:
+        s = _series_name(m, d)
+        items.append((m, s, (file_units.get(s) if s else "") or unit_of(s or m)))  # the run's own units first
+
+    def series_shown(s):
+        return s is not None and bool(np.any(np.isfinite(d[s]) & (d[s] > 0)))
+
+    if not any(series_shown(s) for _, s, _ in items):  # nothing over time: the table says it all
+        path.unlink(missing_ok=True)
         return None
-    fig, ax = plt.subplots(figsize=(5.5, 3.4))
-    for m in shown:
-        ax.plot(d["time"], np.maximum(d[m], 1e-300), label=m)
-    ax.set_yscale("log")
-    ax.set_xlabel("simulated time t [s]")
-    ax.set_ylabel("error against the reference [-]")
-    ax.set_title(case.title, fontsize=9)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    units = list(dict.fromkeys(u for _, _, u in items))
+    fig, axes = new_figure(1, len(units), width=6.0 if len(units) == 1 else 5.0 * len(units), height=3.6)
+    for ax, unit in zip(axes[0], units):
+        group = [(m, s) for m, s, u in items if u == unit]
+        for i, (m, s) in enumerate(group):
+            color = f"C{i}"
+            bound = bounds.get(m)
+            if s is not None and np.any(np.isfinite(d[s]) & (d[s] > 0)):
+                label = m if s == m else f"{s} (bound on {m})"
+                plot_series(ax, t, d[s], log_y=True, color=color, label=label)
+                if s != m and errors.get(m) is not None and math.isfinite(errors[m]) and errors[m] > 0:
+                    ax.plot([t[-1]], [errors[m]], marker="o", color=color, ls="none", label=f"{m} (final)")
+            elif errors.get(m) is not None and math.isfinite(errors[m]) and errors[m] > 0:
+                ax.set_yscale("log")
+                ax.plot([t[-1]], [errors[m]], marker="o", color=color, ls="none",
+                        label=f"{m} (final value; no time series)")
+            else:
+                ax.plot([], [], color=color, label=f"{m} = 0 (not shown on the log axis)")
+            if bound is not None and bound > 0:
+                ax.axhline(bound, color=color, ls="--", lw=0.9, label=f"bound {bound:g}")
+        ax.set_yscale("log")
+        span = float(t[-1] - t[0]) if t[-1] > t[0] else 1.0
+        ax.set_xlim(float(t[0]), float(t[0]) + 1.03 * span)  # room for the final-value markers
+        name = group[0][0] if len(group) == 1 and group[0][1] in (None, group[0][0]) else "error against the reference"
+        label_axis(ax, x=("simulated time t", "s"), y=axis_label(name, unit))
+        ax.grid(True, which="major", alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    title = case.title if len(case.title) <= 80 else "\n".join(textwrap.wrap(case.title, len(case.title) // 2 + 8))
+    fig.suptitle(title, fontsize=9)
+    return save(fig, path)
 
 
 def _fmt(v) -> str:
@@ -171,15 +220,17 @@ def _fmt(v) -> str:
 
 
 def write_report(doc: Path, command: str, quick: bool, results: list[tuple[Case, dict, Path]],
-                 uncovered: list[str], fragments_dir: Path = FRAGMENTS,
+                 uncovered: list[str], fragments_dir: Path | None = FRAGMENTS,
                  elapsed_s: float | None = None) -> tuple[Path, int]:
     """Write the validation page; returns (path, number of cases out of bounds or failed)."""
+    from porescale import __version__
     from porescale.io import git_revision
 
     doc = Path(doc)
     fig_dir = doc.parent / "validation" / "generated"
     lines = ["# Validation", "",
-             f"Generated by `{command}` on {datetime.date.today().isoformat()} (git {git_revision(ROOT) or 'unknown'}, "
+             f"Generated by `{command}` on {datetime.date.today().isoformat()} "
+             f"({('git ' + (git_revision(REPO) or 'unknown')) if REPO is not None else 'porescale ' + __version__}, "
              f"{platform.node()}, one Dask worker per core, NUMBA_NUM_THREADS=1)"
              + (" with the coarse `quick` overrides of configs/validation/cases.yaml" if quick else "")
              + (f"; {elapsed_s:.0f} s for all cases (runs resumed from an earlier call count as 0)"
@@ -211,11 +262,11 @@ def write_report(doc: Path, command: str, quick: bool, results: list[tuple[Case,
             pass
         lines.append(f"| [{case.name}](#{case.name}) | {scene} | {row['particles'] or '-'} | "
                      f"{row['steps'] or '-'} | {_fmt(row['wall_time_s'])} | {result.replace('|', '/')} |")
-        cfg = case.config.relative_to(ROOT) if case.config.is_relative_to(ROOT) else case.config
+        cfg = display_path(case.config)
         sets = " ".join(f"--set {shlex.quote(s)}" for s in case.quick) if quick else ""
         part = [f"### {case.name}", "", f"{case.title}. Run: `porescale run {cfg}{(' ' + sets) if sets else ''}`", ""]
         part += ["| error | value | bound | within |", "|---|---|---|---|", *rows, ""]
-        fig = _figure(case, run_dir, list(bounds), fig_dir / f"{case.name}.png")
+        fig = _figure(case, run_dir, list(bounds), fig_dir / f"{case.name}.png", row["errors"], bounds)
         if fig is not None:
             part += [f"![{case.name}]({fig.relative_to(doc.parent).as_posix()})", ""]
         details += part
@@ -223,7 +274,7 @@ def write_report(doc: Path, command: str, quick: bool, results: list[tuple[Case,
     if uncovered:
         lines += [f"Scenes with a reference but no validation case: {', '.join(uncovered)}.", ""]
     lines += ["## Generated results", ""] + details
-    for frag in sorted(Path(fragments_dir).glob("*.md")):
+    for frag in sorted(Path(fragments_dir).glob("*.md")) if fragments_dir is not None else []:
         lines += [f"<!-- included verbatim from docs/validation/{frag.name} -->", "", frag.read_text().rstrip(), ""]
     doc.parent.mkdir(parents=True, exist_ok=True)
     doc.write_text("\n".join(lines) + "\n")
@@ -237,12 +288,17 @@ def add_parser(sub) -> None:
     v.add_argument("--case", action="append", default=[], metavar="NAME", help="only these cases (repeatable)")
     v.add_argument("--cases", default=str(CASES), help="case index (default: configs/validation/cases.yaml)")
     v.add_argument("--doc", default=None,
-                   help="report to write (default: docs/validation.md for every case of the standard index; "
+                   help="report to write (default, for every case of the standard index: docs/validation.md inside "
+                        "the repository, else ./validation.md; "
                         "OUT/validation.md for a part of them, --case or --cases, so that the full report is never "
                         "replaced by a partial one)")
     v.add_argument("--out", default=None, help="run folders (default: out/validate or out/validate-quick)")
     v.add_argument("--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler")
-    v.add_argument("--workers", type=int, default=None, help="workers of the local cluster (default: cores)")
+    v.add_argument("--workers", type=int, default=None,
+                   help="workers of the local cluster (default: cores, or cores / --threads)")
+    from porescale.cli import add_threads_flag
+
+    add_threads_flag(v)
     v.add_argument("--resume", action="store_true",
                    help="keep the finished runs of an earlier call (default: run every case anew, so that the "
                         "report describes the current code)")
@@ -259,6 +315,9 @@ def cmd_validate(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError([f"--workers {args.workers}: must be at least 1"])
+    from porescale.cli import check_threads
+
+    check_threads(args.threads)  # numba threads of each case (in each Dask worker)
     registry = get_registry()
     cases = load_cases(Path(args.cases), registry)
     n_all = len(cases)
@@ -284,7 +343,10 @@ def cmd_validate(args) -> int:
         for c in cases:
             shutil.rmtree(out / "runs" / c.name, ignore_errors=True)
     t0 = time.perf_counter()
-    rows = run_matrix(matrix, out, scheduler=args.scheduler, n_workers=args.workers, stream=sys.stdout)
+    from porescale.compare.command import workers_for
+
+    rows = run_matrix(matrix, out, scheduler=args.scheduler, n_workers=workers_for(args), stream=sys.stdout,
+                      **({"threads": args.threads} if args.threads is not None else {}))
     elapsed = time.perf_counter() - t0
     results = [(c, row, out.resolve() / "runs" / c.name) for c, (_, row) in zip(cases, rows)]
     command = "porescale validate" + (" --quick" if args.quick else "") + "".join(f" --case {n}" for n in args.case)
@@ -292,7 +354,8 @@ def cmd_validate(args) -> int:
                               elapsed_s=elapsed)
     note = ""
     if partial and not args.doc:
-        note = f" (a partial report; {DOC.relative_to(ROOT)} is written only by a run of every case)"
+        note = f" (a partial report; {DOC.relative_to(REPO) if REPO is not None else DOC} is written only by a " \
+               f"run of every case)"
     print(f"wrote {doc}: {len(cases) - n_bad} of {len(cases)} cases within their bounds{note}")
     if n_bad:
         print(f"error: {n_bad} of {len(cases)} validation cases failed or are out of their bounds (see {doc})",

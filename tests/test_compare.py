@@ -168,3 +168,43 @@ def test_cli_exits_1_and_counts_the_failed_runs(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(execute, "run_matrix", lambda m, out, **kw: _fake_rows(m, out)[:1])
     p1 = _write(tmp_path, f"base: {DISK}\naxes: {{scene.params.particles_per_radius: [4]}}\n", "one.yaml")
     assert main(["compare", str(p1), "--out", str(tmp_path / "o1")]) == 0
+
+
+def test_compile_warm_up_is_timed_apart_once_per_worker(tmp_path, monkeypatch):
+    """Each run compiles on its worker before it is timed (a 2-step warm-up of its own config);
+    the warm-up's time is the row's compile_time_s, 0 once the worker has compiled for those
+    models, and a column of results.csv."""
+    import numba
+    import yaml
+
+    from porescale.compare import execute
+    from porescale.compare.report import write_csv
+
+    monkeypatch.setenv("NUMBA_NUM_THREADS", str(numba.config.NUMBA_NUM_THREADS))
+    monkeypatch.setattr(numba, "set_num_threads", lambda n: None)
+    monkeypatch.setattr(execute, "_WARMED", set())
+    base = yaml.safe_load(DISK.read_text())
+    first = execute.run_task(base, "a", ["time.t_end=0.002", "output.every=1000"], str(tmp_path / "a"))
+    second = execute.run_task(base, "b", ["time.t_end=0.003", "output.every=1000"], str(tmp_path / "b"))
+    assert first["status"] == second["status"] == "ok"
+    assert first["compile_time_s"] > 0 and second["compile_time_s"] == 0.0
+    assert not list((tmp_path / "a").glob(".warmup-*")), "the warm-up's scratch folder is removed"
+    m = load_matrix(_write(tmp_path, f"base: {DISK}\naxes: {{scene.params.particles_per_radius: [4, 5]}}\n"))
+    path = write_csv(m, list(zip(m.runs, [first, second])), tmp_path / "results.csv")
+    rows = list(csv.DictReader(open(path)))
+    assert [float(r["compile_time_s"]) for r in rows] == [first["compile_time_s"], 0.0]
+
+
+def test_plot_redrawn_from_an_existing_results_csv(tmp_path, capsys):
+    """python -m porescale.compare.report RESULTS.csv redraws the work-precision plot without runs."""
+    from porescale.compare.report import main, read_csv
+
+    csv_path = ROOT / "docs" / "compare" / "poiseuille_solvers.csv"
+    out = tmp_path / "wp.png"
+    assert main([str(csv_path), "--out", str(out)]) == 0
+    assert out.stat().st_size > 0
+    matrix, rows = read_csv(csv_path)
+    assert len(rows) == 12 and matrix.title == "PPE solvers on Poiseuille flow (Kunz Sect. 4.1.1, coarse, t* = 1.66)"
+    assert all(r["errors"]["velocity_error_mean"] > 0 for _, r in rows)
+    assert main([str(tmp_path / "none.csv")]) == 2
+    assert capsys.readouterr().err.strip().endswith("no such file (a results.csv of porescale compare)")

@@ -3,10 +3,9 @@
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from porescale.analysis.drainage_report import COLUMNS, report
+from porescale.analysis.drainage_report import COLUMNS, read_csv, report
 from porescale.config import load_config
 from porescale.engine import Simulation
 
@@ -28,8 +27,8 @@ def test_report_of_a_short_quasistatic_run(tmp_path):
     assert info["resistances"]["time_RSP_end_s"] == pytest.approx(2.75 * info["time_s"], rel=1e-12)
     assert info["resistances"]["time_RSP_RCL_end_s"] is None  # no displacement yet: Eq. 38 undefined
     assert info["relaxed_states"] == []
-    data = np.genfromtxt(tmp_path / "rep" / "qs.csv", delimiter=",", names=True)
-    assert list(data.dtype.names[:len(COLUMNS)]) == list(COLUMNS)
+    data = read_csv(tmp_path / "rep" / "qs.csv")  # the header names the units: "time [s]", "dp [Pa]"
+    assert list(data)[:len(COLUMNS)] == list(COLUMNS)
     assert data["dp"][-1] == pytest.approx(s["final_diagnostics"]["pi_dp"], rel=1e-12)
     assert (tmp_path / "rep" / "qs.png").stat().st_size > 0
     assert json.loads((tmp_path / "rep" / "qs.json").read_text())["steps"] == 3

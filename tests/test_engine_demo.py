@@ -82,7 +82,7 @@ def test_non_finite_state_stops_with_step_time_and_cause(demo_config, tmp_path):
 def test_cli_run_demo(cli, demo_config, tmp_path):
     res = cli(["run", str(demo_config), "--out", str(tmp_path / "o")])
     assert res.returncode == 0, res.stderr
-    assert "plan:" in res.stdout and "errors against the reference" in res.stdout
+    assert "plan:" in res.stderr and "errors against the reference" in res.stdout
     assert "\r" not in res.stderr  # no progress bar when stderr is not a terminal
 
 

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from porescale.io import (
+    FORMAT_VERSION,
     RunWriter,
     git_revision,
     open_run,
@@ -136,7 +137,7 @@ def test_config_and_metadata_round_trip(tmp_path):
         assert run.config == CONFIG
         assert run.metadata == {**METADATA, "numpy_scalar": 0.5}
         assert run.attrs["format"] == "porescale-run"
-        assert run.attrs["format_version"] == 1
+        assert run.attrs["format_version"] == FORMAT_VERSION == 2
         assert len(run.snapshots) == 0 and list(run.snapshots) == []
         assert run.diagnostics["time"].shape == (0,)
     # a cleanly closed file is an ordinary HDF5 file for other tools
@@ -322,6 +323,11 @@ def test_sigkill_leaves_readable_file(tmp_path):
     # ordinary HDF5 readers open the killed writer's file as it is (no repair step)
     with h5py.File(path, "r") as f:
         assert f["commit"][0] >= reported
+        # ... and find every field and diagnostic by name, with units
+        assert list(f["particles/extra_float"].attrs["columns"]) == ["rho"]
+        assert list(f["particles/extra_int"].attrs["columns"]) == ["k"]
+        assert list(f["diagnostics/values"].attrs["columns"])[:2] == ["energy", "late"]
+        assert f["particles/position"].attrs["units"] == "m"
     check_killed_run(path, reported)
 
 
@@ -410,3 +416,300 @@ def test_git_revision(tmp_path, monkeypatch):
     assert rev is None or (len(rev) >= 40 and all(c in "0123456789abcdef" for c in rev[:40]))
     monkeypatch.setenv("PATH", "")
     assert git_revision(REPO_ROOT) is None  # git missing
+
+
+# ---------------------------------------------------------------------------------------------
+# units, self-describing layout, physical pressure, field selection (format version 2)
+# ---------------------------------------------------------------------------------------------
+def _walk_datasets(f):
+    out = []
+    f.visititems(lambda name, obj: out.append((name, obj)) if isinstance(obj, h5py.Dataset) else None)
+    return out
+
+
+def test_every_dataset_and_column_carries_units_and_a_description(tmp_path):
+    path = tmp_path / "run.h5"
+    write_three(path)
+    with h5py.File(path, "r") as f:
+        for name, ds in _walk_datasets(f):
+            assert "units" in ds.attrs and "description" in ds.attrs, name
+            assert isinstance(ds.attrs["description"], str) and ds.attrs["description"], name
+        assert f["particles/position"].attrs["units"] == "m"
+        assert f["particles/velocity"].attrs["units"] == "m/s"
+        assert f["particles/pressure"].attrs["units"] == "Pa"
+        assert "physical" in f["particles/pressure"].attrs["description"]
+        assert f["snapshots/time"].attrs["units"] == "s" and f["diagnostics/time"].attrs["units"] == "s"
+        # the column tables: one entry per column
+        for pool in ("extra_float", "extra_int"):
+            ds = f[f"particles/{pool}"]
+            for key in ("columns", "component", "units", "column_descriptions", "dtypes"):
+                assert len(ds.attrs[key]) == ds.shape[1], (pool, key)
+        floats = f["particles/extra_float"].attrs
+        assert list(floats["columns"]) == ["density", "normal", "normal", "curvature32"]
+        assert list(floats["component"]) == [0, 0, 1, 0]
+        assert list(floats["dtypes"]) == ["float64", "float64", "float64", "float32"]
+        assert list(f["particles/extra_int"].attrs["dtypes"]) == ["int32", "bool", "uint64"]
+        assert list(f["snapshots/extra_present"].attrs["columns"]) == [
+            "density", "normal", "neighbours", "curvature32", "inlet", "big"]
+        d = f["diagnostics/values"]
+        assert list(d.attrs["columns"]) == ["kinetic_energy", "n", "late"]
+        assert list(d.attrs["units"]) == ["J/m", "", ""]  # "n" and "late" are in no table
+
+
+def test_a_plain_h5py_user_finds_fields_and_diagnostics_by_name(tmp_path):
+    """The recipe of porescale/io/format.py and docs/output.md, without porescale."""
+    path = tmp_path / "run.h5"
+    record = write_three(path)
+    with h5py.File(path, "r") as f:
+        s = 2
+        off, n = f["snapshots/offset"][s], f["snapshots/count"][s]
+        ds = f["particles/extra_float"]
+        normal = ds[off:off + n][:, ds.attrs["columns"] == "normal"]
+        np.testing.assert_array_equal(normal, record[s][3]["normal"])
+        ints = f["particles/extra_int"]
+        inlet = ints[off:off + n][:, ints.attrs["columns"] == "inlet"][:, 0].astype(ints.attrs["dtypes"][1])
+        np.testing.assert_array_equal(inlet, record[s][3]["inlet"])
+        d = f["diagnostics/values"]
+        rows = f["commit"][1]
+        ke = d[:rows, list(d.attrs["columns"]).index("kinetic_energy")]
+        np.testing.assert_array_equal(ke, [0, 0.25, 1, 1.25, 2, 2.25])
+
+
+def test_units_read_back(tmp_path):
+    path = tmp_path / "run.h5"
+    with RunWriter(path, {}, {}, units={"rho": "kg/m^3", "energy": "J/m", "kinetic_energy": "erg"}) as w:
+        ps = make_particles(8, 0)
+        w.write_snapshot(0.0, 0, ps, {"rho": np.ones(ps.count), "curvature": np.zeros(ps.count),
+                                      "mystery": np.zeros(ps.count)})
+        w.append_diagnostics(0.0, 0, {"energy": 1.0, "kinetic_energy": 2.0, "dt": 1e-3, "ppe_iterations": 3,
+                                      "clf_angle_deg": 45.0, "flux_inlet": 0.1, "mystery": 1.0})
+    with open_run(path) as run:
+        assert run.units == {"position": "m", "velocity": "m/s", "pressure": "Pa", "phase": "-", "ident": "-",
+                             "rho": "kg/m^3", "curvature": "1/m", "mystery": ""}
+        assert run.descriptions["pressure"].startswith("physical pressure")
+        assert run.diagnostics_units == {"time": "s", "step": "-", "energy": "J/m", "kinetic_energy": "erg",
+                                         "dt": "s", "ppe_iterations": "-", "clf_angle_deg": "deg",
+                                         "flux_inlet": "m^2/s", "mystery": ""}
+        snap = run.snapshots[0]
+        assert snap.units["velocity"] == "m/s" and snap.units["rho"] == "kg/m^3"
+
+
+def test_the_writer_takes_the_pressure_from_the_caller(tmp_path):
+    path = tmp_path / "run.h5"
+    ps = make_particles(10, 3)
+    physical = ps.pressure + 100.0
+    with RunWriter(path, {}, {}) as w:
+        w.write_snapshot(0.0, 0, ps, {"pressure_reduced": ps.pressure.copy()}, pressure=physical)
+        with pytest.raises(ValueError):
+            w.write_snapshot(0.0, 1, ps, pressure=np.zeros(ps.count + 1))
+    with open_run(path) as run:
+        snap = run.snapshots[0]
+        np.testing.assert_array_equal(snap.pressure, physical)
+        np.testing.assert_array_equal(snap["pressure_reduced"], ps.pressure)
+        assert len(run.snapshots) == 1
+
+
+def _downgrade_to_version_1(path: Path) -> None:
+    """Make a version-2 file look like one of version 1: no units / column attributes, no units in
+    the schema records, format_version 1 (the only differences between the two layouts)."""
+    with h5py.File(path, "r+") as f:
+        f.attrs["format_version"] = 1
+        for _, ds in _walk_datasets(f):
+            for key in list(ds.attrs):
+                del ds.attrs[key]
+        n = int(f["commit"][2])
+        lines = bytes(f["schema"][:n]).decode().splitlines()
+        recs = [{k: v for k, v in json.loads(ln).items() if k not in ("units", "description")} for ln in lines]
+        raw = np.frombuffer("".join(json.dumps(r) + "\n" for r in recs).encode(), dtype=np.uint8)
+        f["schema"].resize((raw.size,))
+        f["schema"][:] = raw
+        f["commit"][2] = raw.size
+
+
+def test_version_1_files_are_read_with_the_version_2_names(tmp_path):
+    """A version-1 run with per-phase offsets stored the reduced pressure as ``pressure`` and the
+    physical one as the extra ``pressure_physical``: the reader shows ``pressure`` (physical) and
+    ``pressure_reduced``, with the units of the tables."""
+    path = tmp_path / "v1.h5"
+    ps = make_particles(12, 5)
+    reduced = ps.pressure.copy()
+    physical = reduced + np.array([0.0, 50.0, 0.0])[ps.phase]
+    with RunWriter(path, {"v": 1}, {}) as w:
+        w.write_snapshot(0.0, 0, ps, {"pressure_physical": physical, "density": np.ones(ps.count)})
+        w.write_snapshot(1.0, 1, ps, {"density": np.ones(ps.count)})  # a run without offsets
+        w.append_diagnostics(0.0, 0, {"kinetic_energy": 1.0, "n": 2.0})
+    _downgrade_to_version_1(path)
+    with open_run(path) as run:
+        assert run.format_version == 1
+        assert run.extra_fields == ["pressure_reduced", "density"]
+        s0, s1 = run.snapshots
+        np.testing.assert_array_equal(s0.pressure, physical)
+        np.testing.assert_array_equal(s0["pressure_reduced"], reduced)
+        assert "pressure_physical" not in s0.fields
+        np.testing.assert_array_equal(s1.pressure, reduced)  # no offsets: pressure was physical
+        assert "pressure_reduced" not in s1.fields
+        assert run.units["pressure"] == run.units["pressure_reduced"] == "Pa"
+        assert run.units["density"] == "kg/m^3" and run.units["position"] == "m"
+        assert run.diagnostics_units == {"time": "s", "step": "-", "kinetic_energy": "J/m", "n": ""}
+    # a version-1 file continued by this writer keeps its version and gains the attributes
+    w = RunWriter.resume(path, 1)
+    w.write_snapshot(2.0, 2, ps, {"density": np.ones(ps.count), "curvature": np.zeros(ps.count)})
+    w.close()
+    with h5py.File(path, "r") as f:
+        assert f.attrs["format_version"] == 1
+        assert list(f["particles/extra_float"].attrs["columns"]) == ["pressure_physical", "density", "curvature"]
+        assert f["particles/pressure"].attrs["units"] == "Pa"
+    with open_run(path) as run:
+        np.testing.assert_array_equal(run.snapshots[0].pressure, physical)
+        assert run.units["curvature"] == "1/m"
+
+
+def test_newer_format_versions_are_refused_with_one_message(tmp_path):
+    path = tmp_path / "run.h5"
+    with RunWriter(path, {}, {}):
+        pass
+    with h5py.File(path, "r+") as f:
+        f.attrs["format_version"] = FORMAT_VERSION + 1
+    with pytest.raises(ValueError, match="newer than this porescale reads"):
+        open_run(path)
+
+
+def test_resume_rewrites_the_column_attributes(tmp_path):
+    path = tmp_path / "run.h5"
+    ps = make_particles(9, 1)
+    with RunWriter(path, {}, {}) as w:
+        for k in range(3):
+            w.write_snapshot(float(k), k, ps, {"density": np.ones(ps.count)})
+            w.append_diagnostics(float(k), k, {"dt": 0.1})
+    w = RunWriter.resume(path, 1)
+    w.write_snapshot(2.0, 2, ps, {"density": np.ones(ps.count), "colour": np.zeros(ps.count)})
+    w.append_diagnostics(2.0, 2, {"dt": 0.1, "S_w": 0.5})
+    w.close()
+    with h5py.File(path, "r") as f:
+        assert list(f["particles/extra_float"].attrs["columns"]) == ["density", "colour"]
+        assert list(f["diagnostics/values"].attrs["columns"]) == ["dt", "S_w"]
+        assert list(f["diagnostics/values"].attrs["units"]) == ["s", "-"]
+    with open_run(path) as run:
+        assert [s.step for s in run.snapshots] == [0, 1, 2]
+        assert list(run.diagnostics["step"]) == [0, 1, 2]
+
+
+def test_diagnostics_csv_has_units_in_the_header(tmp_path):
+    import csv
+
+    from porescale.io import write_diagnostics_csv
+
+    path = tmp_path / "run.h5"
+    write_three(path)
+    target = write_diagnostics_csv(path, tmp_path / "d.csv")
+    rows = list(csv.reader(target.open()))
+    assert rows[0] == ["time [s]", "step [-]", "kinetic_energy [J/m]", "n", "late"]
+    assert len(rows) == 7
+    assert rows[1][4] == "" and float(rows[3][4]) == -1.0  # NaN before "late" appeared
+    assert int(rows[3][1]) == 100 and float(rows[1][0]) == 1e-17
+
+
+def test_diagnostics_frame_has_the_units(tmp_path):
+    pd = pytest.importorskip("pandas", reason="pandas is optional (pip install pandas)")
+    path = tmp_path / "run.h5"
+    write_three(path)
+    with open_run(path) as run:
+        df = run.diagnostics_frame()
+        assert isinstance(df, pd.DataFrame)
+        assert list(df.columns) == ["time", "step", "kinetic_energy", "n", "late"]
+        assert df.attrs["units"] == {"time": "s", "step": "-", "kinetic_energy": "J/m", "n": "", "late": ""}
+        np.testing.assert_array_equal(df["kinetic_energy"].to_numpy(), run.diagnostics["kinetic_energy"])
+        assert df["late"].isna().sum() == 2
+        assert isinstance(run.diagnostics, dict)  # the dict API stays
+
+
+# ---------------------------------------------------------------------------------------------
+# a run: the physical pressure and output.fields
+# ---------------------------------------------------------------------------------------------
+THROAT = REPO_ROOT / "configs" / "kunz2015" / "throat_entry_pressure.yaml"
+ALL_FIELDS = "output.fields=[default,colour,colour_normal,wall_normal,curvature,contact_line,density,volume,viscosity]"
+
+
+def _small_run(tmp_path, config, sets):
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    sim = Simulation(load_config(config, ["output.progress=off", *sets]), out_dir=tmp_path / "out")
+    return sim, sim.run()
+
+
+def test_a_run_writes_the_physical_pressure_and_the_selected_fields(tmp_path):
+    """Throat entry pressure (per-phase pressure offset of the vertical curvature, CSF, CLF, walls,
+    open planes), 8 across, 4 steps: ``pressure`` is the physical pressure, ``pressure_reduced``
+    the projection's, and every selectable field is there with its units."""
+    from porescale.particles import Phase
+
+    sim, summary = _small_run(tmp_path, THROAT, ["scene.params.particles_across=8", "time.max_steps=4",
+                                                 "output.every=2", ALL_FIELDS])
+    assert summary["status"] == "max_steps"
+    offsets = sim.pressure_offsets
+    assert offsets[Phase.NONWETTING] > 0
+    with open_run(tmp_path / "out" / "run.h5") as run:
+        assert [s.step for s in run.snapshots] == [0, 2, 4]
+        for snap in run.snapshots:
+            n = snap.count
+            np.testing.assert_allclose(snap.pressure, snap["pressure_reduced"] + offsets[snap.phase], rtol=0,
+                                       atol=1e-9 * np.max(np.abs(snap.pressure)))
+            assert snap["colour_normal"].shape == (n, 2) and snap["wall_normal"].shape == (n, 2)
+            assert snap["curvature"].shape == (n,) and snap["contact_line"].dtype == np.bool_
+            solid = snap.phase == Phase.SOLID
+            assert np.isnan(snap["colour"][solid]).all()
+            np.testing.assert_array_equal(snap["colour"][~solid], (snap.phase[~solid] == Phase.NONWETTING))
+            assert snap["contact_line"].any() and not snap["contact_line"][solid].any()
+            assert np.count_nonzero(snap["curvature"]) > 0
+            assert "ghost_of" in snap.fields and snap["density"].shape == (n,)
+        last = run.snapshots[-1]
+        np.testing.assert_array_equal(last.pressure, sim.physical_pressure())
+        np.testing.assert_array_equal(last["pressure_reduced"], sim.particles.pressure)
+        assert run.units["colour_normal"] == "1/m" and run.units["curvature"] == "1/m"
+        assert run.units["pressure_reduced"] == "Pa" and run.units["contact_line"] == "-"
+        assert "pressure_physical" not in last.fields
+
+
+def test_default_fields_and_a_run_without_offsets(tmp_path, demo_config):
+    sim, _ = _small_run(tmp_path, demo_config, ["time.max_steps=2"])
+    with open_run(tmp_path / "out" / "run.h5") as run:
+        snap = run.snapshots[-1]
+        # the scene's fields and ghost_of; no pressure_reduced without offsets
+        assert set(snap.fields) == {"position", "velocity", "pressure", "phase", "ident", "vorticity",
+                                    "divergence", "ghost_of"}
+        assert run.units["vorticity"] == "1/s"
+
+
+def test_fields_can_be_chosen_and_computed_when_no_model_needs_them(tmp_path, demo_config):
+    sim, _ = _small_run(tmp_path, demo_config,
+                        ["time.max_steps=2", "output.fields=[vorticity,colour_normal,curvature]"])
+    assert "colour_normal" not in sim.fields  # computed for the snapshot only
+    with open_run(tmp_path / "out" / "run.h5") as run:
+        snap = run.snapshots[-1]
+        assert set(snap.fields) == {"position", "velocity", "pressure", "phase", "ident", "vorticity",
+                                    "colour_normal", "curvature"}
+        assert not snap["colour_normal"].any()  # one phase: no interface
+
+
+@pytest.mark.parametrize("fields, message", [
+    ("[velocity,curvatur]", "output.fields: unknown field 'curvatur'; available: position, velocity, pressure"),
+    ("[contact_line]", "output.fields: 'contact_line' needs a contact-line model"),
+])
+def test_a_wrong_field_name_is_one_line_before_anything_is_written(tmp_path, demo_config, fields, message):
+    from porescale.errors import ConfigError
+
+    with pytest.raises(ConfigError) as exc:
+        _small_run(tmp_path, demo_config, ["time.max_steps=2", f"output.fields={fields}"])
+    assert len(exc.value.lines) == 1 and exc.value.lines[0].startswith(message), exc.value.lines
+    if "unknown" in message:
+        assert "vorticity" in exc.value.lines[0] and "scene_fields" in exc.value.lines[0]
+    assert not (tmp_path / "out" / "run.h5").exists()
+
+
+def test_cli_names_the_wrong_field(cli, demo_config, tmp_path):
+    res = cli(["run", str(demo_config), "--out", str(tmp_path / "o"), "--set", "output.fields=[pressure,bogus]",
+               "--set", "time.max_steps=1"])
+    assert res.returncode == 2, res.stderr
+    err = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
+    assert len(err) == 1 and "output.fields: unknown field 'bogus'" in err[0] and "Traceback" not in res.stderr

@@ -37,4 +37,4 @@ def test_progress_silent_when_not_a_terminal():
 
     pr_on.update(S())
     pr_on.close()
-    assert "t = 5.0000e-01" in buf.getvalue() and buf.getvalue().endswith("\n")
+    assert "t 0.5/1 s" in buf.getvalue() and "step 10" in buf.getvalue() and buf.getvalue().endswith("\n")

@@ -87,7 +87,7 @@ def test_entry_point_plugin_is_listed_and_selectable(entry_point_site, tmp_path,
     res = run_cli(["run", str(demo_config), "--set", "models.kernel=test_wendland_copy",
                    "--set", "time.max_steps=2", "--out", str(out)], extra_path=[entry_point_site])
     assert res.returncode == 0, res.stderr
-    assert "[test_wendland_copy]" in res.stdout  # the plan names the selected kernel
+    assert "[test_wendland_copy]" in res.stderr  # the plan names the selected kernel
     assert (out / "summary.json").is_file()
 
 

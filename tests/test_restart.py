@@ -118,7 +118,7 @@ def _rows(path: Path) -> int:
     try:
         with open_run(path) as run:  # closed at once: a handle kept open would see a stale file
             return len(run.diagnostics["step"])
-    except (OSError, KeyError, ValueError):
+    except (OSError, KeyError, ValueError, RuntimeError):  # not there yet, or read during a write
         return 0
 
 
@@ -205,7 +205,7 @@ def test_a_full_disk_ends_with_one_line_and_a_readable_file(tmp_path):
         pytest.skip("cannot mount a small tmpfs here (needs root and mount): the full-disk case is not run")
     try:
         out = disk / "run"
-        r = subprocess.run([sys.executable, "-m", "porescale", "run", str(POIS), "--out", str(out),
+        r = subprocess.run([sys.executable, "-m", "porescale", "-q", "run", str(POIS), "--out", str(out),
                             *[f"--set={s}" for s in BASE + DIRECT], "--set=time.max_steps=100000",
                             "--set=time.t_end=1000", "--set=output.every=1"], cwd=ROOT, capture_output=True, text=True, timeout=300)
         assert r.returncode == 3, r.stderr

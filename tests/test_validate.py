@@ -83,3 +83,54 @@ def test_partial_run_never_replaces_the_full_report(tmp_path, monkeypatch, capsy
     assert text.err.strip().splitlines() == [f"error: 1 of 1 validation cases failed or are out of their bounds "
                                              f"(see {out / 'validation.md'})"]
     assert (full.stat().st_mtime_ns if full.exists() else None) == before
+
+
+class _FakeRun:
+    def __init__(self, diagnostics, units=None):
+        self.diagnostics = diagnostics
+        self.diagnostics_units = units or {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+def _figure_of(monkeypatch, tmp_path, case, diagnostics, errors):
+    """Draw the case's figure from fake diagnostics; returns the matplotlib figure."""
+    import porescale.io
+    import porescale.plotting
+    from porescale.validate import _figure
+
+    shown = {}
+    monkeypatch.setattr(porescale.io, "open_run", lambda path: _FakeRun(diagnostics))
+    real_save = porescale.plotting.save
+    monkeypatch.setattr(porescale.plotting, "save", lambda fig, path: shown.setdefault("fig", fig) and
+                        real_save(fig, path))
+    path = _figure(case, tmp_path, list(case.bounds), tmp_path / f"{case.name}.png", errors, case.bounds)
+    assert path is not None and path.is_file()
+    return shown["fig"]
+
+
+def test_figure_shows_the_bounded_errors_with_units_on_a_masked_log_axis(tmp_path, monkeypatch):
+    import numpy as np
+
+    t = np.linspace(0.0, 0.2, 50)
+    lap = np.where(t < 0.01, 0.0, 0.015 + 0 * t)  # zero at the start: masked, never floored
+    ca = np.linspace(0.0, 5e-4, 50)
+    case = Case("static_drop", "Static drop", ROOT / "configs" / "two_phase" / "static_drop.yaml",
+                bounds={"laplace_error_mean_late": 0.02, "capillary_number": 1e-3})
+    fig = _figure_of(monkeypatch, tmp_path, case, {"time": t, "laplace_error": lap, "capillary_number": ca},
+                     {"laplace_error_mean_late": 0.0153, "capillary_number": 4.7e-4})
+    (ax,) = fig.axes
+    assert ax.get_yscale() == "log" and ax.get_ylim()[0] > 1e-8
+    assert ax.get_ylabel().endswith("[-]") and ax.get_xlabel() == "simulated time t [s]"
+    legend = [tx.get_text() for tx in ax.get_legend().get_texts()]
+    assert "capillary_number" in legend and "laplace_error (bound on laplace_error_mean_late)" in legend
+
+    wall = Case("wall_drop", "Sessile drop", ROOT / "configs" / "two_phase" / "wall_drop.yaml",
+                bounds={"contact_angle_error_deg": 3.0})
+    fig = _figure_of(monkeypatch, tmp_path, wall, {"time": t, "contact_angle_error_deg": 0.5 + 0 * t},
+                     {"contact_angle_error_deg": 0.5})
+    assert fig.axes[0].get_ylabel() == "contact_angle_error_deg [deg]"

@@ -2,17 +2,20 @@
 contact-line velocity with the fitted Blake-Haynes friction xi, (b) the mean wetting level h_w(t)
 of the simulation against the reduced model (porescale.references.capillary_rise).
 
-    python -m porescale.analysis.capillary_rise_report RUN_DIR OUT_PREFIX
+    python -m porescale.analysis.capillary_rise_report RUN_DIR [OUT_PREFIX] [--window S --skip S]
+    porescale report capillary-rise RUN_DIR
 
-writes OUT_PREFIX.png and OUT_PREFIX.json.  The contact-line velocity is U = dh_w/dt (Kunz: for a
-quasi-static meniscus the interface and contact-line velocities agree), from a least-squares line
-over a sliding window of ``window`` seconds; the angle is the apparent angle of the meniscus fit
+writes OUT_PREFIX.png and OUT_PREFIX.json (default RUN_DIR/capillary_rise_report.*).  The
+contact-line velocity is U = dh_w/dt (Kunz: for a quasi-static meniscus the interface and
+contact-line velocities agree), from a least-squares line over a sliding window of ``window``
+seconds; the angle is the apparent angle of the meniscus fit
 (``contact_angle_fit_deg``) and, for comparison, the CLF's contact-line estimate
 (``clf_angle_deg``), both averaged over the same window.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -38,12 +41,8 @@ def windowed(t: np.ndarray, y: np.ndarray, window: float):
 
 
 def report(run_dir: str | Path, out_prefix: str | Path, window: float = 0.005, skip: float = 0.005) -> dict:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from porescale.io import open_run, read_summary
+    from porescale.plotting import label_axis, new_figure, save
 
     run = open_run(Path(run_dir) / "run.h5")
     g = run.diagnostics
@@ -72,7 +71,8 @@ def report(run_dir: str | Path, out_prefix: str | Path, window: float = 0.005, s
             P = RiseParams(**{**P0.__dict__, "xi": float(xi)})
             mt, mh, mU, mth = solve(P, h0, max(t_end, 1e-6))
             models[label] = (float(xi), mt, mh)
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = new_figure(1, 2, width=10, height=4)
+    ax = axes[0]
     ax[0].plot(U[use], th_w[use], "o", ms=3, label="SPH, apparent angle (meniscus fit)")
     ax[0].plot(U[use], th_c[use], "s", ms=3, mfc="none", label="SPH, CLF contact-line estimate")
     uu = np.linspace(min(0.0, U.min()) if U.size else 0.0, max(U.max(), 1e-3) if U.size else 0.05, 50)
@@ -81,19 +81,16 @@ def report(run_dir: str | Path, out_prefix: str | Path, window: float = 0.005, s
                            (xi_fit, "r-", f"Blake-Haynes, xi = {xi_fit:.3g} Pa s (fit, apparent)")):
         if np.isfinite(xi) and xi > 0:
             ax[0].plot(uu, np.degrees(np.arccos(np.clip(c0 - xi * uu / P0.sigma, -1, 1))), style, label=lab)
-    ax[0].set_xlabel("contact-line velocity U = dh_w/dt [m/s]")
-    ax[0].set_ylabel("dynamic contact angle [deg]")
+    label_axis(ax[0], x=("contact-line velocity U = dh_w/dt", "m/s"), y=("dynamic contact angle", "deg"))
     ax[0].legend(fontsize=7)
     ax[1].plot(t, h * 1e3, "b-", label="SPH")
     for label, (xi, mt, mh) in models.items():
         ax[1].plot(mt, mh * 1e3, "k--" if label == "xi_kunz" else "r-", label=f"reduced model, xi = {xi:.3g} Pa s")
     ax[1].axhline(P0.h_eq * 1e3, color="0.6", lw=0.8, label="h_eq")
-    ax[1].set_xlabel("t [s]")
-    ax[1].set_ylabel("mean wetting level h_w [mm]")
+    label_axis(ax[1], x=("simulated time t", "s"), y=("mean wetting level h_w", "mm"))
     ax[1].legend(fontsize=7)
-    fig.tight_layout()
     out_prefix = Path(out_prefix)
-    fig.savefig(out_prefix.with_suffix(".png"), dpi=120)
+    save(fig, out_prefix.with_suffix(".png"))
     summary = read_summary(Path(run_dir) / "summary.json") if (Path(run_dir) / "summary.json").exists() else {}
     res = {"run_dir": str(run_dir), "t_end": t_end, "h_w_start": h0, "h_w_end": float(h[-1]), "h_eq": P0.h_eq,
            "xi_fit_apparent_Pa_s": xi_fit, "xi_fit_clf_estimate_Pa_s": xi_clf,
@@ -105,5 +102,41 @@ def report(run_dir: str | Path, out_prefix: str | Path, window: float = 0.005, s
     return res
 
 
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m porescale.analysis.capillary_rise_report",
+                                 description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run_dir", help="folder of a capillary_rise run (with run.h5)")
+    ap.add_argument("out_prefix", nargs="?", default=None,
+                    help="writes OUT_PREFIX.png and OUT_PREFIX.json (default: RUN_DIR/capillary_rise_report)")
+    ap.add_argument("--window", type=float, default=0.005,
+                    help="length of the sliding window of the velocity fit [s] (default 0.005)")
+    ap.add_argument("--skip", type=float, default=0.005,
+                    help="start-up transient left out of the friction fit [s] (default 0.005)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    run_dir = Path(args.run_dir)
+    if run_dir.is_file() and run_dir.suffix == ".h5":
+        run_dir = run_dir.parent
+    if not (run_dir / "run.h5").is_file():
+        print(f"error: {args.run_dir}: no run.h5 (a run folder made by porescale run)", file=sys.stderr)
+        return 2
+    for name, v in (("--window", args.window), ("--skip", args.skip)):
+        if not (v >= 0.0) or (name == "--window" and v == 0.0):
+            print(f"error: {name} {v}: must be {'> 0' if name == '--window' else '>= 0'} (seconds)", file=sys.stderr)
+            return 2
+    prefix = Path(args.out_prefix) if args.out_prefix else run_dir / "capillary_rise_report"
+    try:
+        res = report(run_dir, prefix, args.window, args.skip)
+    except KeyError as exc:
+        print(f"error: {args.run_dir}: not a capillary_rise run (no diagnostic or parameter {exc})", file=sys.stderr)
+        return 2
+    print(json.dumps(res, indent=2))
+    print(f"wrote {prefix.with_suffix('.png')}, {prefix.with_suffix('.json')}")
+    return 0
+
+
 if __name__ == "__main__":  # pragma: no cover
-    print(json.dumps(report(sys.argv[1], sys.argv[2]), indent=2))
+    sys.exit(main())

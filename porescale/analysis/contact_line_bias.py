@@ -127,13 +127,17 @@ def near_wall_rows(theta_deg: float, across: int = 20, rows: int = 6) -> list[tu
 
 
 def main(argv=None) -> None:  # pragma: no cover - CLI
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--across", type=int, default=20)
-    ap.add_argument("--offsets", type=int, default=4)
+    ap = argparse.ArgumentParser(prog="python -m porescale.analysis.contact_line_bias", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--across", type=int, default=20, help="particles across the drop diameter 2R (default 20)")
+    ap.add_argument("--offsets", type=int, default=4,
+                    help="sub-spacing positions of the contact point averaged over (default 4)")
     ap.add_argument("--caps", action="store_true", help="the line force on the wall_drop initial caps instead")
     ap.add_argument("--rows", type=float, default=None, metavar="THETA",
                     help="per-row normals, curvature and CSF force next to the wall (fluid-only normals)")
     args = ap.parse_args(argv)
+    if args.across < 4 or args.offsets < 1:
+        ap.error(f"--across {args.across} / --offsets {args.offsets}: need --across >= 4 and --offsets >= 1")
     if args.rows is not None:
         print("| row above the wall | normal angle, min .. max [deg] | mean kappa dx | CSF x-force [N/m] |")
         print("|---|---|---|---|")

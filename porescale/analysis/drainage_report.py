@@ -6,9 +6,12 @@ saturation history with the resistances of Sect. 5, as a CSV, a JSON summary and
 reads OUT_DIR/run.h5 (+ summary.json) and writes PREFIX.csv, PREFIX.json and PREFIX.png.  The run
 must have the ``interfacial_areas`` diagnostic (configs/kunz2015/*_drainage.yaml select it).
 
-Columns: time, S_w (scene: porous part), dp = p_in - p_out, p_c at the continuous interfaces,
-L_wn_h, A_wn, a_wn, A_ws, F.  A quasistatic run adds its relaxed states (p_c from p_in - p_out at
-rest, Sect. 4.2.3) to the JSON and the figure.
+Columns (the CSV header names each with its unit, ``time [s]``): time [s], S_w [-] (scene: porous
+part), dp = p_in - p_out [Pa], p_c at the continuous interfaces [Pa], L_wn_h [m], A_wn [m^2],
+a_wn [1/m], A_ws [m^2], F [J], and the Eq. 37 / Eq. 38 time axes time_RSP, time_RSP_RCL [s].
+:func:`read_csv` reads the CSV back by the bare names (also a CSV of before the units, whose header
+has the bare names).  A quasistatic run adds its relaxed states (p_c from p_in - p_out at rest,
+Sect. 4.2.3) to the JSON and the figure.
 """
 
 from __future__ import annotations
@@ -22,14 +25,39 @@ import numpy as np
 from porescale.analysis.drainage import relaxed_states_from_diagnostics, resistance_time
 
 COLUMNS = ("time", "S_w", "dp", "p_c_interfaces", "L_wn_h", "A_wn", "a_wn", "A_ws", "F")
+#: the CSV's columns (COLUMNS, then the resistance time axes) and their units ("-": dimensionless)
+CSV_COLUMNS = COLUMNS + ("time_RSP", "time_RSP_RCL")
+UNITS = {"time": "s", "S_w": "-", "dp": "Pa", "p_c_interfaces": "Pa", "L_wn_h": "m", "A_wn": "m^2",
+         "a_wn": "1/m", "A_ws": "m^2", "F": "J", "time_RSP": "s", "time_RSP_RCL": "s"}
 
 
-def load(out_dir: str | Path) -> tuple[dict[str, np.ndarray], dict]:
-    """The report columns from OUT_DIR/run.h5 and the run's summary (empty if none)."""
-    from porescale.io import open_run
+def csv_header() -> str:
+    """The CSV header: every column as ``name [unit]``."""
+    return ",".join(f"{k} [{UNITS[k]}]" for k in CSV_COLUMNS)
 
+
+def read_csv(path) -> dict[str, np.ndarray]:
+    """A report CSV as {bare column name: values}, in file order; reads the header with units
+    (``time [s],S_w [-],...``) and the one of before (``time,S_w,...``)."""
+    path = Path(path)
+    with path.open() as fh:
+        header = fh.readline().strip()
+    names = [h.split("[", 1)[0].strip() for h in header.split(",")]
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.shape[1] != len(names):
+        raise ValueError(f"{path}: {data.shape[1]} columns but {len(names)} names in the header")
+    return {n: data[:, j] for j, n in enumerate(names)}
+
+
+def load(out_dir: str | Path, run=None) -> tuple[dict[str, np.ndarray], dict]:
+    """The report columns from OUT_DIR/run.h5 (or ``run``, an open ``porescale.io.Run`` of it) and
+    the run's summary (empty if none)."""
     out_dir = Path(out_dir)
-    run = open_run(out_dir / "run.h5")
+    if run is None:
+        from porescale.io import open_run
+
+        with open_run(out_dir / "run.h5") as opened:
+            return load(out_dir, run=opened)
     d = run.diagnostics
     missing = [k for k in ("S_w", "A_wn", "p_c_interfaces") if k not in d]
     if missing:
@@ -65,10 +93,9 @@ def report(out_dir, prefix, a: float = 1.75, b: float = 7.8e-3, c: float = 2.5, 
     t_rsp = resistance_time(t, s, vp, a=a) if len(t) > 2 else t
     t_rcl = resistance_time(t, s, vp, a=a, b=b, c=c, smooth=max(1, len(t) // 200)) if len(t) > 2 else t
     data = np.column_stack([cols[k] for k in COLUMNS] + [t_rsp, t_rcl])
-    header = ",".join(COLUMNS + ("time_RSP", "time_RSP_RCL"))
     # PREFIX + suffix (not with_suffix: a prefix like "run_dx12.5" keeps its dot); every
     # ``every``-th step in the CSV (the JSON and the figure use all of them)
-    np.savetxt(_with(prefix, ".csv"), data[::max(1, int(every))], delimiter=",", header=header, comments="")
+    np.savetxt(_with(prefix, ".csv"), data[::max(1, int(every))], delimiter=",", header=csv_header(), comments="")
     relaxed = summary.get("controllers", {}).get("quasistatic_drainage", {}).get("relaxed_states", [])
     if not relaxed and "qs_stage" in cols:  # the run ended without its summary: rebuild the states
         relaxed = relaxed_states_from_diagnostics(t, cols["qs_stage"], cols["qs_relaxing"], cols["qs_S_w"],
@@ -90,53 +117,62 @@ def report(out_dir, prefix, a: float = 1.75, b: float = 7.8e-3, c: float = 2.5, 
 
 
 def _figure(path, cols, t_rsp, t_rcl, relaxed) -> None:
-    import matplotlib
+    from porescale.plotting import label_axis, new_figure, plot_series, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(2, 2, figsize=(10, 7.5))
+    fig, ax = new_figure(2, 2, width=10.0, height=7.5)
     t, s = cols["time"], cols["S_w"]
-    ax[0, 0].plot(t * 1e3, s, label="SPH")
-    ax[0, 0].plot(t_rsp * 1e3, s, "--", label="RSP (Eq. 37)")
-    ax[0, 0].plot(t_rcl * 1e3, s, ":", label="RSP+RCL (Eq. 38, flux in ml/min)")
-    ax[0, 0].set(xlabel="t [ms]", ylabel="S_w", title="saturation (cf. Kunz Fig. 15)")
-    ax[0, 0].legend(fontsize=8)
+    a = ax[0, 0]
+    plot_series(a, t * 1e3, s, label="SPH")
+    plot_series(a, t_rsp * 1e3, s, ls="--", label="RSP (Eq. 37)")
+    plot_series(a, t_rcl * 1e3, s, ls=":", label="RSP+RCL (Eq. 38, flux in ml/min)")
+    label_axis(a, x=("t", "ms"), y=("S_w", "-"))
+    a.set_title("saturation (cf. Kunz Fig. 15)")
+    a.legend()
     pc = cols["p_c_interfaces"]
     ok = pc != 0
-    ax[0, 1].plot(s[ok], pc[ok], ".", ms=2, label="p_c at the continuous interfaces")
-    ax[0, 1].plot(s, cols["dp"], "-", lw=0.8, label="p_in - p_out")
+    a = ax[0, 1]
+    a.plot(s[ok], pc[ok], ".", ms=2, label="p_c at the continuous interfaces")
+    plot_series(a, s, cols["dp"], lw=0.8, label="p_in - p_out")
     if relaxed:
-        ax[0, 1].plot([r["S_w"] for r in relaxed], [r["p_c"] for r in relaxed], "ko", label="relaxed states")
-    ax[0, 1].invert_xaxis()
-    ax[0, 1].set(xlabel="S_w", ylabel="p [Pa]", title="p_c - S_w (cf. Fig. 13a, 14a)")
-    ax[0, 1].legend(fontsize=8)
-    ax[1, 0].plot(s, cols["a_wn"])
-    ax[1, 0].invert_xaxis()
-    ax[1, 0].set(xlabel="S_w", ylabel="a_wn [1/m]", title="specific wn area (cf. Fig. 13b, 14b)")
-    ax[1, 1].plot(t * 1e3, cols["A_wn"] * 1e6, label="A_wn [mm^2]")
-    ax[1, 1].plot(t * 1e3, cols["A_ws"] * 1e6, label="A_ws [mm^2]")
-    ax2 = ax[1, 1].twinx()
-    ax2.plot(t * 1e3, (cols["F"] - cols["F"][0]) * 1e9, "k--", label="F - F(0) [nJ]")
-    ax[1, 1].set(xlabel="t [ms]", title="areas and free energy (Eq. 31-35; cf. Fig. 9)")
-    ax[1, 1].legend(fontsize=8, loc="upper left")
-    ax2.legend(fontsize=8, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+        a.plot([r["S_w"] for r in relaxed], [r["p_c"] for r in relaxed], "ko", label="relaxed states")
+    a.invert_xaxis()
+    label_axis(a, x=("S_w", "-"), y=("p", "Pa"))
+    a.set_title("p_c - S_w (cf. Fig. 13a, 14a)")
+    a.legend()
+    a = ax[1, 0]
+    plot_series(a, s, cols["a_wn"])
+    a.invert_xaxis()
+    label_axis(a, x=("S_w", "-"), y=("a_wn", "1/m"))
+    a.set_title("specific wn area (cf. Fig. 13b, 14b)")
+    a = ax[1, 1]
+    plot_series(a, t * 1e3, cols["A_wn"] * 1e6, label="A_wn")
+    plot_series(a, t * 1e3, cols["A_ws"] * 1e6, label="A_ws")
+    label_axis(a, x=("t", "ms"), y=("area", "mm^2"))
+    a2 = a.twinx()
+    plot_series(a2, t * 1e3, (cols["F"] - cols["F"][0]) * 1e9, color="k", ls="--", label="F - F(0)")
+    label_axis(a2, y=("F - F(0)", "nJ"))
+    a2.grid(False)
+    a2.spines["right"].set_visible(True)
+    a.set_title("areas and free energy (Eq. 31-35; cf. Fig. 9)")
+    a.legend(loc="upper left")
+    a2.legend(loc="lower right")
+    save(fig, path)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("out_dir")
-    ap.add_argument("prefix")
-    ap.add_argument("--a", type=float, default=1.75)
-    ap.add_argument("--b", type=float, default=7.8e-3)
-    ap.add_argument("--c", type=float, default=2.5)
+    ap.add_argument("out_dir", help="run folder (with run.h5 and summary.json)")
+    ap.add_argument("prefix", help="write PREFIX.csv, PREFIX.json and PREFIX.png")
+    ap.add_argument("--a", type=float, default=1.75, help="RSP coefficient of Eq. 37 [-]")
+    ap.add_argument("--b", type=float, default=7.8e-3, help="RCL coefficient b of Eq. 38 (fluxes in ml/min)")
+    ap.add_argument("--c", type=float, default=2.5, help="RCL exponent c of Eq. 38 [-]")
     ap.add_argument("--every", type=int, default=1, help="write every N-th step to the CSV")
     args = ap.parse_args(argv)
     info = report(args.out_dir, args.prefix, args.a, args.b, args.c, args.every)
     print(json.dumps({k: v for k, v in info.items() if k != "relaxed_states"}, indent=1))
+    prefix = Path(args.prefix)
+    for suffix in (".csv", ".json", ".png"):
+        print(f"wrote: {_with(prefix, suffix)}")
     return 0
 
 

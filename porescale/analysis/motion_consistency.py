@@ -14,6 +14,7 @@ it is (how a blow-up starts).
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 
@@ -48,17 +49,25 @@ def band_rates(a, b, bands) -> list[dict]:
 def main(argv=None) -> int:
     from porescale.io import open_run
 
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("run")
-    ap.add_argument("--bands", default="0,0.8e-3,1.2e-3,inf", help="x edges of the bands [m]")
-    ap.add_argument("--speeds", action="store_true")
+    ap = argparse.ArgumentParser(prog="python -m porescale.analysis.motion_consistency", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run", help="run.h5 of a run (or its folder) with at least two snapshots")
+    ap.add_argument("--bands", default="0,0.8e-3,1.2e-3,inf",
+                    help="comma-separated x edges of the bands [m] (default 0,0.8e-3,1.2e-3,inf)")
+    ap.add_argument("--speeds", action="store_true", help="also the largest fluid speed of every snapshot")
     args = ap.parse_args(argv)
-    run = open_run(args.run)
+    h5 = Path(args.run) / "run.h5" if Path(args.run).is_dir() else Path(args.run)
+    if not h5.is_file():
+        ap.exit(2, f"error: {args.run}: no run.h5 (a run folder made by porescale run)\n")
+    try:
+        bands = [float(x) for x in args.bands.split(",")]
+    except ValueError:
+        ap.exit(2, f"error: --bands {args.bands}: not a comma-separated list of numbers\n")
+    run = open_run(h5)
     snaps = run.snapshots
     if len(snaps) < 2:
         raise SystemExit(f"error: {args.run} has {len(snaps)} snapshot(s); need two")
     a, b = snaps[len(snaps) - 2], snaps[len(snaps) - 1]
-    bands = [float(x) for x in args.bands.split(",")]
     print(f"steps {a.step}-{b.step} (t = {a.time:.6g} .. {b.time:.6g} s)")
     for r in band_rates(a, b, bands):
         print(f"x in [{r['x_lo']:.4g}, {r['x_hi']:.4g}) m: n = {r['n']}, dx/dt = {r['rate']:.4f} m/s, "

@@ -1,24 +1,28 @@
 """Poiseuille validation figure: velocity profiles against the transient series (Kunz Fig. 5a)
 and the pressure along the channel against the linear profile (Fig. 5b).
 
-    python -m porescale.analysis.poiseuille_report RUN.h5 OUT.png
+    python -m porescale.analysis.poiseuille_report RUN [OUT.png]      (or: porescale report poiseuille RUN)
+
+RUN is the folder of a ``poiseuille`` run (``porescale run configs/kunz2015/poiseuille.yaml``) or its
+``run.h5``; the figure goes to OUT.png (default RUN/poiseuille_report.png).  The profiles are those
+of the snapshots at the config's ``output.times`` (the last snapshot when there are none); one line
+per profile with its mean velocity error is printed.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
 
 def profiles(run_path: str, out_png: str) -> list[dict]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from porescale.references.poiseuille import poiseuille_velocity, steady_centreline
     from porescale.io import open_run
+    from porescale.plotting import label_axis, new_figure, save
+    from porescale.references.poiseuille import poiseuille_velocity, steady_centreline
 
     run = open_run(run_path)
     prm = run.config["scene"]["params"]
@@ -32,7 +36,8 @@ def profiles(run_path: str, out_png: str) -> list[dict]:
     for t in targets:
         snaps.append(min((s for s in run.snapshots if s.time >= t * (1 - 1e-9)), key=lambda s: s.time,
                          default=run.snapshots[-1]))
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, axes = new_figure(1, 2, width=11, height=4.2)
+    ax1, ax2 = axes[0]
     yy = np.linspace(0, D, 200)
     rows = []
     for s in snaps:
@@ -62,17 +67,40 @@ def profiles(run_path: str, out_png: str) -> list[dict]:
     dev = np.bincount(k, weights=p - dp * (1 - x / L), minlength=nb) / np.maximum(cnt, 1)
     ax2.plot((np.arange(nb) + 0.5) / nb * L / D, dev / dp * 100, "o-", ms=3)
     ax2.axhline(0, color="k", lw=0.8)
-    ax1.set_xlabel("u / u_max (steady centreline)")
-    ax1.set_ylabel("y / D")
+    label_axis(ax1, x=("u / u_max (steady centreline)", "-"), y=("y / D", "-"))
     ax1.set_title("velocity: SPH (dots, 0.25 L < x < 0.75 L) vs series (lines)")
-    ax2.set_xlabel("x / D")
-    ax2.set_ylabel("(p - p_linear) / dp  [%]  (cross-section means)")
+    label_axis(ax2, x=("x / D", "-"), y=("(p - p_linear) / dp, cross-section means", "%"))
     ax2.set_title(f"pressure along the channel at t* = {rows[-1]['t_star']:.2f}")
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=120)
+    save(fig, out_png)
     return rows
 
 
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m porescale.analysis.poiseuille_report",
+                                 description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run", help="folder of a poiseuille run (or its run.h5)")
+    ap.add_argument("out_png", nargs="?", default=None, help="figure to write (default: RUN/poiseuille_report.png)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    run = Path(args.run)
+    h5 = run / "run.h5" if run.is_dir() else run
+    if not h5.is_file():
+        print(f"error: {args.run}: no run.h5 (a run folder made by porescale run)", file=sys.stderr)
+        return 2
+    out = Path(args.out_png) if args.out_png else h5.parent / "poiseuille_report.png"
+    try:
+        rows = profiles(str(h5), str(out))
+    except KeyError as exc:
+        print(f"error: {args.run}: not a poiseuille run (no {exc} in its config or snapshots)", file=sys.stderr)
+        return 2
+    for row in rows:
+        print(json.dumps(row))
+    print(f"wrote {out}")
+    return 0
+
+
 if __name__ == "__main__":
-    for row in profiles(sys.argv[1], sys.argv[2]):
-        print(row)
+    sys.exit(main())

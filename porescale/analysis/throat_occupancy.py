@@ -2,6 +2,7 @@
 pressures (Kunz Eq. 29-30).
 
     python -m porescale.analysis.throat_occupancy OUT_DIR [--snapshot K] [--dp PA] [--json FILE]
+    python -m porescale.analysis.throat_occupancy --config CONFIG [--set KEY=VALUE ...]   (no run)
 
 For every throat (``MicroModel.throat_segments``: the segment between two pillar surfaces, or a
 pillar and a wall) it reports the width b, the entry pressure
@@ -13,7 +14,12 @@ snapshot (the last one unless ``--snapshot``).  A throat counts as invaded when 
 exceeds one half.  Against a pressure difference dp (the largest p_in - p_out of the run, unless
 ``--dp``), a throat with
 p_e < dp is one the invasion may pass; whether it did also depends on whether the front reached
-it (invasion percolation), so the table is a check to read, not a pass/fail.
+it (invasion percolation), so the table is a check to read, not a pass/fail.  The last line
+counts the invaded throats.
+
+With ``--config`` (no run needed) it prints the throats and entry pressures of a config's
+geometry against the config's dp: the check to make before a run, that the throats meant to open
+have p_e < dp (``entry_pressures``).
 """
 
 from __future__ import annotations
@@ -52,30 +58,62 @@ def throat_state(positions: np.ndarray, phase: np.ndarray, seg: np.ndarray, dx: 
     return frac, count
 
 
-def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None = None) -> dict:
+def drainage_scene(resolved, where: str = "config"):
+    """(scene, depth) of a resolved micro-model drainage config: the scene object (its geometry
+    only, nothing is built) and the depth a of Eq. 29-30 from the selected dimension-reduction
+    terms (their declared ``cell_depth`` / ``pressure_jump``; None without a vertical term)."""
     from porescale.builtin.scenes.micromodel import MicromodelDrainage
-    from porescale.config import load_config
-    from porescale.io import open_run
     from porescale.registry import get_registry
 
-    out_dir = Path(out_dir)
-    run = open_run(out_dir / "run.h5")
     registry = get_registry()
-    resolved = load_config(raw=run.config)
-    scene_params = resolved.scene_params
-    scene = registry.get("scene", resolved.config.scene.name)(scene_params)  # its geometry only
+    scene = registry.get("scene", resolved.config.scene.name)(resolved.scene_params)
     if not isinstance(scene, MicromodelDrainage):
-        raise SystemExit(f"error: {out_dir}: scene {resolved.config.scene.name!r} is not a micro-model drainage "
+        raise SystemExit(f"error: {where}: scene {resolved.config.scene.name!r} is not a micro-model drainage "
                          f"(no pillar throats)")
-    # the run's dimension-reduction terms (their declared cell_depth / pressure_jump give the depth a)
     terms = [registry.get(kind, name)(resolved.model_params[name])
              for _, kind, name in resolved.config.selected_models() if kind == "dimension_reduction"]
+    return scene, scene.vertical_depth(terms)
+
+
+def entry_pressures(config, overrides: list[str] | None = None) -> dict:
+    """The throats of a config's pillar geometry with their Eq. 29-30 entry pressures against the
+    config's dp, without a run: {"dp_Pa", "depth_m", "throats": [{x_mid_mm, y_mid_mm, width_um,
+    entry_pressure_Pa, passable_at_dp}, ...] (narrowest first)}.  ``config`` is a path or a
+    resolved config (``porescale.config.load_config``)."""
+    from porescale.config import load_config
+
+    is_path = isinstance(config, (str, Path))
+    resolved = load_config(config, overrides) if is_path else config
+    scene, depth = drainage_scene(resolved, str(config) if is_path else "config")
     seg = scene.throat_segments()
-    k = len(run.snapshots) - 1 if snapshot is None else snapshot
+    pe = scene.entry_pressures(seg[:, 4], depth)
+    dp = float(resolved.scene_params.dp)
+    rows = [{"x_mid_mm": float(0.5 * (seg[i, 0] + seg[i, 2]) * 1e3),
+             "y_mid_mm": float(0.5 * (seg[i, 1] + seg[i, 3]) * 1e3),
+             "width_um": float(seg[i, 4] * 1e6), "entry_pressure_Pa": float(pe[i]),
+             "passable_at_dp": bool(pe[i] < dp)} for i in np.argsort(seg[:, 4])]
+    return {"dp_Pa": dp, "depth_m": depth, "throats": rows}
+
+
+def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None = None, run=None) -> dict:
+    """The throat table of snapshot ``snapshot`` (default the last; negative from the end) of the
+    run in ``out_dir`` (or of ``run``, an open ``porescale.io.Run`` of it)."""
+    from porescale.config import load_config
+
+    out_dir = Path(out_dir)
+    if run is None:
+        from porescale.io import open_run
+
+        with open_run(out_dir / "run.h5") as opened:
+            return occupancy(out_dir, snapshot, dp, run=opened)
+    resolved = load_config(raw=run.config)
+    scene_params = resolved.scene_params
+    scene, depth = drainage_scene(resolved, str(out_dir))
+    seg = scene.throat_segments()
+    k = len(run.snapshots) - 1 if snapshot is None else snapshot % len(run.snapshots)
     s = run.snapshots[k]
     dx = float(resolved.config.resolution.dx) if resolved.config.resolution.dx else scene.default_dx()
     frac, count = throat_state(s["position"], s["phase"], seg, dx)
-    depth = scene.vertical_depth(terms)
     b = seg[:, 4]
     pe = scene.entry_pressures(b, depth)
     if dp is None:  # the largest drive of the run (a controller may have changed p_in), else the scene's
@@ -92,24 +130,58 @@ def occupancy(out_dir: str | Path, snapshot: int | None = None, dp: float | None
             "depth_m": depth, "throats": rows}
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("out_dir")
-    ap.add_argument("--snapshot", type=int, default=None)
-    ap.add_argument("--dp", type=float, default=None, help="pressure difference to compare with [Pa]")
-    ap.add_argument("--json", type=Path, default=None)
-    args = ap.parse_args(argv)
-    r = occupancy(args.out_dir, args.snapshot, args.dp)
-    print(f"{r['run']}: snapshot {r['snapshot']} (step {r['step']}, t = {r['time_s'] * 1e3:.3f} ms), "
-          f"dp = {r['dp_Pa']:.0f} Pa")
-    print("| throat mid (mm) | width (um) | p_e, Eq. 29-30 (Pa) | p_e < dp | particles | non-wetting | invaded |")
-    print("|---|---|---|---|---|---|---|")
+def _print_config_table(r: dict, config) -> None:
+    print(f"{config}: dp = {r['dp_Pa']:.0f} Pa, depth a = "
+          + (f"{r['depth_m'] * 1e6:.0f} um" if r["depth_m"] else "none (in-plane term only)"))
+    print("| throat mid (mm) | width (um) | p_e, Eq. 29-30 (Pa) | p_e < dp |")
+    print("|---|---|---|---|")
     for t in r["throats"]:
         print(f"| ({t['x_mid_mm']:.3f}, {t['y_mid_mm']:.3f}) | {t['width_um']:.0f} | {t['entry_pressure_Pa']:.0f} | "
-              f"{'yes' if t['passable_at_dp'] else 'no'} | {t['particles']} | {t['nonwetting_fraction']:.2f} | "
-              f"{'yes' if t['invaded'] else 'no'} |")
+              f"{'yes' if t['passable_at_dp'] else 'no'} |")
+    n = sum(t["passable_at_dp"] for t in r["throats"])
+    print(f"passable at dp: {n} of {len(r['throats'])} throats")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("out_dir", nargs="?", default=None, help="run folder (with run.h5)")
+    ap.add_argument("--snapshot", type=int, default=None, help="snapshot index (negative from the end; default "
+                                                               "the last)")
+    ap.add_argument("--dp", type=float, default=None, help="pressure difference to compare with [Pa]")
+    ap.add_argument("--json", type=Path, default=None, help="also write the table as JSON")
+    ap.add_argument("--config", default=None, help="no run: the throats and entry pressures of this config")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config value (with --config)")
+    args = ap.parse_args(argv)
+    if (args.out_dir is None) == (args.config is None):
+        ap.error("give a run folder OUT_DIR or --config CONFIG (one of them)")
+    if args.config is not None:
+        from porescale.errors import ConfigError
+
+        try:
+            r = entry_pressures(args.config, args.overrides)
+        except ConfigError as exc:
+            for line in exc.lines:
+                print(f"error: {line}", file=sys.stderr)
+            return 2
+        _print_config_table(r, args.config)
+    else:
+        r = occupancy(args.out_dir, args.snapshot, args.dp)
+        print(f"{r['run']}: snapshot {r['snapshot']} (step {r['step']}, t = {r['time_s'] * 1e3:.3f} ms), "
+              f"dp = {r['dp_Pa']:.0f} Pa")
+        print("| throat mid (mm) | width (um) | p_e, Eq. 29-30 (Pa) | p_e < dp | particles | non-wetting | invaded |")
+        print("|---|---|---|---|---|---|---|")
+        for t in r["throats"]:
+            print(f"| ({t['x_mid_mm']:.3f}, {t['y_mid_mm']:.3f}) | {t['width_um']:.0f} | "
+                  f"{t['entry_pressure_Pa']:.0f} | {'yes' if t['passable_at_dp'] else 'no'} | {t['particles']} | "
+                  f"{t['nonwetting_fraction']:.2f} | {'yes' if t['invaded'] else 'no'} |")
+        n = sum(t["invaded"] for t in r["throats"])
+        n_above = sum(t["invaded"] and not t["passable_at_dp"] for t in r["throats"])
+        print(f"invaded: {n} of {len(r['throats'])} throats ({n_above} with p_e >= dp)")
     if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(r, indent=1) + "\n")
+        print(f"wrote: {args.json}")
     return 0
 
 

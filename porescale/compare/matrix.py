@@ -35,9 +35,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from porescale.config import load_raw
+from porescale.yamlfile import read_yaml
 from porescale.errors import ConfigError
 
 RESOLUTION_PATHS = ("resolution.dx", "resolution.h_over_dx")
@@ -125,20 +125,14 @@ def _default_resolution(paths: list[str]) -> str | None:
 
 
 def load_matrix(path: str | Path) -> Matrix:
-    """Read and expand a matrix file (see the module docstring)."""
-    path = Path(path)
+    """Read and expand a matrix file (see the module docstring); a shipped example matrix
+    (``configs/compare/...``) is found outside the repository too."""
+    from porescale.config import resolve_config_path
+
+    path = resolve_config_path(path)
     if not path.is_file():
         raise ConfigError([f"{path}: no such matrix file" + (" (a folder)" if path.is_dir() else "")])
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        why = getattr(exc, "strerror", None) or exc
-        raise ConfigError([f"{path}: cannot be read as a text file ({why})"]) from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError([f"{path}:{where} not valid YAML ({' '.join(str(getattr(exc, 'problem', exc)).split())})"]) \
-            from None
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise ConfigError([f"{path}: a matrix must be a mapping with keys base, set, axes, ..."])
     errors = [f"{path}: {k}: unknown key (known: {', '.join(sorted(_KEYS))})" for k in data if k not in _KEYS]

@@ -1,7 +1,10 @@
 """Reading a run file: :func:`open_run` and the :class:`Run` / :class:`Snapshot` views.
 
 ``open_run`` reads the file back, also while the writer is still running or after it was killed;
-it trusts the ``/commit`` record only (see :mod:`porescale.io.writer`).
+it trusts the ``/commit`` record only (see :mod:`porescale.io.writer`).  It reads files of format
+versions 1 and 2 (:mod:`porescale.io.format`); a version-1 snapshot is presented with the
+version-2 names (``pressure`` the physical pressure, ``pressure_reduced`` the reduced one) and
+the units of :mod:`porescale.io.units`.
 """
 
 from __future__ import annotations
@@ -14,19 +17,23 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from porescale.io.format import _POOLS, CORE_FIELDS, FORMAT, _from_pool, _read_str
+from porescale.io import units as _units
+from porescale.io.format import _POOLS, CORE_FIELDS, FORMAT, READABLE_VERSIONS, _from_pool, _read_str
 
 
 class Snapshot:
-    """One snapshot: ``time``, ``step``, ``index`` and the per-particle arrays in ``fields``."""
+    """One snapshot: ``time`` [s], ``step``, ``index``, the per-particle arrays in ``fields`` and
+    their ``units`` (field name -> units, those of the run)."""
 
-    __slots__ = ("index", "time", "step", "fields")
+    __slots__ = ("index", "time", "step", "fields", "units")
 
-    def __init__(self, index: int, time: float, step: int, fields: dict[str, np.ndarray]):
+    def __init__(self, index: int, time: float, step: int, fields: dict[str, np.ndarray],
+                 units: dict[str, str] | None = None):
         self.index = index
         self.time = time
         self.step = step
         self.fields = fields
+        self.units = {name: (units or {}).get(name, "") for name in fields}
 
     position = property(lambda self: self.fields["position"])
     velocity = property(lambda self: self.fields["velocity"])
@@ -84,8 +91,11 @@ class Run:
 
     Attributes: ``config``, ``metadata`` (dicts), ``attrs`` (file attributes: format and library
     versions), ``diagnostics`` (name -> array over the committed rows, including ``time`` and
-    ``step``), ``snapshots`` (:class:`SnapshotSequence`), ``closed_cleanly`` (the writer called
-    ``close()``).  ``refresh()`` picks up what a still-running writer has committed since.
+    ``step``), ``diagnostics_units`` (name -> units, the same keys), ``units`` and
+    ``descriptions`` (per-particle field name -> units / description: the core fields and every
+    extra field of the run), ``snapshots`` (:class:`SnapshotSequence`), ``closed_cleanly`` (the
+    writer called ``close()``).  :meth:`diagnostics_frame` gives the diagnostics as a pandas
+    DataFrame.  ``refresh()`` picks up what a still-running writer has committed since.
     """
 
     def __init__(self, path: str | os.PathLike):
@@ -106,6 +116,10 @@ class Run:
             self.attrs = {k: (v.decode() if isinstance(v, bytes) else
                               v.item() if isinstance(v, np.generic) else v)
                           for k, v in f.attrs.items()}
+            self.format_version = int(self.attrs.get("format_version", 1))
+            if self.format_version not in READABLE_VERSIONS:
+                raise ValueError(f"{self.path}: run file format version {self.format_version} is newer than this "
+                                 f"porescale reads ({', '.join(map(str, READABLE_VERSIONS))}); update porescale")
             self.config = json.loads(_read_str(f["config"]))
             self.metadata = json.loads(_read_str(f["metadata"]))
             self.snapshots = SnapshotSequence(self)
@@ -138,6 +152,7 @@ class Run:
         raw = bytes(schema_ds[: min(n_schema, schema_ds.shape[0])])
         extras: dict[str, dict] = {}
         diag_cols: dict[str, int] = {}
+        diag_units = {name: _units.diagnostic_units(name) for name in ("time", "step")}
         for line in raw.decode("utf-8", errors="replace").split("\n"):
             if not line.strip():
                 continue
@@ -149,6 +164,7 @@ class Run:
                 extras[rec["name"]] = rec
             elif rec.get("kind") == "diagnostic":
                 diag_cols[rec["name"]] = int(rec["column"])
+                diag_units[rec["name"]] = rec.get("units", _units.diagnostic_units(rec["name"]))
 
         self._snap_time = snap["time"][:n_snap]
         self._snap_step = snap["step"][:n_snap]
@@ -169,6 +185,25 @@ class Run:
                          else np.zeros((n_snap, present.shape[1]), np.int8))
         self._extras = extras
         self.closed_cleanly = bool(closed)
+        units = {name: _units.field_units(name) for name in CORE_FIELDS}
+        descriptions = {name: _units.field_description(name) for name in CORE_FIELDS}
+        for name in CORE_FIELDS:  # a version-2 file says so itself
+            d = ds(f"particles/{name}")
+            for table, key in ((units, "units"), (descriptions, "description")):
+                v = d.attrs.get(key)
+                if v is not None:
+                    table[name] = v.decode("utf-8") if isinstance(v, bytes) else str(v)
+        for name in sorted(extras, key=lambda k: extras[k]["index"]):
+            rec = extras[name]
+            shown = self._shown_name(name)
+            units[shown] = rec.get("units", _units.field_units(shown))
+            descriptions[shown] = rec.get("description", _units.field_description(shown))
+        if self._v1_physical is not None:  # version 1: the reduced pressure was the core field
+            units["pressure_reduced"] = units.get("pressure", "Pa")
+            descriptions["pressure_reduced"] = _units.field_description("pressure_reduced")
+            descriptions["pressure"] = _units.field_description("pressure")
+        self.units = units
+        self.descriptions = descriptions
 
         dtime, dstep, dvals = (ds(f"diagnostics/{k}") for k in ("time", "step", "values"))
         n_diag = min(n_diag, dtime.shape[0], dstep.shape[0], dvals.shape[0])
@@ -178,17 +213,45 @@ class Run:
             diagnostics[name] = (values[:, col].copy() if col < values.shape[1]
                                  else np.full(n_diag, np.nan))
         self.diagnostics = diagnostics
+        self.diagnostics_units = {name: diag_units.get(name, "") for name in diagnostics}
+
+    def diagnostics_frame(self):
+        """The diagnostics as a ``pandas.DataFrame`` (one row per committed row, columns ``time``,
+        ``step`` and every diagnostic, in order of first appearance) with the units in
+        ``df.attrs["units"]`` (column -> units).  Needs pandas (``pip install pandas``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Run.diagnostics_frame needs pandas (pip install pandas); run.diagnostics is "
+                              "the same data as a dict of numpy arrays") from None
+        df = pd.DataFrame({name: np.asarray(v) for name, v in self.diagnostics.items()})
+        df.attrs["units"] = dict(self.diagnostics_units)
+        return df
+
+    # version 1: ``pressure`` was the reduced pressure, ``pressure_physical`` the physical one
+    @property
+    def _v1_physical(self) -> dict | None:
+        if self.format_version >= 2:
+            return None
+        return self._extras.get("pressure_physical")
+
+    def _shown_name(self, name: str) -> str:
+        return "pressure" if name == "pressure_physical" and self.format_version < 2 else name
 
     @property
     def extra_fields(self) -> list[str]:
-        """Names of the extra per-particle fields (in order of first appearance)."""
-        return sorted(self._extras, key=lambda k: self._extras[k]["index"])
+        """Names of the extra per-particle fields (in order of first appearance; for a version-1
+        file with ``pressure_physical``: ``pressure_reduced`` in its place)."""
+        names = sorted(self._extras, key=lambda k: self._extras[k]["index"])
+        if self._v1_physical is not None:
+            names = list(dict.fromkeys("pressure_reduced" if n == "pressure_physical" else n for n in names))
+        return names
 
     def _read_snapshot(self, i: int) -> Snapshot:
         ds = self._ds
         off, n = int(self._snap_offset[i]), int(self._snap_count[i])
         fields = {name: ds[f"particles/{name}"][off:off + n] for name in CORE_FIELDS}
-        for name in self.extra_fields:
+        for name in sorted(self._extras, key=lambda k: self._extras[k]["index"]):
             rec = self._extras[name]
             idx = rec["index"]
             if idx >= self._present.shape[1] or not self._present[i, idx]:
@@ -198,7 +261,10 @@ class Run:
             block = ds[f"particles/{dsname}"][off:off + n, c:c + w]
             block = block.reshape((n,) + tuple(rec["shape"]))
             fields[name] = _from_pool(block, np.dtype(rec["dtype"]))
-        return Snapshot(i, float(self._snap_time[i]), int(self._snap_step[i]), fields)
+        if "pressure_physical" in fields and self.format_version < 2:
+            fields["pressure_reduced"] = fields["pressure"]
+            fields["pressure"] = fields.pop("pressure_physical")
+        return Snapshot(i, float(self._snap_time[i]), int(self._snap_step[i]), fields, self.units)
 
     def close(self) -> None:
         self._file.close()

@@ -19,8 +19,11 @@ flushes, and only then writes the new counts into ``/commit`` and flushes again.
 ``/commit`` only, so a snapshot or diagnostics row that was being written when the writer died is
 ignored.  The layout is fixed at creation: fields and diagnostic names that appear later become
 new *columns* of pre-created 2-D datasets (resizing is allowed) named in the append-only
-``/schema`` log, rather than new datasets.  :meth:`RunWriter.resume` reopens a file to continue a
-run from a checkpoint: it keeps what was committed up to that checkpoint's step and writes on.
+``/schema`` log, rather than new datasets; the column tables' attributes (``columns``,
+``units``, ...) are rewritten before the commit that makes a new column visible, so that a plain
+HDF5 user finds every field and diagnostic by name (:mod:`porescale.io.format`).
+:meth:`RunWriter.resume` reopens a file to continue a run from a checkpoint: it keeps what was
+committed up to that checkpoint's step and writes on.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from porescale.io import units as _units
 from porescale.io.format import (
     _POOLS,
     _RESERVED_DIAGNOSTICS,
@@ -45,6 +49,8 @@ from porescale.io.format import (
     _as_plain_dict,
     _dumps,
     _extra_pool,
+    _set_str_attr,
+    _set_str_list_attr,
     _to_pool,
 )
 from porescale.io.xdmf import _xdmf_grid, _XdmfText
@@ -72,12 +78,17 @@ class RunWriter:
         :meth:`flush_diagnostics` and on :meth:`close`, so a run that stops with an error keeps
         every row; only a killed process loses the rows since the last write.  Writing a row
         at a time costs ~1 ms (HDF5 resize + two flushes), a tenth of a Taylor-Green step.
+    units:
+        name -> units of extra fields and diagnostics that the tables of
+        :mod:`porescale.io.units` do not know (or that they should override); recorded when the
+        name first appears.
     """
 
     def __init__(self, path: str | os.PathLike, config: Any, metadata: Any | None = None, *,
                  chunk_rows: int = 8192, xdmf: bool = True, overwrite: bool = True,
-                 diagnostics_buffer: int = 1):
+                 diagnostics_buffer: int = 1, units: Mapping[str, str] | None = None):
         self.path = Path(path)
+        self._units = {str(k): str(v) for k, v in (units or {}).items()}
         self._diag_buffer: list[tuple[float, int, dict]] = []
         self._diag_buffer_rows = max(1, int(diagnostics_buffer))
         self.xdmf_path = self.path.with_suffix(".xdmf") if xdmf else None
@@ -140,6 +151,7 @@ class RunWriter:
             self._diag_step = g.create_dataset("step", shape=(0,), maxshape=(None,),
                                                dtype=np.int64, chunks=(1024,))
             self._diag_values = grow(g, "values", (0,), np.float64, 1024, np.nan)
+            _describe_layout(f)
             f.flush()
         except BaseException:
             f.close()
@@ -152,19 +164,24 @@ class RunWriter:
         self._extras: dict[str, dict] = {}  # name -> schema record
         self._pool_width = {"float": 0, "int": 0}
         self._diag_columns: dict[str, int] = {}
+        self._diag_units: dict[str, str] = {}
         self._xdmf = _XdmfText()
         self._closed = False
+        self._write_column_attrs()
         self._write_commit()
         self._write_xdmf()
 
     @classmethod
     def resume(cls, path: str | os.PathLike, step: int, *, xdmf: bool = True,
-               diagnostics_buffer: int = 1) -> "RunWriter":
+               diagnostics_buffer: int = 1, units: Mapping[str, str] | None = None) -> "RunWriter":
         """Reopen the run file ``path`` to continue it after step ``step``: the snapshots and
         diagnostics rows committed for steps <= ``step`` are kept, later ones are dropped (a
-        run killed after its last checkpoint wrote them; the continued run writes them anew)."""
+        run killed after its last checkpoint wrote them; the continued run writes them anew).
+        A file of format version 1 keeps its version (its earlier snapshots keep their meaning;
+        the reader handles each snapshot by what it holds) and gets the units attributes."""
         self = cls.__new__(cls)
         self.path = Path(path)
+        self._units = {str(k): str(v) for k, v in (units or {}).items()}
         self._diag_buffer = []
         self._diag_buffer_rows = max(1, int(diagnostics_buffer))
         self.xdmf_path = self.path.with_suffix(".xdmf") if xdmf else None
@@ -188,7 +205,7 @@ class RunWriter:
             self._n_rows = int(self._snap["offset"][keep - 1] + self._snap["count"][keep - 1]) if keep else 0
             self._n_diag = int(np.count_nonzero(self._diag_step[:n_diag] <= step))
             self._schema_nbytes = n_schema
-            self._extras, self._diag_columns = {}, {}
+            self._extras, self._diag_columns, self._diag_units = {}, {}, {}
             self._pool_width = {"float": 0, "int": 0}
             raw = bytes(self._schema[:n_schema]).decode("utf-8")
             for line in raw.split("\n"):
@@ -200,6 +217,10 @@ class RunWriter:
                     self._pool_width[rec["pool"]] = max(self._pool_width[rec["pool"]], rec["column"] + rec["width"])
                 elif rec["kind"] == "diagnostic":
                     self._diag_columns[rec["name"]] = rec["column"]
+                    self._diag_units[rec["name"]] = rec.get("units", _units.diagnostic_units(rec["name"]))
+            for rec in self._extras.values():  # a version-1 file: the tables' units
+                rec.setdefault("units", _units.field_units(rec["name"]))
+                rec.setdefault("description", _units.field_description(rec["name"]))
             self._xdmf = _XdmfText()
             by_index = sorted(self._extras.values(), key=lambda r: r["index"])
             for s in range(keep):
@@ -209,6 +230,8 @@ class RunWriter:
                                           int(self._snap["offset"][s]), int(self._snap["count"][s]), ex),
                                self._pool_width)
             self._closed = False
+            _describe_layout(f)
+            self._write_column_attrs()
             self._write_commit()
             self._write_xdmf()
         except BaseException:
@@ -228,6 +251,29 @@ class RunWriter:
         self._schema[start:start + data.size] = data
         self._schema_nbytes += data.size
 
+    def _write_column_attrs(self) -> None:
+        """The self-description of the column tables (format.py): which field or diagnostic each
+        column holds, with its units; rewritten whenever a column is added, before the commit."""
+        by_index = sorted(self._extras.values(), key=lambda r: r["index"])
+        for pool, ds in self._pool.items():
+            names, comps, units, descr, dtypes = [], [], [], [], []
+            for rec in sorted((r for r in by_index if r["pool"] == pool), key=lambda r: r["column"]):
+                for k in range(rec["width"]):
+                    names.append(rec["name"])
+                    comps.append(k)
+                    units.append(rec.get("units", ""))
+                    descr.append(rec.get("description", ""))
+                    dtypes.append(np.dtype(rec["dtype"]).name)
+            _set_str_list_attr(ds, "columns", names)
+            ds.attrs["component"] = np.asarray(comps, dtype=np.int64)
+            _set_str_list_attr(ds, "units", units)
+            _set_str_list_attr(ds, "column_descriptions", descr)
+            _set_str_list_attr(ds, "dtypes", dtypes)
+        _set_str_list_attr(self._present, "columns", [r["name"] for r in by_index])
+        diag = sorted(self._diag_columns.items(), key=lambda kv: kv[1])
+        _set_str_list_attr(self._diag_values, "columns", [name for name, _ in diag])
+        _set_str_list_attr(self._diag_values, "units", [self._diag_units.get(name, "") for name, _ in diag])
+
     def _write_commit(self, closed: int = 0) -> None:
         self._file.flush()  # data first ...
         self._commit[:] = np.array([self._n_snapshots, self._n_diag, self._schema_nbytes, closed],
@@ -235,12 +281,15 @@ class RunWriter:
         self._file.flush()  # ... then the counts that make it visible
 
     # ---- snapshots ---------------------------------------------------------------------
-    def write_snapshot(self, time: float, step: int, particles, extra: Mapping[str, Any] | None = None
-                       ) -> int:
+    def write_snapshot(self, time: float, step: int, particles, extra: Mapping[str, Any] | None = None,
+                       *, pressure: Any | None = None) -> int:
         """Write the live particles (and ``extra`` per-particle arrays); returns the snapshot index.
 
         ``particles`` is a :class:`~porescale.particles.ParticleSet` (anything with
-        ``position``, ``velocity``, ``pressure``, ``phase`` and ``ident`` attributes).  Each
+        ``position``, ``velocity``, ``pressure``, ``phase`` and ``ident`` attributes).
+        ``pressure`` (n,): the values of the core field ``pressure``, which is the *physical*
+        pressure [Pa]; None takes ``particles.pressure`` (a run with per-phase pressure offsets
+        passes ``sim.physical_pressure()``, see :func:`porescale.io.fields.snapshot_fields`).  Each
         extra array has shape (n,) or (n, k) with n the live particle count; its name, shape
         and dtype are fixed by its first appearance (later values are cast to that dtype).
         """
@@ -248,7 +297,8 @@ class RunWriter:
         self._write_diagnostics_block()
         core = {}
         for name, (trailing, dtype) in CORE_FIELDS.items():
-            core[name] = np.asarray(getattr(particles, name))
+            value = pressure if name == "pressure" and pressure is not None else getattr(particles, name)
+            core[name] = np.asarray(value)
         n = core["position"].shape[0] if core["position"].ndim == 2 else -1
         for name, (trailing, dtype) in CORE_FIELDS.items():
             if core[name].shape != (n,) + trailing:
@@ -277,6 +327,7 @@ class RunWriter:
             extras[name] = arr
 
         # new extras: schema records and pool columns
+        new_columns = False
         for name, arr in extras.items():
             if name in self._extras:
                 continue
@@ -284,10 +335,13 @@ class RunWriter:
             width = 1 if arr.ndim == 1 else int(arr.shape[1])
             rec = {"kind": "extra", "name": name, "index": len(self._extras), "pool": pool,
                    "column": self._pool_width[pool], "width": width,
-                   "shape": list(arr.shape[1:]), "dtype": arr.dtype.str}
+                   "shape": list(arr.shape[1:]), "dtype": arr.dtype.str,
+                   "units": self._units.get(name, _units.field_units(name)),
+                   "description": _units.field_description(name)}
             self._pool_width[pool] += width
             self._extras[name] = rec
             self._append_schema(rec)
+            new_columns = True
 
         s, r0, r1 = self._n_snapshots, self._n_rows, self._n_rows + n
         for name, ds in self._core.items():
@@ -313,6 +367,8 @@ class RunWriter:
             ds = self._snap[key]
             ds.resize((s + 1,))
             ds[s] = value
+        if new_columns:
+            self._write_column_attrs()
         self._n_snapshots += 1
         self._n_rows = r1
         self._write_commit()
@@ -355,12 +411,16 @@ class RunWriter:
         rows = self._diag_buffer
         if not rows:
             return
+        new_columns = False
         for _, _, row in rows:
             for name in row:
                 if name not in self._diag_columns:
                     self._diag_columns[name] = len(self._diag_columns)
+                    units = self._units.get(name, _units.diagnostic_units(name))
+                    self._diag_units[name] = units
                     self._append_schema({"kind": "diagnostic", "name": name,
-                                         "column": self._diag_columns[name]})
+                                         "column": self._diag_columns[name], "units": units})
+                    new_columns = True
         t0, k = self._n_diag, len(rows)
         block = np.full((k, len(self._diag_columns)), np.nan)
         for r, (_, _, row) in enumerate(rows):
@@ -373,6 +433,8 @@ class RunWriter:
         self._diag_time[t0:t0 + k] = np.array([r[0] for r in rows])
         self._diag_step.resize((t0 + k,))
         self._diag_step[t0:t0 + k] = np.array([r[1] for r in rows], dtype=np.int64)
+        if new_columns:
+            self._write_column_attrs()
         self._n_diag += k
         self._diag_buffer = []
 
@@ -410,3 +472,22 @@ class RunWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _describe_layout(f: h5py.File) -> None:
+    """``units`` and ``description`` attributes of the datasets of the fixed layout (the column
+    tables get per-column ``units`` from :meth:`RunWriter._write_column_attrs`)."""
+    for path, (units, description) in _units.DATASETS.items():
+        if path not in f:
+            continue
+        if path not in _COLUMN_TABLES:
+            _set_str_attr(f[path], "units", units)
+        _set_str_attr(f[path], "description", description)
+    for name in CORE_FIELDS:
+        ds = f[f"particles/{name}"]
+        _set_str_attr(ds, "units", _units.field_units(name))
+        _set_str_attr(ds, "description", _units.field_description(name))
+
+
+#: datasets whose ``units`` attribute is an array, one entry per column
+_COLUMN_TABLES = ("diagnostics/values", "particles/extra_float", "particles/extra_int")

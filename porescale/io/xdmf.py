@@ -13,7 +13,14 @@ checked with VTK's ``vtkXdmfReader`` (ParaView's "XDMF Reader"): times, point co
 values match; an empty snapshot (0 particles) reads as an empty grid, with warnings.
 
 ParaView, ``h5ls`` and other tools open the file as it is, also after its writer was killed (the
-format has no "open for write" flag; see :mod:`porescale.io.writer`).
+format has no "open for write" flag; see :mod:`porescale.io.writer`).  ``pressure`` is the
+physical pressure (format version 2); tests/test_readers.py reads every snapshot with VTK's
+``vtkXdmfReader`` when VTK is installed.
+
+meshio does not read this index: its XDMF readers take neither HyperSlab data items nor a point
+set that changes from one time to the next (``TimeSeriesReader`` reads the points of the first
+grid only), and particles move.  ``porescale export RUN --vtk OUT`` (:mod:`porescale.io.export`)
+writes ``.vtu`` files that meshio, VTK and ParaView read.
 """
 
 from __future__ import annotations

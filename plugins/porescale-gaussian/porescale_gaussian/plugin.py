@@ -12,6 +12,7 @@ import numba as nb
 from porescale.hooks import hookimpl
 from porescale.interfaces import KernelBase
 
+PORESCALE_PLUGIN_API = 2  # the porescale plugin API (porescale.PLUGIN_API) this module is written for
 _E9 = math.exp(-9.0)
 
 

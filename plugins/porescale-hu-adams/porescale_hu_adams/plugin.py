@@ -48,6 +48,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
 from porescale.interfaces import SurfaceTensionBase
+PORESCALE_PLUGIN_API = 2  # the porescale plugin API (porescale.PLUGIN_API) this module is written for
 
 
 @nb.njit(cache=True, parallel=True)

@@ -81,6 +81,7 @@ from porescale.errors import ConfigError
 from porescale.hooks import hookimpl
 from porescale.interfaces import SurfaceTensionBase
 
+PORESCALE_PLUGIN_API = 2  # the porescale plugin API (porescale.PLUGIN_API) this module is written for
 SOLID = 2
 
 

@@ -287,6 +287,10 @@ class CLF(ContactLineBase):
         """(cos theta_i, delta_wns,i) of the last force evaluation."""
         return self._last
 
+    def contact_line_particles(self, sim):
+        delta = np.asarray(self._last[1])
+        return delta > 0.0 if delta.shape == (sim.particles.count,) else None
+
     def diagnostics(self, sim) -> dict[str, float]:
         cos_i, delta = self.contact_state(sim)
         m = delta > 0.0

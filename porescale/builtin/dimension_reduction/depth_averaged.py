@@ -45,8 +45,8 @@ Two treatments (``treatment``):
   kappa_v c) is a gradient and belongs to the pressure.  The scheme solves for the reduced pressure
   p' = p - sigma kappa_v [n] (continuous across the interface as far as this term goes): the
   Dirichlet data of a ghost of the non-wetting phase are p_w - sigma kappa_v, the engine converts
-  the scene's initial pressure, and ``sim.physical_pressure()`` (snapshot field
-  ``pressure_physical``, the interface diagnostics) adds the offset back.  Same continuum model,
+  the scene's initial pressure, and ``sim.physical_pressure()`` (the snapshots' ``pressure``, the
+  interface diagnostics) adds the offset back; snapshots carry p' as ``pressure_reduced``.  Same continuum model,
   no jump for the projection to carry.
 """
 

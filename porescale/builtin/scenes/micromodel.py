@@ -256,9 +256,16 @@ class MicromodelDrainage(SceneBase):
             ps.pressure[:] = P.p_out
         mm = self.micromodel()
         n_w = int(np.sum(phase == Phase.WETTING))
-        geo = (f"image {P.image} ({mm.mask.shape[1]} x {mm.mask.shape[0]} px of {P.pixel_size:g} m)" if mm.is_image
-               else f"{mm.n_pillars} random pillars (seed {P.seed}), porosity {mm.porosity():.4f}, "
-                    f"min throat {P.min_throat * 1e6:.0f} um")
+        if mm.is_image:
+            geo = f"image {P.image} ({mm.mask.shape[1]} x {mm.mask.shape[0]} px of {P.pixel_size:g} m)"
+        elif P.geometry == "pillars":
+            widths = self.throat_segments()
+            narrowest = (f", narrowest throat {float(np.min(widths[:, 4])) * 1e6:.0f} um"
+                         if widths.ndim == 2 and widths.shape[0] and widths.shape[1] > 4 else "")
+            geo = f"{mm.n_pillars} pillars of the config, porosity {mm.porosity():.4f}{narrowest}"
+        else:
+            geo = (f"{mm.n_pillars} random pillars (seed {P.seed}), porosity {mm.porosity():.4f}, "
+                   f"min throat {P.min_throat * 1e6:.0f} um")
         notes = [f"micro-model drainage: {geo}; domain {L * 1e3:.4g} x {W * 1e3:.4g} mm (inflow channel "
                  f"{P.inflow_length * 1e3:.4g} mm), {int(round(W / dx))} spacings across (dx = {dx * 1e6:.3g} um, "
                  f"{dx / KUNZ_DX:.2f} x Kunz's)",

@@ -77,6 +77,10 @@ class CSF(SurfaceTensionBase):
         self._psi = None  # the validity ramp of the last interface_state (normal_ramp > 0)
         self._last = (0, 0.0)  # (interface particles, median curvature) of the last force
 
+    def interface_curvature(self, sim):
+        _, valid, _, kappa = self.interface_state(sim)
+        return np.where(valid, kappa, 0.0)
+
     def interface_state(self, sim):
         """(n_wn, valid, n^, kappa) at the current pairs (kappa includes the curvature offsets)."""
         p = sim.particles
