@@ -713,3 +713,22 @@ def test_cli_names_the_wrong_field(cli, demo_config, tmp_path):
     assert res.returncode == 2, res.stderr
     err = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
     assert len(err) == 1 and "output.fields: unknown field 'bogus'" in err[0] and "Traceback" not in res.stderr
+
+
+def test_the_same_run_opened_twice_in_one_process(tmp_path):
+    """Two readers of one file in one process (a notebook re-opening a run): both read every
+    snapshot.  An earlier reader first tried a SWMR open, whose failure on a file the process
+    already had open broke HDF5's shared file state (read errors, then a segmentation fault)."""
+    path = tmp_path / "twice.h5"
+    with RunWriter(path, {}, {}, xdmf=False) as w:
+        for k in range(3):
+            w.write_snapshot(0.1 * k, k, make_particles(7, k))  # 5 live particles
+            w.append_diagnostics(0.1 * k, k, {"x": float(k)})
+    a, b = open_run(path), open_run(path)
+    try:
+        for run in (a, b, a):
+            assert [s.step for s in run.snapshots] == [0, 1, 2]
+            assert run.snapshots[2].count == 5 and list(run.diagnostics["x"]) == [0.0, 1.0, 2.0]
+    finally:
+        a.close()
+        b.close()

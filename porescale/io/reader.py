@@ -86,6 +86,21 @@ class SnapshotSequence(Sequence):
         return self._run._snap_step.copy()
 
 
+def _open(path: Path) -> h5py.File:
+    """``path`` opened for reading.  No file lock: the writer of a running simulation keeps the
+    file open, and the reader trusts the ``/commit`` record only.  A format-1 file written in SWMR
+    mode whose writer was killed is refused by a plain open; it is opened as a SWMR reader."""
+    try:
+        return h5py.File(path, "r", locking=False)
+    except OSError:
+        return h5py.File(path, "r", libver="latest", swmr=True, locking=False)
+
+
+#: attempts to read a file that a running writer is changing (a read can meet a half-written
+#: write; the writer's writes take milliseconds), and the pause between them [s]
+_TRIES, _PAUSE = 40, 0.05
+
+
 class Run:
     """A run file opened for reading (use :func:`open_run`).
 
@@ -100,12 +115,7 @@ class Run:
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
-        # no file lock: the writer of a running simulation keeps the file open (the reader trusts
-        # the /commit record only); a file written in SWMR mode by an earlier version is opened so
-        try:
-            self._file = h5py.File(self.path, "r", libver="latest", swmr=True, locking=False)
-        except OSError:
-            self._file = h5py.File(self.path, "r", locking=False)
+        self._file = _open(self.path)
         try:
             f = self._file
             fmt = f.attrs.get("format")
@@ -126,11 +136,29 @@ class Run:
             self._ds: dict[str, h5py.Dataset] = {}
             self.refresh()
         except BaseException:
-            self._file.close()
+            self.close()
             raise
 
     def refresh(self) -> None:
-        """Re-read the commit record (and schema, index, diagnostics) from the file."""
+        """Re-read the commit record (and schema, index, diagnostics) from the file.  A file not in
+        SWMR mode is reopened first (HDF5 caches its metadata per open), and a read that meets a
+        write of a running writer in progress is tried again."""
+        import time
+
+        for attempt in range(_TRIES):
+            try:
+                if self._ds and not self._file.swmr_mode or attempt:
+                    self._file.close()
+                    self._file = _open(self.path)
+                    self._ds = {}
+                self._refresh()
+                return
+            except (OSError, RuntimeError, KeyError, ValueError):
+                if attempt == _TRIES - 1:
+                    raise
+                time.sleep(_PAUSE)
+
+    def _refresh(self) -> None:
         f = self._file
         swmr = f.swmr_mode
         handles = self._ds
@@ -267,7 +295,9 @@ class Run:
         return Snapshot(i, float(self._snap_time[i]), int(self._snap_step[i]), fields, self.units)
 
     def close(self) -> None:
-        self._file.close()
+        if self._file is not None:
+            self._file.close()
+            self._file = None
 
     def __enter__(self) -> "Run":
         return self
