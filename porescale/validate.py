@@ -165,7 +165,7 @@ def _figure(case: Case, run_dir: Path, metrics: list[str], path: Path, errors: d
     try:
         with open_run(run_dir / "run.h5") as run:
             d = {k: np.asarray(v, dtype=float) for k, v in run.diagnostics.items()}
-            file_units = dict(getattr(run, "diagnostics_units", None) or {})
+            file_units = dict(run.diagnostics_units or {})
     except Exception:
         d = {}
     t = d.get("time")

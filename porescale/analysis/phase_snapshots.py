@@ -53,7 +53,10 @@ class _Geometry:
         except Exception:  # noqa: BLE001 - a run of a plugin not installed here: draw particles only
             return
         res = resolved.config.resolution
-        if resolved.config.scene.name != "micromodel_drainage":
+        from porescale.builtin.scenes.micromodel import MicromodelDrainage
+        from porescale.registry import get_registry
+
+        if not issubclass(get_registry().get("scene", resolved.config.scene.name), MicromodelDrainage):
             self.dx = float(res.dx) if res.dx else None
             return
         from porescale.analysis.throat_occupancy import drainage_scene
