@@ -209,7 +209,7 @@ def run_report(args) -> int:
     defaults = iter(report.outputs)
     for i, (orig, action) in enumerate(copies):
         value = getattr(args, action.dest, None)
-        if i == 0 and report.run_arg is not None:
+        if i == 0 and report.run_arg is not None and value is not None:  # OUT (optional: --config X)
             out_value = value
             run_dir, h5 = _run_paths(value)
             value = str(run_dir if report.run_arg == "dir" else h5)

@@ -112,3 +112,12 @@ def test_config_schema_has_every_plugin_parameter(cli):
     res = cli(["config-schema"])
     assert res.returncode == 0 and "pyamg_bicgstab" in json.loads(res.stdout)["$defs"]["ModelsConfig"]["properties"][
         "params"]["properties"]
+
+
+def test_report_throats_of_a_config_needs_no_run(capsys):
+    """``porescale report throats --config X`` (no OUT): the Eq. 29-30 table of a pillar config
+    before any run; the demo's seven throats, five of them passable at its dp."""
+    from porescale.cli import main
+
+    assert main(["report", "throats", "--config", str(ROOT / "configs" / "demo" / "drainage.yaml")]) == 0
+    assert "passable at dp: 5 of 7 throats" in capsys.readouterr().out
