@@ -17,7 +17,7 @@ $(VENV)/.installed: pyproject.toml setup.py $(wildcard plugins/*/pyproject.toml)
 install: $(VENV)/.installed
 
 demo: $(VENV)/.installed
-	$(VENV)/bin/porescale run configs/demo/drainage.yaml --overwrite
+	$(VENV)/bin/porescale run configs/demo/drainage.yaml --overwrite --threads 1
 	$(PY) -m porescale.analysis.throat_occupancy out/demo/drainage --json out/demo/drainage/throats.json
 	$(PY) -m porescale.analysis.drainage_report out/demo/drainage out/demo/drainage/report
 	$(PY) -m porescale.analysis.phase_snapshots out/demo/drainage/run.h5 out/demo/drainage/demo_drainage.png --count 4 --curves --throats
