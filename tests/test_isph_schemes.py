@@ -125,3 +125,16 @@ def test_row_replacements_equal_the_sparse_algebra(column_order):
     if column_order == "pairs":
         assert M.porescale_diagonal_first
         assert np.all(M.indices[M.indptr[:-1]] == np.arange(M.shape[0]))
+
+
+def test_dfdi_density_tol_loosens_only_the_density_solve(tmp_path):
+    """``dfdi.density_tol``: the density-invariance solve stops at its own tolerance (its residual
+    is reported at <= 1e-2 and above the solver's 1e-8: it was not solved to the solver's tol),
+    while the pressure solve keeps the solver's (<= 1e-8); Taylor-Green 20 x 20, 10 steps."""
+    ov = ["scene.params.particles_per_side=20", "time.max_steps=10", "time.t_end=1.0", "models.scheme=dfdi",
+          "models.params={pyamg_bicgstab: {tol: 1.0e-8, reuse: same_shape, backend: numba}, "
+          "dfdi: {density_tol: 1.0e-2}}"]
+    s = Simulation(load_config(TG, ov), out_dir=tmp_path).run()
+    d = s["final_diagnostics"]
+    assert 1e-8 < d["di_ppe_residual"] <= 1e-2
+    assert d["ppe_residual"] <= 1e-8

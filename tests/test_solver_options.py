@@ -130,3 +130,54 @@ def test_sparsified_smoother_keeps_the_solution(name):
     assert nnz < 0.6 * A.nnz
     np.testing.assert_allclose(S_ @ np.ones(A.shape[0]), A @ np.ones(A.shape[0]), rtol=0,
                                atol=1e-12 * np.abs(A.data).max())
+
+
+@pytest.mark.parametrize("blocks", [2, 4])
+def test_block_gauss_seidel_keeps_the_solution(blocks):
+    """``smoother_blocks``: the fine-level sweeps run in contiguous row blocks, Jacobi between
+    them (the blocks may run on different threads).  It is another preconditioner, so the solution
+    must still be A's (direct, 1e-7 relative at tol 1e-10) with a bounded cost (at most twice the
+    serial sweep's iterations), and the cycle must differ from the serial one (else the option
+    would do nothing)."""
+    A, b = _system(seed=4)
+    ref = Direct({"tol": 1e-12}).solve(A, b)
+    serial = PyamgBicgstab({"tol": 1e-10, "amg": "rs", "smoother": "gs_fb", "backend": "numba"})
+    blocked = PyamgBicgstab({"tol": 1e-10, "amg": "rs", "smoother": "gs_fb", "backend": "numba",
+                             "smoother_blocks": blocks})
+    r1, r2 = serial.solve(A, b), blocked.solve(A, b)
+    assert r2.converged and r2.residual <= 1e-10
+    assert np.abs(r2.x - ref.x).max() < 1e-7 * np.abs(ref.x).max()
+    assert r2.iterations <= 2 * r1.iterations
+    z = {}
+    for name, s in (("serial", serial), ("blocked", blocked)):
+        nh = s._setup.nh
+        dinv = np.empty(A.shape[0])
+        _nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
+        z[name] = np.empty_like(b)
+        _nb_vcycle(A.indptr, A.indices, A.data, dinv, *nh.arrays, b, z[name])
+    assert np.abs(z["blocked"] - z["serial"]).max() > 1e-6 * np.abs(z["serial"]).max()
+
+
+@pytest.mark.parametrize("name", ["pyamg_bicgstab", "pyamg_bicgstab_pyamg", "pyamg", "ilu_bicgstab", "direct"])
+def test_per_solve_tolerance(name):
+    """``solve(..., tol=)``: a looser tolerance for one solve (the density-invariance solve of
+    ``dfdi``) is met and reported (converged, residual <= tol), the iterative solvers stop early
+    (their residual stays above the configured 1e-10, with fewer iterations), and the next call
+    without ``tol`` is back to the configured one."""
+    from porescale.builtin.pressure_solvers.ilu_bicgstab import IluBicgstab
+
+    A, b = _system(seed=5)
+    make = {"pyamg_bicgstab": lambda: PyamgBicgstab({"tol": 1e-10, "backend": "numba"}),
+            "pyamg_bicgstab_pyamg": lambda: PyamgBicgstab({"tol": 1e-10, "backend": "pyamg"}),
+            "pyamg": lambda: Pyamg({"tol": 1e-10, "backend": "numba"}),
+            "ilu_bicgstab": lambda: IluBicgstab({"tol": 1e-10}),
+            "direct": lambda: Direct({"tol": 1e-10})}[name]
+    solver = make()
+    loose = solver.solve(A, b, tol=1e-3)
+    assert loose.converged and loose.residual <= 1e-3
+    full = make().solve(A, b)
+    assert full.converged and full.residual <= 1e-10
+    if name != "direct":
+        assert loose.residual > 1e-10 and loose.iterations < full.iterations
+    again = solver.solve(A, b)
+    assert again.converged and again.residual <= 1e-10

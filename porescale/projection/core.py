@@ -160,7 +160,7 @@ class PressureProjection:
         return system
 
     def solve(self, sim, source: np.ndarray, dt: float, out: np.ndarray, auxiliary: bool = False,
-              increment_weight: float | None = None, label: str = "ppe"):
+              increment_weight: float | None = None, label: str = "ppe", tol: float | None = None):
         """Solve Eq. 17 with Eq. 18 and the boundaries' terms for ``source`` and write the result to ``out``.
 
         ``source`` is per particle (the right-hand side of Eq. 17; zeroed off the fluid rows);
@@ -174,6 +174,8 @@ class PressureProjection:
         contributions c of the assembled rows (A x = c - b), L p^n = c - A p^n.  The solve is for the
         increment p^{n+1} - p^n, so the relative tolerance applies to the size of the update.
         Boundary rows (walls, the gauge row) keep their own equations for the full pressure.
+
+        ``tol``: the relative residual of this solve (None: the solver's own tolerance).
 
         Returns the solver's ``SolveResult`` (also kept under ``label`` for :meth:`diagnostics`).
         """
@@ -215,15 +217,16 @@ class PressureProjection:
                 x0 -= x0[pinned]
             return x0
 
+        extra = {} if tol is None else {"tol": tol}
         if increment_weight is not None:  # warm start: the last step's increment, kept per particle
             last = p.ensure_field("pressure_increment")
-            res = self.solver.solve(system.matrix, rhs, x0=gauged(last[rows].copy()))
+            res = self.solver.solve(system.matrix, rhs, x0=gauged(last[rows].copy()), **extra)
             if not every:
                 last[:] = 0.0
             last[rows] = res.x
             res.x = res.x + x_old
         else:
-            res = self.solver.solve(system.matrix, rhs, x0=gauged(out[rows].copy()))
+            res = self.solver.solve(system.matrix, rhs, x0=gauged(out[rows].copy()), **extra)
         self.last[label] = res
         if not res.converged:
             self.failures += 1

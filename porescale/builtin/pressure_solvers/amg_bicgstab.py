@@ -51,6 +51,9 @@ class AmgParams(ReuseParams):
     smoother: Literal["symmetric_gs", "gs_fb"] = Field(
         "symmetric_gs",
         description="symmetric_gs: symmetric Gauss-Seidel pre and post; gs_fb: forward pre, backward post")
+    smoother_blocks: int = Field(
+        1, ge=1, le=256,
+        description="numba: fine-level Gauss-Seidel in this many row blocks swept in parallel (1: serial)")
     smoother_drop: float = Field(
         0.0, ge=0.0, lt=0.1,
         description="numba: smooth with off-diagonals below this fraction of the diagonal lumped (0: off)")
@@ -90,7 +93,7 @@ class _AmgBase(_ReusingSolver):
             ml = pyamg.ruge_stuben_solver(A, presmoother=pre, postsmoother=post,
                                           max_coarse=prm.max_coarse, max_levels=prm.max_levels)
         use_numba = prm.backend == "numba" and prm.cycle == "V" and _csr_f64(A)
-        return _AmgSetup(ml, _NumbaHierarchy(ml, sweeps=sweeps) if use_numba else None)
+        return _AmgSetup(ml, _NumbaHierarchy(ml, sweeps=sweeps, fine_blocks=prm.smoother_blocks) if use_numba else None)
 
     def _refresh(self, setup, A) -> None:
         # Gauss-Seidel reads the matrix at call time, so swapping the fine level is consistent;
@@ -112,7 +115,7 @@ class _AmgBase(_ReusingSolver):
         else:
             sptr, sidx, sval = fptr, fidx, fval
             _nb_inv_diagonal(fptr, fidx, fval, nh.dinv, _layout(A))
-        tol = self.params.tol
+        tol = self.active_tol
         total = 0
         for _restart in range(4):
             left = maxiter - total
@@ -157,7 +160,7 @@ class PyamgBicgstab(_AmgBase):
     def _iterate(self, setup, A, b, x, normb, maxiter):
         if setup.nh is not None:
             return self._numba_loop(_nb_bicgstab, setup, A, b, x, normb, maxiter)
-        return _bicgstab(A, b, x, normb, self.params.tol, maxiter, _amg_preconditioner(setup.ml, self.params.cycle))
+        return _bicgstab(A, b, x, normb, self.active_tol, maxiter, _amg_preconditioner(setup.ml, self.params.cycle))
 
 
 class Pyamg(_AmgBase):
@@ -169,7 +172,7 @@ class Pyamg(_AmgBase):
         if setup.nh is not None:
             return self._numba_loop(_nb_amg_iterate, setup, A, b, x, normb, maxiter)
         residuals: list[float] = []
-        x = setup.ml.solve(b, x0=x, tol=self.params.tol, maxiter=maxiter, cycle=self.params.cycle,
+        x = setup.ml.solve(b, x0=x, tol=self.active_tol, maxiter=maxiter, cycle=self.params.cycle,
                            accel=None, residuals=residuals)
         return np.asarray(x, dtype=np.float64).ravel(), max(len(residuals) - 1, 0)
 

@@ -54,9 +54,10 @@ class Direct(PressureSolverBase):
     def tolerance(self) -> float:
         return float(self.params.tol)
 
-    def solve(self, matrix, rhs, x0=None) -> SolveResult:
+    def solve(self, matrix, rhs, x0=None, tol=None) -> SolveResult:
         A, b, _ = _prepare(matrix, rhs, x0)
         prm = self.params
+        tol = prm.tol if tol is None else float(tol)
         normb = float(np.linalg.norm(b))
         if normb == 0.0:
             return _zero_result(A.shape[0])
@@ -80,7 +81,7 @@ class Direct(PressureSolverBase):
             raise SingularMatrixError("LU solve of the PPE matrix gave non-finite values (singular matrix)",
                                       cause="singular")
         res = _rel_residual(A, b, x, normb)
-        while res > prm.tol and iterations < prm.maxiter:
+        while res > tol and iterations < prm.maxiter:
             x_new = x + self._lu.solve(b - A @ x)
             iterations += 1
             res_new = _rel_residual(A, b, x_new, normb)
@@ -88,7 +89,7 @@ class Direct(PressureSolverBase):
                 break
             x, res = x_new, res_new
         total = time.perf_counter() - t0
-        return SolveResult(x=x, iterations=iterations, residual=float(res), converged=bool(res <= prm.tol),
+        return SolveResult(x=x, iterations=iterations, residual=float(res), converged=bool(res <= tol),
                            setup_time=setup_time, solve_time=max(total - setup_time, 0.0), reused_hierarchy=reused)
 
 

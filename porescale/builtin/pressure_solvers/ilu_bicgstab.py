@@ -39,7 +39,7 @@ class IluBicgstab(_ReusingSolver):
         return sla.LinearOperator((n, n), matvec=ilu.solve, dtype=np.float64)
 
     def _iterate(self, M, A, b, x, normb, maxiter):
-        return _bicgstab(A, b, x, normb, self.params.tol, maxiter, M)
+        return _bicgstab(A, b, x, normb, self.active_tol, maxiter, M)
 
 
 @hookimpl

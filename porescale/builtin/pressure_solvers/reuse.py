@@ -63,6 +63,7 @@ class _ReusingSolver(PressureSolverBase):
     def __init__(self, params=None):
         super().__init__(params)
         self._known_residual = None
+        self.active_tol = float(self.params.tol)  # the tolerance of the solve under way
         self.reset()
 
     def __getstate__(self):
@@ -96,9 +97,10 @@ class _ReusingSolver(PressureSolverBase):
         raise NotImplementedError
 
     # -- the loop ----------------------------------------------------------------------------
-    def solve(self, matrix, rhs, x0=None) -> SolveResult:
+    def solve(self, matrix, rhs, x0=None, tol=None) -> SolveResult:
         A, b, x = _prepare(matrix, rhs, x0)
         prm = self.params
+        self.active_tol = tol = prm.tol if tol is None else float(tol)
         normb = float(np.linalg.norm(b))
         if normb == 0.0:
             return _zero_result(A.shape[0])
@@ -121,11 +123,11 @@ class _ReusingSolver(PressureSolverBase):
             r0 = 1.0
         iterations = 0
         res = r0
-        if res > prm.tol:
+        if res > tol:
             self._known_residual = None
             x, iterations = self._iterate(self._setup, A, b, x, normb, prm.maxiter)
             res = self._explicit_residual(A, b, x, normb)
-        if reused and res > prm.tol:
+        if reused and res > tol:
             # the kept setup no longer does the job: rebuild and go on from the current iterate
             ts = time.perf_counter()
             self._setup = None
@@ -145,7 +147,7 @@ class _ReusingSolver(PressureSolverBase):
         else:
             self._record_rate(iterations, r0, res, fresh=not reused)
         fallback = False
-        if res > prm.tol and prm.fallback == "direct":
+        if res > tol and prm.fallback == "direct":
             ts = time.perf_counter()
             try:
                 y = sla.splu(A.tocsc()).solve(b)
@@ -156,7 +158,7 @@ class _ReusingSolver(PressureSolverBase):
             if math.isfinite(ry) and ry < res:
                 x, res, fallback = y, ry, True
         total = time.perf_counter() - t0
-        return SolveResult(x=x, iterations=int(iterations), residual=float(res), converged=bool(res <= prm.tol),
+        return SolveResult(x=x, iterations=int(iterations), residual=float(res), converged=bool(res <= tol),
                            setup_time=setup_time, solve_time=max(total - setup_time, 0.0), reused_hierarchy=reused,
                            fallback=fallback)
 

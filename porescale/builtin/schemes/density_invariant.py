@@ -39,6 +39,12 @@ reconstructed in MODELS-REFERENCE 4.3, tagged [U] there and validated here by te
 
 Cost: two PPE solves and three pair updates per step (``df``: one and one).
 
+``density_tol``: the density-invariance solve may be looser than the pressure solve.  A relative
+residual eps of L q = (sigma_0 - sigma*) / (sigma_0 dt^2) leaves, to first order, eps times the
+density error the correction removes (the corrected positions make sigma_0 - sigma = residual
+dt^2 sigma_0), i.e. a relative density error of eps * density_error_max after the step; the next
+step's correction starts from it.  With density errors of ~1e-3, eps = 1e-2 leaves ~1e-5.
+
 Diagnostic ``di_shift_over_advection``: the displacement of step 2 over the advection dt |v^n|,
 summed over the real fluid particles.  It stays small while the divergence-free projection does
 its job; where it approaches one the particles move with the density correction rather than with
@@ -113,6 +119,8 @@ class DensityInvariant(_DensityInvariantScheme):
 class DFDIParams(ISPHParams):
     pair_updates: Literal["one", "two", "every_move"] = Field(
         "one", description="pair updates a step: one (half drift), two (+ after the DI correction), every_move")
+    density_tol: float | None = Field(
+        None, gt=0.0, lt=1.0, description="relative residual of the density-invariance solve (None: the solver's tol)")
 
 
 class DFDI(_DensityInvariantScheme):
@@ -145,7 +153,7 @@ class DFDI(_DensityInvariantScheme):
         # density-invariance correction of the half-step positions
         source = self.density_source(sim, dt)
         q = p.ensure_field("density_multiplier")  # kept per particle: the warm start of the next step
-        self.projection.solve(sim, source, dt, out=q, auxiliary=True, label="di_ppe")
+        self.projection.solve(sim, source, dt, out=q, auxiliary=True, label="di_ppe", tol=self.params.density_tol)
         acc = self.projection.pressure_acceleration(sim, q)
         fluid = p.real_fluid_rows
         # how much of the motion the density-invariance correction makes: sum |dt^2 grad q / rho|
