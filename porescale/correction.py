@@ -34,14 +34,18 @@ def _zero_row(ptr, i, w_out, grad_out):
 
 
 @nb.njit(cache=True, parallel=True)
-def shepard_kernel(ptr, idx, w, grad_w, volume, include, w_out, grad_out, shepard_out):
-    """Fill the Shepard-corrected kernel and gradient (Eq. 13-14); returns nothing.
+def shepard_kernel(ptr, idx, w, grad_w, volume, include, w_out, grad_out, shepard_out, rows):
+    """Fill the Shepard-corrected kernel and gradient (Eq. 13-14) of the rows i with ``rows[i]``;
+    returns nothing.
 
     Pairs whose neighbour is not in ``include`` get zero corrected values (they take no part in
-    the corrected sum).  Rows with S_i == 0 (no included neighbour) keep zeros.
+    the corrected sum).  Rows with S_i == 0 (no included neighbour) get zeros; rows left out are
+    not written (the caller passes zeroed outputs).
     """
     n = ptr.shape[0] - 1
     for i in nb.prange(n):
+        if not rows[i]:
+            continue
         s = 0.0
         gx = 0.0
         gy = 0.0
@@ -88,9 +92,10 @@ def _checked_inverse(m00, m01, m10, m11, min_singular):
 
 @nb.njit(cache=True, parallel=True)
 def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, w_out, grad_out, shepard_out,
-                    matrix_out, fallback_out):
+                    matrix_out, fallback_out, rows):
     """:func:`shepard_kernel` followed by the first-order correction L_i = M_i^-1 (Eq. 15-16), in one
-    read of each row.
+    read of each row, for the rows i with ``rows[i]`` (the others are not written: the caller passes
+    zeroed outputs).
 
     With S = sum V W, g = sum V grad W / S and the Shepard gradient (grad W - W g) / S, the
     matrix of Eq. 15 is M = -(1/S) (sum V grad W (x) r_ij - g (x) sum V W r_ij), so one pass over
@@ -100,6 +105,8 @@ def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, w_o
     """
     n = ptr.shape[0] - 1
     for i in nb.prange(n):
+        if not rows[i]:
+            continue
         s = 0.0
         gx = 0.0
         gy = 0.0
@@ -183,27 +190,33 @@ class CorrectionResult:
 
 
 def correct(pairs, volume: np.ndarray, order: int, include: np.ndarray | None = None,
-            min_singular: float = 0.1) -> CorrectionResult:
+            min_singular: float = 0.1, rows: np.ndarray | None = None) -> CorrectionResult:
     """Corrected kernel values and gradients over the pair cache ``pairs``.
 
     ``order`` 0: Shepard only; 1: Shepard + first-order (Bonet–Lok) gradient correction.
     ``include`` (bool per particle) restricts the neighbour set of the corrected sums (for
-    example fluid particles only for the colour normal, Kunz Fig. 3b).
+    example fluid particles only for the colour normal, Kunz Fig. 3b).  ``rows`` (bool per
+    particle; None: all) restricts the rows computed; the others are zero.
     """
     n = pairs.ptr.shape[0] - 1
     if include is None:
         include = np.ones(n, dtype=np.bool_)
     volume = np.ascontiguousarray(volume, dtype=np.float64)
-    w_out = np.empty_like(pairs.w)
-    grad_out = np.empty_like(pairs.grad_w)
-    shep = np.empty(n)
+    if rows is None:
+        rows = np.ones(n, dtype=np.bool_)
+        alloc = np.empty
+    else:  # rows left out stay zero (fresh zeroed pages: no write pass over them)
+        alloc = np.zeros
+    w_out = alloc(pairs.w.shape)
+    grad_out = alloc(pairs.grad_w.shape)
+    shep = alloc(n)
     if order == 0:
-        shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, volume, include, w_out, grad_out, shep)
+        shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, volume, include, w_out, grad_out, shep, rows)
         return CorrectionResult(w_out, grad_out, shep)
-    matrix = np.empty((n, 2, 2))
-    fallback = np.empty(n, dtype=np.bool_)
+    matrix = alloc((n, 2, 2))
+    fallback = alloc(n, dtype=np.bool_)
     bonet_lok_fused(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, pairs.rij, volume, include, float(min_singular),
-                    w_out, grad_out, shep, matrix, fallback)
+                    w_out, grad_out, shep, matrix, fallback, rows)
     return CorrectionResult(w_out, grad_out, shep, matrix, fallback)
 
 

@@ -11,7 +11,11 @@ model requires them, so a single-phase run computes none of them):
     **fluid** neighbours only (``correction.gradient_over``; Kunz Fig. 3b: the support next to a
     wall is missing; Bonet–Lok over the fluid neighbours restores the linear part,
     MODELS-REFERENCE 7.3) when the scene has wall particles, else the configured corrected
-    gradient of the pair cache.
+    gradient of the pair cache.  With walls it is computed on the colour band only (fluid
+    particles with a fluid neighbour of the other colour) and is zero elsewhere: every colour sum
+    sum_j V_j (c_j - c_i) grad_ij vanishes off the band whatever the gradient (measured: the
+    band is ~10 % of the particles of the micro-model drainage, and this second correction pass
+    cost as much as the first).
 ``colour_normal``
     n_wn,i = sum_j V_j (c_j - c_i) grad_i W_ij over fluid j (Eq. 9), for real fluid particles;
     it points from w into n, and delta_wn = |n_wn| integrates to one across the interface.
@@ -205,13 +209,32 @@ def colour(particles) -> np.ndarray:
     return (particles.phase == Phase.NONWETTING).astype(np.float64)
 
 
+@nb.njit(cache=True, parallel=True)
+def colour_band(ptr, idx, colour, is_fluid, out):
+    """out[i]: fluid particle i has a fluid neighbour of the other colour (where Eq. 9 is nonzero)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        hit = False
+        if is_fluid[i]:
+            ci = colour[i]
+            for k in range(ptr[i], ptr[i + 1]):
+                j = idx[k]
+                if is_fluid[j] and colour[j] != ci:
+                    hit = True
+                    break
+        out[i] = hit
+
+
 def _colour_gradient(sim) -> np.ndarray:
-    """The configured correction restricted to the fluid neighbours (``gradient_over``) next to
-    walls; without walls the corrected gradient of the pair cache."""
+    """The configured correction restricted to the fluid neighbours (``gradient_over``) on the
+    colour band next to walls; without walls the corrected gradient of the pair cache."""
     p = sim.particles
     if not np.any(p.phase == Phase.SOLID):
         return sim.pairs.grad_corr
-    return sim.correction.gradient_over(p, sim.pairs, include=p.fluid_mask)
+    fluid = p.fluid_mask
+    band = np.empty(p.count, dtype=np.bool_)
+    colour_band(sim.pairs.ptr, sim.pairs.idx, colour(p), fluid, band)
+    return sim.correction.gradient_over(p, sim.pairs, include=fluid, rows=band)
 
 
 def _colour_normal(sim) -> np.ndarray:

@@ -142,11 +142,18 @@ class ParticleSet:
         mask = np.asarray(mask, dtype=bool)
         if mask.shape != (self._count,):
             raise ValueError("mask must have one entry per live particle")
-        keep = np.flatnonzero(~mask)
-        n_keep = keep.size
-        for arr in self._data.values():
-            arr[:n_keep] = arr[keep]
-        removed = self._count - n_keep
+        gone = np.flatnonzero(mask)
+        if gone.size == 0:
+            return 0
+        # rows before the first removed one stay where they are: move only the tail (the ghosts of
+        # the open boundaries, removed every step, are the last rows: nothing moves then)
+        first = int(gone[0])
+        keep = first + np.flatnonzero(~mask[first:])
+        n_keep = self._count - gone.size
+        if keep.size:
+            for arr in self._data.values():
+                arr[first:n_keep] = arr[keep]
+        removed = gone.size
         self._count = n_keep
         return removed
 

@@ -133,7 +133,7 @@ def test_fused_bonet_lok_equals_the_two_passes():
     res = correct(pairs, vol, order=1, include=include, min_singular=0.1)
     n = len(pts)
     w2, g2, s2 = np.empty_like(pairs.w), np.empty_like(pairs.grad_w), np.empty(n)
-    shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, vol, include, w2, g2, s2)
+    shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, vol, include, w2, g2, s2, np.ones(n, dtype=bool))
     m2, fb2 = np.empty((n, 2, 2)), np.empty(n, dtype=np.bool_)
     first_order_correction(pairs.ptr, pairs.idx, pairs.rij, vol, include, 0.1, g2, m2, fb2)
     assert 0 < res.n_fallback < n
@@ -169,3 +169,39 @@ def test_gradient_over_of_each_correction():
                                   correct(pairs, vol, order=1, include=include).grad)
     strict = BonetLokCorrection({"min_singular": 0.5}).gradient_over(particles, pairs, include)
     np.testing.assert_array_equal(strict, correct(pairs, vol, order=1, include=include, min_singular=0.5).grad)
+
+
+def test_colour_gradient_on_the_band_gives_the_full_colour_normal_and_curvature(tmp_path):
+    """The colour gradient next to walls is computed on the colour band only (fluid particles with
+    a fluid neighbour of the other colour); every colour sum sum_j V_j (c_j - c_i) grad_ij vanishes
+    off the band, so the colour normal (Eq. 9) and the Kunz-form curvature (which reads this
+    gradient) must equal those of the full pass to the last bit, on a wall drop after a few steps
+    (jittered by the flow).  The band must be a strict subset of the fluid, or nothing is left out."""
+    from pathlib import Path
+
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+    from porescale.interface_fields import colour, colour_band, colour_normal
+
+    cfg = Path(__file__).resolve().parents[1] / "configs" / "two_phase" / "wall_drop.yaml"
+    sim = Simulation(load_config(cfg, ["time.max_steps=5", "models.params.csf.curvature=kunz"]), out_dir=tmp_path)
+    sim.run()
+    p = sim.particles
+    fluid = p.fluid_mask
+    band = np.empty(p.count, dtype=np.bool_)
+    colour_band(sim.pairs.ptr, sim.pairs.idx, colour(p), fluid, band)
+    assert 0 < band.sum() < 0.5 * fluid.sum()
+    full = sim.correction.gradient_over(p, sim.pairs, include=fluid)
+    part = sim.correction.gradient_over(p, sim.pairs, include=fluid, rows=band)
+    np.testing.assert_array_equal(part[np.repeat(band, np.diff(sim.pairs.ptr))],
+                                  full[np.repeat(band, np.diff(sim.pairs.ptr))])
+    out = {}
+    for name, g in (("full", full), ("band", part)):
+        out[name] = np.empty((p.count, 2))
+        colour_normal(sim.pairs.ptr, sim.pairs.idx, g, p.volume, colour(p), fluid, p.real_fluid_mask, out[name])
+    np.testing.assert_array_equal(out["band"], out["full"])
+    st = sim.selected("surface_tension")[0]
+    kappa_band = st.interface_state(sim)[3]
+    sim.fields["colour_gradient"] = full
+    kappa_full = st.interface_state(sim)[3]
+    np.testing.assert_array_equal(kappa_band, kappa_full)

@@ -26,6 +26,24 @@ def test_add_remove_grow_keep_fields():
     assert tuple(ps.field("position")[0]) == (7.0, 8.0)
 
 
+def test_remove_keeps_order_of_the_rest():
+    """remove() moves only the rows after the first removed one; the result is the stable
+    compaction (every field, in order) for any mask: none, the tail, the head, scattered, all."""
+    rng = np.random.default_rng(3)
+    n = 50
+    masks = [np.zeros(n, bool), np.arange(n) >= 40, np.arange(n) < 5, rng.random(n) < 0.3, np.ones(n, bool)]
+    for mask in masks:
+        ps = ParticleSet(8)
+        ps.add(rng.random((n, 2)), Phase.WETTING, 1e-12)
+        extra = ps.ensure_field("extra", (2,))
+        extra[:] = rng.random((n, 2))
+        before = {k: ps.field(k).copy() for k in ("position", "ident", "extra")}
+        assert ps.remove(mask) == int(mask.sum())
+        assert ps.count == n - int(mask.sum())
+        for k, v in before.items():
+            np.testing.assert_array_equal(ps.field(k), v[~mask])
+
+
 def test_progress_silent_when_not_a_terminal():
     buf = io.StringIO()
     pr = Progress(1.0, "auto", stream=buf)

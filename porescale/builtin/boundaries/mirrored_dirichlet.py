@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numba as nb
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -55,9 +56,14 @@ class MirroredDirichlet(BoundaryBase):
         self.planes: list[OpenBoundary] = list(sim.scene.open_boundaries(sim))
         self.ghost_pw = np.zeros(0)
         self.ghost_a = None
+        self._ghost_rows = None  # (key, i, g, coef, theta) of the ghost pairs at the current pairs
         self._solved_at = None
         self._dx = float(sim.dx)
         self.stats = {f"{b.name}_{k}": 0.0 for b in self.planes for k in ("inserted", "removed")}
+
+    def __getstate__(self):
+        """A checkpoint drops the cached ghost pairs (the next solve is on new pairs)."""
+        return dict(self.__dict__, _ghost_rows=None)
 
     # -- boundary data (controllers change the pressures between steps: ``set_pressure``) --------
     def open_planes(self) -> list[OpenBoundary]:
@@ -237,22 +243,29 @@ class MirroredDirichlet(BoundaryBase):
             return None
         return self.ghost_a, self.ghost_b, self.ghost_theta, self.ghost_pw
 
-    def ppe_terms(self, sim, terms) -> None:
-        from porescale.projection.ppe_matrix import GhostPairs, ghost_coefficients
+    def _ghost_pairs(self, sim):
+        """(i, g, coef, theta) of the pairs of real fluid rows i with a ghost neighbour g: the
+        Eq. 22 coefficients, kept while the pairs are the same (``dfdi`` solves twice on them)."""
+        from porescale.projection.ppe_matrix import ghost_coefficients
 
         p = sim.particles
         pairs = sim.pairs
-        terms.dirichlet = True
-        ghost = p.is_ghost
-        rows = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
-        sel = np.flatnonzero(ghost[pairs.idx] & p.real_fluid_mask[rows])
-        if sel.size == 0:
-            return
+        key = (sim.counters["pair_updates"], p.count)
+        if self._ghost_rows is not None and self._ghost_rows[0] == key:
+            return self._ghost_rows[1:]
+        sel, i = _ghost_pair_rows(pairs.ptr, pairs.idx, p.is_ghost, p.real_fluid_mask)
         g = pairs.idx[sel]
-        i = rows[sel]
-        grad = sim.gradient
-        coef = ghost_coefficients(pairs.rij[sel], grad[sel], p.volume[g], p.density[i], p.density[g], sim.h)
-        th = self.ghost_theta[g]
+        coef = ghost_coefficients(pairs.rij[sel], sim.gradient[sel], p.volume[g], p.density[i], p.density[g], sim.h)
+        self._ghost_rows = (key, i, g, coef, self.ghost_theta[g])
+        return self._ghost_rows[1:]
+
+    def ppe_terms(self, sim, terms) -> None:
+        from porescale.projection.ppe_matrix import GhostPairs
+
+        terms.dirichlet = True
+        i, g, coef, th = self._ghost_pairs(sim)
+        if g.size == 0:
+            return
         p_wall = np.zeros(g.size) if terms.auxiliary else self.ghost_pw[g]
         # p_g = 2 p_w - (1 - theta) p_a - theta p_b: one GhostPairs entry per interpolation point
         # (weights summing to 1, so the diagonal and the 2 p_w term come out as for a mirror)
@@ -285,6 +298,29 @@ class MirroredDirichlet(BoundaryBase):
             out[f"{b.name}_inserted_volume"] = self.stats[f"{b.name}_inserted"] * v0
             out[f"{b.name}_removed_volume"] = self.stats[f"{b.name}_removed"] * v0
         return out
+
+
+@nb.njit(cache=True)
+def _ghost_pair_rows(ptr, idx, is_ghost, is_row):
+    """(pair index k, row i) of every pair of a row with ``is_row[i]`` whose neighbour is a ghost."""
+    n = ptr.shape[0] - 1
+    count = 0
+    for i in range(n):
+        if is_row[i]:
+            for k in range(ptr[i], ptr[i + 1]):
+                if is_ghost[idx[k]]:
+                    count += 1
+    sel = np.empty(count, dtype=np.int64)
+    rows = np.empty(count, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if is_row[i]:
+            for k in range(ptr[i], ptr[i + 1]):
+                if is_ghost[idx[k]]:
+                    sel[m] = k
+                    rows[m] = i
+                    m += 1
+    return sel, rows
 
 
 @hookimpl

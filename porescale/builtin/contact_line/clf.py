@@ -166,10 +166,9 @@ class CLF(ContactLineBase):
         fluid = p.fluid_mask
         solid = p.phase == Phase.SOLID
         has = fluid.copy()
-        rows_all = np.repeat(np.arange(p.count), np.diff(pairs.ptr))
-        near_fluid = np.zeros(p.count, dtype=np.bool_)
-        near_fluid[rows_all[fluid[pairs.idx]]] = True
-        walls = np.flatnonzero(solid & near_fluid)
+        near_fluid = np.empty(p.count, dtype=np.bool_)
+        _has_neighbour(pairs.ptr, pairs.idx, solid, fluid, near_fluid)
+        walls = np.flatnonzero(near_fluid)
         if walls.size == 0:
             return c, has
         d, n_s = sim.scene.wall_distance(p.position[walls])
@@ -301,6 +300,20 @@ class CLF(ContactLineBase):
         v0 = float(sim.dx ** 2)
         return {"clf_particles": float(m.sum()), "clf_angle_deg": math.degrees(math.acos(max(-1.0, min(1.0, cbar)))),
                 "clf_delta_sum": wsum * v0}
+
+
+@nb.njit(cache=True, parallel=True)
+def _has_neighbour(ptr, idx, is_row, is_neighbour, out):
+    """out[i]: ``is_row[i]`` and some neighbour j of i has ``is_neighbour[j]``."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        hit = False
+        if is_row[i]:
+            for k in range(ptr[i], ptr[i + 1]):
+                if is_neighbour[idx[k]]:
+                    hit = True
+                    break
+        out[i] = hit
 
 
 @hookimpl

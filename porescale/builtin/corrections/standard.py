@@ -20,7 +20,7 @@ class NoCorrection(CorrectionBase):
         pairs.grad_corr = pairs.grad_w
         return 0
 
-    def gradient_over(self, particles, pairs, include):
+    def gradient_over(self, particles, pairs, include, rows=None):
         """The plain kernel gradient: nothing to restrict."""
         return pairs.grad_w
 
@@ -37,9 +37,9 @@ class ShepardCorrection(CorrectionBase):
         fields["shepard"] = res.shepard
         return 0
 
-    def gradient_over(self, particles, pairs, include):
+    def gradient_over(self, particles, pairs, include, rows=None):
         """The Shepard gradient with the sums over the neighbours in ``include``."""
-        return correct(pairs, particles.volume, order=0, include=include).grad
+        return correct(pairs, particles.volume, order=0, include=include, rows=rows).grad
 
 
 class BonetLokParams(BaseModel):
@@ -65,9 +65,10 @@ class BonetLokCorrection(CorrectionBase):
         fields["correction_fallback"] = res.fallback
         return res.n_fallback
 
-    def gradient_over(self, particles, pairs, include):
+    def gradient_over(self, particles, pairs, include, rows=None):
         """The Bonet-Lok gradient with the sums over the neighbours in ``include`` (same ``min_singular``)."""
-        return correct(pairs, particles.volume, order=1, include=include, min_singular=self.params.min_singular).grad
+        return correct(pairs, particles.volume, order=1, include=include, min_singular=self.params.min_singular,
+                       rows=rows).grad
 
 
 @hookimpl
