@@ -83,6 +83,9 @@ class TimeConfig(_Strict):
     dt: float | None = Field(None, gt=0.0, description="fixed time step [s]; None: from the stability limits")
     cfl: float = Field(0.25, gt=0.0, le=1.0, description="CFL number of the advective limit dt <= cfl h / |v|max "
                                                        "(the other limits carry their own coefficients)")
+    capillary_factor: float = Field(0.25, gt=0.0, le=1.0,
+                                    description="coefficient C of the capillary limit dt <= C sqrt(rho_min h^3 / "
+                                                "(2 pi sigma)) (docs/performance.md: stable fractions)")
     max_steps: int | None = Field(None, ge=1, description="stop after this many steps")
     min_dt_ratio: float = Field(1e-3, gt=0.0, lt=1.0,
                                 description="stop (CFL breach) when dt falls below this fraction of the first dt")

@@ -140,6 +140,11 @@ class Simulation:
         return float(self.config.time.t_end)
 
     @property
+    def capillary_factor(self) -> float:
+        """The configured coefficient of the capillary time-step limit (``time.capillary_factor``)."""
+        return float(self.config.time.capillary_factor)
+
+    @property
     def viscous_regulariser(self) -> float:
         """eta^2 [m^2] of the Morris viscous term (the scheme's)."""
         return float(self.scheme.viscous_regulariser(self.h))

@@ -129,7 +129,8 @@ class SimulationView(Protocol):
     ``w`` = W_ij, ``grad_w`` = grad_i W_ij, ``w_corr`` / ``grad_corr`` the corrected ones),
     ``fields`` (the shared fields of ``requires``, by name, plus ``v_star``
     [m/s] during a projection), ``dx``, ``h``, ``support_radius`` [m], ``dt`` [s] (the step being
-    taken), ``t_end`` [s] (the configured end time), ``time`` [s] and ``step_count`` (completed steps; at the start of a step), ``setup`` (:class:`SceneSetup`),
+    taken), ``t_end`` [s] (the configured end time), ``capillary_factor`` (the coefficient of the
+    capillary time-step limit), ``time`` [s] and ``step_count`` (completed steps; at the start of a step), ``setup`` (:class:`SceneSetup`),
     ``scene`` (the scene model), ``pressure_offsets`` (per phase [Pa], see ``physical_pressure``),
     ``counters`` (``pair_updates``, ``correction_fallbacks``).
     Models: ``kernel``, ``correction``, ``scheme``, ``selected(kind)`` (every selected model of a
@@ -151,6 +152,7 @@ class SimulationView(Protocol):
     support_radius: float
     dt: float
     t_end: float
+    capillary_factor: float
     time: float
     step_count: int
     setup: SceneSetup
@@ -273,9 +275,10 @@ class CorrectionBase(ModelBase):
 
     ``apply(particles, pairs, fields)`` fills ``pairs.w_corr`` and ``pairs.grad_corr`` (the
     kernel and gradient every model reads) and returns the number of particles whose
-    correction fell back to the uncorrected form.  ``gradient_over(particles, pairs, include)``
-    is the same correction with the sums restricted to the neighbours in ``include`` (e.g. the
-    fluid next to walls for the colour normal, Kunz Fig. 3b); default: ``pairs.grad_corr``.
+    correction fell back to the uncorrected form.  ``gradient_over(particles, pairs, include,
+    rows)`` is the same correction with the sums restricted to the neighbours in ``include`` (e.g.
+    the fluid next to walls for the colour normal, Kunz Fig. 3b), needed only on the particles
+    with ``rows`` (None: all; the other rows may be left zero); default: ``pairs.grad_corr``.
     """
 
     kind = "correction"
@@ -283,7 +286,7 @@ class CorrectionBase(ModelBase):
     def apply(self, particles, pairs, fields) -> int:  # pragma: no cover - contract
         raise NotImplementedError
 
-    def gradient_over(self, particles, pairs, include: np.ndarray) -> np.ndarray:
+    def gradient_over(self, particles, pairs, include: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         return pairs.grad_corr
 
 
@@ -365,7 +368,8 @@ class ContactLineBase(ModelBase):
 
 
 def capillary_dt(sim) -> dict[str, float]:
-    """Morris (2000) capillary limit dt <= 0.25 sqrt(rho_min h^3 / (2 pi sigma)) (MODELS-REFERENCE 6)."""
+    """Morris (2000) capillary limit dt <= C sqrt(rho_min h^3 / (2 pi sigma)) (MODELS-REFERENCE 6), with
+    C = ``time.capillary_factor`` (Morris: 0.25)."""
     import math
 
     sigma = float(sim.setup.sigma or 0.0)
@@ -374,13 +378,16 @@ def capillary_dt(sim) -> dict[str, float]:
     if sigma <= 0.0 or not f.any():
         return {}
     rho_min = float(np.min(p.density[f]))
-    return {"capillary": 0.25 * math.sqrt(rho_min * sim.h ** 3 / (2.0 * math.pi * sigma))}
+    factor = float(sim.capillary_factor)
+    return {"capillary": factor * math.sqrt(rho_min * sim.h ** 3 / (2.0 * math.pi * sigma))}
 
 
 class PressureSolverBase(ModelBase):
-    """A linear solver for the PPE: ``solve(matrix, rhs, x0) -> SolveResult``.
+    """A linear solver for the PPE: ``solve(matrix, rhs, x0, tol) -> SolveResult``.
 
-    ``tolerance()``: the relative residual ||b - A x|| / ||b|| a converged solve meets (None: the
+    ``tol``: the relative residual this solve has to meet (None: the solver's own ``tolerance()``);
+    a scheme asks for a looser one where the solution needs less (the density-invariance
+    correction of ``dfdi``: ``density_tol``).  ``tolerance()``: the relative residual ||b - A x|| / ||b|| a converged solve meets (None: the
     solver is direct and promises round-off); ``reports_fallback()``: whether
     ``SolveResult.fallback`` can be True (a fallback solve is configured); the projection then
     records it as a diagnostic.
@@ -388,7 +395,8 @@ class PressureSolverBase(ModelBase):
 
     kind = "pressure_solver"
 
-    def solve(self, matrix, rhs: np.ndarray, x0: np.ndarray | None = None) -> SolveResult:  # pragma: no cover
+    def solve(self, matrix, rhs: np.ndarray, x0: np.ndarray | None = None,
+              tol: float | None = None) -> SolveResult:  # pragma: no cover
         raise NotImplementedError
 
     def tolerance(self) -> float | None:
