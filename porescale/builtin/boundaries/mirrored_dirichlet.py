@@ -23,6 +23,7 @@ sees it.  Volume fluxes through each plane are recorded as diagnostics.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numba as nb
@@ -168,29 +169,9 @@ class MirroredDirichlet(BoundaryBase):
             order = np.lexsort((dep, slot))
             idx, dep, slot = idx[order], dep[order], slot[order]
             starts = np.searchsorted(slot, np.arange(nslots + 1))
-            for k in range(nslots):
-                s0, s1 = starts[k], starts[k + 1]
-                if s1 == s0:
-                    continue
-                first = idx[s0]
-                m = np.arange(1, int(np.ceil((radius + dep[s0]) / dx)) + 1)
-                e = m * dx - dep[s0]  # ghost depths outside
-                m, e = m[e < radius], e[e < radius]
-                if m.size == 0:
-                    continue
-                gpos.append(p.position[first] + np.outer(m * dx, n))
-                sd = dep[s0:s1]
-                si = idx[s0:s1]
-                if sd.size == 1:
-                    a_ = np.full(m.size, si[0])
-                    b_ = a_
-                    th = np.zeros(m.size)
-                    src = a_
-                else:
-                    j = np.clip(np.searchsorted(sd, e) - 1, 0, sd.size - 2)
-                    a_, b_ = si[j], si[j + 1]
-                    th = (e - sd[j]) / (sd[j + 1] - sd[j])
-                    src = np.where(th < 0.5, a_, b_)
+            pos, src, a_, b_, th = _lattice_ghosts(p.position, idx, dep, starts, n, dx, radius)
+            if src.size:
+                gpos.append(pos)
                 gsrc.append(src)
                 ga.append(a_)
                 gb.append(b_)
@@ -298,6 +279,63 @@ class MirroredDirichlet(BoundaryBase):
             out[f"{b.name}_inserted_volume"] = self.stats[f"{b.name}_inserted"] * v0
             out[f"{b.name}_removed_volume"] = self.stats[f"{b.name}_removed"] * v0
         return out
+
+
+@nb.njit(cache=True)
+def _lattice_ghosts(position, idx, dep, starts, n, dx, radius):
+    """The ghosts of the "lattice" layout for the slots of one plane (particles ``idx`` sorted by
+    slot, then by depth ``dep`` inside; slot k is ``starts[k]:starts[k+1]``): ghost m of a slot sits
+    at the slot's first particle + m dx n, at depth e = m dx - dep_first outside (e < radius); its
+    mirror point at depth e inside lies between particles a and b of the slot at fraction theta
+    (before the first two: linear extrapolation from them; a = b, theta = 0 for a one-particle
+    slot); its velocity source is the nearer of a and b.  Returns (position, source, a, b, theta)."""
+    nslots = starts.shape[0] - 1
+    count = 0
+    for k in range(nslots):
+        s0 = starts[k]
+        if starts[k + 1] == s0:
+            continue
+        mmax = int(math.ceil((radius + dep[s0]) / dx))
+        for m in range(1, mmax + 1):
+            if m * dx - dep[s0] < radius:
+                count += 1
+    pos = np.empty((count, 2))
+    src = np.empty(count, dtype=np.int64)
+    ga = np.empty(count, dtype=np.int64)
+    gb = np.empty(count, dtype=np.int64)
+    th = np.empty(count)
+    q = 0
+    for k in range(nslots):
+        s0 = starts[k]
+        s1 = starts[k + 1]
+        if s1 == s0:
+            continue
+        first = idx[s0]
+        mmax = int(math.ceil((radius + dep[s0]) / dx))
+        for m in range(1, mmax + 1):
+            e = m * dx - dep[s0]
+            if e >= radius:
+                continue
+            pos[q, 0] = position[first, 0] + m * dx * n[0]
+            pos[q, 1] = position[first, 1] + m * dx * n[1]
+            if s1 - s0 == 1:
+                ga[q] = idx[s0]
+                gb[q] = idx[s0]
+                th[q] = 0.0
+                src[q] = idx[s0]
+            else:
+                # j = clip(searchsorted(dep[s0:s1], e) - 1, 0, len - 2): the last depth below e
+                j = np.searchsorted(dep[s0:s1], e) - 1
+                j = min(max(j, 0), s1 - s0 - 2)
+                a = idx[s0 + j]
+                b = idx[s0 + j + 1]
+                t = (e - dep[s0 + j]) / (dep[s0 + j + 1] - dep[s0 + j])
+                ga[q] = a
+                gb[q] = b
+                th[q] = t
+                src[q] = a if t < 0.5 else b
+            q += 1
+    return pos, src, ga, gb, th
 
 
 @nb.njit(cache=True)
