@@ -151,6 +151,7 @@ class Window:
             self.pairs_at_close = dict(sim.timers)
             cl = sim.selected("contact_line")  # after the window: is there a contact line doing work?
             self.contact_line = cl[0].diagnostics(sim) if cl else None
+            self.timers.unwrap()  # the run's final checkpoint pickles the models: no wrappers left on them
 
 
 def _gauge_shift(matrix, rhs, x0):
@@ -184,7 +185,7 @@ def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False, sol
         timers.wrap(solver, "solve", "PPE solve")
         timed_solve = solver.solve
 
-        def solve_with_r0(matrix, rhs, x0=None):
+        def solve_with_r0(matrix, rhs, x0=None, **options):
             # warm-start residual, outside every stage's time
             w0, c0 = time.perf_counter(), time.process_time()
             if gauge_x0 and x0 is not None:
@@ -195,7 +196,7 @@ def instrument(sim, timers: Timers, residuals: list, gauge_x0: bool = False, sol
                 if nb > 0:
                     residuals.append(float(np.linalg.norm(b - matrix @ np.asarray(x0, dtype=np.float64)) / nb))
             timers.exclude(time.perf_counter() - w0, time.process_time() - c0)
-            res = timed_solve(matrix, rhs, x0=x0)
+            res = timed_solve(matrix, rhs, x0=x0, **options)
             if timers.on and solve_iters is not None:
                 solve_iters.append(int(res.iterations))
             return res

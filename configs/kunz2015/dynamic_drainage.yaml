@@ -40,8 +40,12 @@ models:
   controllers: [breakthrough_stop]
   params:
     # fallback: a PPE that a fresh AMG + BiCGStab leaves above tol is solved once by sparse LU
-    # (the five-pillar drainage at dx = 8.33 um stopped at step 4284 without it; docs/validation/30-drainage.md)
-    pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape, backend: numba, fallback: direct}
+    # (the five-pillar drainage at dx = 8.33 um stopped at step 4284 without it; docs/validation/30-drainage.md).
+    # Ruge-Stuben AMG with forward/backward Gauss-Seidel and tol 1e-4, the density-invariance solve
+    # at 1e-2: chosen by measurement, same invaded fraction to 4 digits over the first 2 ms
+    # (docs/performance.md, "The micro-model drainage")
+    pyamg_bicgstab: {tol: 1.0e-4, amg: rs, smoother: gs_fb, reuse: same_shape, backend: numba, fallback: direct}
+    dfdi: {density_tol: 1.0e-2}
     # the wall-drop reference set: contact-line normals from the wall colours (docs/validation/21)
     clf: {angle: wall_colour}
     # explicit drag: exact steady state under a pressure drive (the implicit one over-drives the
