@@ -132,32 +132,6 @@ def test_sparsified_smoother_keeps_the_solution(name):
                                atol=1e-12 * np.abs(A.data).max())
 
 
-@pytest.mark.parametrize("blocks", [2, 4])
-def test_block_gauss_seidel_keeps_the_solution(blocks):
-    """``smoother_blocks``: the fine-level sweeps run in contiguous row blocks, Jacobi between
-    them (the blocks may run on different threads).  It is another preconditioner, so the solution
-    must still be A's (direct, 1e-7 relative at tol 1e-10) with a bounded cost (at most twice the
-    serial sweep's iterations), and the cycle must differ from the serial one (else the option
-    would do nothing)."""
-    A, b = _system(seed=4)
-    ref = Direct({"tol": 1e-12}).solve(A, b)
-    serial = PyamgBicgstab({"tol": 1e-10, "amg": "rs", "smoother": "gs_fb", "backend": "numba"})
-    blocked = PyamgBicgstab({"tol": 1e-10, "amg": "rs", "smoother": "gs_fb", "backend": "numba",
-                             "smoother_blocks": blocks})
-    r1, r2 = serial.solve(A, b), blocked.solve(A, b)
-    assert r2.converged and r2.residual <= 1e-10
-    assert np.abs(r2.x - ref.x).max() < 1e-7 * np.abs(ref.x).max()
-    assert r2.iterations <= 2 * r1.iterations
-    z = {}
-    for name, s in (("serial", serial), ("blocked", blocked)):
-        nh = s._setup.nh
-        dinv = np.empty(A.shape[0])
-        _nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
-        z[name] = np.empty_like(b)
-        _nb_vcycle(A.indptr, A.indices, A.data, dinv, *nh.arrays, b, z[name])
-    assert np.abs(z["blocked"] - z["serial"]).max() > 1e-6 * np.abs(z["serial"]).max()
-
-
 @pytest.mark.parametrize("name", ["pyamg_bicgstab", "pyamg_bicgstab_pyamg", "pyamg", "ilu_bicgstab", "direct"])
 def test_per_solve_tolerance(name):
     """``solve(..., tol=)``: a looser tolerance for one solve (the density-invariance solve of
@@ -181,3 +155,18 @@ def test_per_solve_tolerance(name):
         assert loose.residual > 1e-10 and loose.iterations < full.iterations
     again = solver.solve(A, b)
     assert again.converged and again.residual <= 1e-10
+
+
+def test_amg_setup_is_reproducible_and_leaves_the_global_generator_alone():
+    """Two fresh smoothed-aggregation setups of the same matrix give the same solve to the bit
+    (pyamg's setup draws random vectors: seeded for the setup), and the caller's numpy global
+    random stream is where it was (the draw after the setup equals the draw without it)."""
+    A, b = _system(seed=6)
+    np.random.seed(123)
+    expected = np.random.rand()
+    np.random.seed(123)
+    r1 = PyamgBicgstab({"tol": 1e-10, "backend": "numba"}).solve(A, b)
+    after = np.random.rand()
+    r2 = PyamgBicgstab({"tol": 1e-10, "backend": "numba"}).solve(A, b)
+    assert after == expected
+    np.testing.assert_array_equal(r1.x, r2.x)

@@ -51,9 +51,6 @@ class AmgParams(ReuseParams):
     smoother: Literal["symmetric_gs", "gs_fb"] = Field(
         "symmetric_gs",
         description="symmetric_gs: symmetric Gauss-Seidel pre and post; gs_fb: forward pre, backward post")
-    smoother_blocks: int = Field(
-        1, ge=1, le=256,
-        description="numba: fine-level Gauss-Seidel in this many row blocks swept in parallel (1: serial)")
     smoother_drop: float = Field(
         0.0, ge=0.0, lt=0.1,
         description="numba: smooth with off-diagonals below this fraction of the diagonal lumped (0: off)")
@@ -85,15 +82,23 @@ class _AmgBase(_ReusingSolver):
         else:
             pre = post = ("gauss_seidel", {"sweep": "symmetric"})
             sweeps = 1
-        if prm.amg == "sa":
-            ml = pyamg.smoothed_aggregation_solver(
-                A, symmetry=prm.symmetry, presmoother=pre, postsmoother=post,
-                max_coarse=prm.max_coarse, max_levels=prm.max_levels)
-        else:
-            ml = pyamg.ruge_stuben_solver(A, presmoother=pre, postsmoother=post,
-                                          max_coarse=prm.max_coarse, max_levels=prm.max_levels)
+        # pyamg's setup draws random vectors from numpy's global generator (the spectral-radius
+        # estimate of the smoothed-aggregation prolongator): seed it for the setup, so that a run is
+        # reproducible, and give the caller's generator state back afterwards
+        state = np.random.get_state()
+        np.random.seed(0)
+        try:
+            if prm.amg == "sa":
+                ml = pyamg.smoothed_aggregation_solver(
+                    A, symmetry=prm.symmetry, presmoother=pre, postsmoother=post,
+                    max_coarse=prm.max_coarse, max_levels=prm.max_levels)
+            else:
+                ml = pyamg.ruge_stuben_solver(A, presmoother=pre, postsmoother=post,
+                                              max_coarse=prm.max_coarse, max_levels=prm.max_levels)
+        finally:
+            np.random.set_state(state)
         use_numba = prm.backend == "numba" and prm.cycle == "V" and _csr_f64(A)
-        return _AmgSetup(ml, _NumbaHierarchy(ml, sweeps=sweeps, fine_blocks=prm.smoother_blocks) if use_numba else None)
+        return _AmgSetup(ml, _NumbaHierarchy(ml, sweeps=sweeps) if use_numba else None)
 
     def _refresh(self, setup, A) -> None:
         # Gauss-Seidel reads the matrix at call time, so swapping the fine level is consistent;

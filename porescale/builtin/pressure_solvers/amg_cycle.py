@@ -196,45 +196,10 @@ def _nb_gs(ptr, idx, val, dinv, x, b, sweeps):
             _gs_row(ptr, idx, val, dinv, x, b, i)
 
 
-@nb.njit(cache=True, parallel=True, fastmath=_FM)
-def _nb_gs_blocks(ptr, idx, val, dinv, x, b, sweeps, nblocks, xold):
-    """Hybrid Gauss-Seidel: the rows in ``nblocks`` contiguous blocks, each swept in order by its
-    own thread, with the values of the other blocks frozen at the start of the sweep (``xold``):
-    Jacobi between blocks, Gauss-Seidel inside; deterministic and independent of the number of
-    threads.  ``sweeps`` as for :func:`_nb_gs` (-1 forward, -2 backward, k > 0 symmetric)."""
-    n = ptr.shape[0] - 1
-    passes = 2 * sweeps if sweeps > 0 else 1
-    for q in range(passes):
-        forward = (sweeps == -1) or (sweeps > 0 and q % 2 == 0)
-        for i in nb.prange(n):
-            xold[i] = x[i]
-        for t in nb.prange(nblocks):
-            lo = t * n // nblocks
-            hi = (t + 1) * n // nblocks
-            for m in range(hi - lo):
-                i = lo + m if forward else hi - 1 - m
-                s = 0.0
-                for k in range(_u(ptr[i]), _u(ptr[i + 1])):
-                    j = idx[k]
-                    if j >= lo and j < hi:
-                        s += val[k] * x[_u(j)]
-                    else:
-                        s += val[k] * xold[_u(j)]
-                x[i] += (b[i] - s) * dinv[i]
-
-
-@nb.njit(cache=True)
-def _fine_gs(ptr, idx, val, dinv, x, b, sweeps, nblocks, xold):
-    if nblocks > 1:
-        _nb_gs_blocks(ptr, idx, val, dinv, x, b, sweeps, nblocks, xold)
-    else:
-        _nb_gs(ptr, idx, val, dinv, x, b, sweeps)
-
-
 @nb.njit(cache=True)
 def _nb_vcycle(fptr, fidx, fval, fdinv, nlev, n_l, voff, aptr, aidx, aval, aptr_off, annz_off, adinv,
                pptr, pidx, pval, pptr_off, pnnz_off, rptr, ridx, rval, rptr_off, rnnz_off,
-               coarse_inv, sweeps, fine_blocks, xs, bs, ws, xold, rhs, z):
+               coarse_inv, sweeps, xs, bs, ws, rhs, z):
     """z = M rhs: one V-cycle from a zero guess (pyamg's ``__solve`` with symmetric Gauss-Seidel
     pre- and post-smoothing and a pseudo-inverse on the coarsest level).  Level 0 is
     (fptr, fidx, fval) with inverse diagonal ``fdinv``; levels 1..nlev-1 are slices of the flat
@@ -253,7 +218,7 @@ def _nb_vcycle(fptr, fidx, fval, fdinv, nlev, n_l, voff, aptr, aidx, aval, aptr_
         w = ws[o:o + n]
         x[:] = 0.0
         if lev == 0:
-            _fine_gs(fptr, fidx, fval, fdinv, x, b, sweeps, fine_blocks, xold)
+            _nb_gs(fptr, fidx, fval, fdinv, x, b, sweeps)
             _nb_residual(fptr, fidx, fval, x, b, w)
         else:
             ap = aptr[aptr_off[lev]:aptr_off[lev] + n + 1]
@@ -292,7 +257,7 @@ def _nb_vcycle(fptr, fidx, fval, fdinv, nlev, n_l, voff, aptr, aidx, aval, aptr_
         xc = xs[oc:oc + n_l[lev + 1]]
         if lev == 0:
             _nb_prolong_add(pp, pi, pv, xc, x)
-            _fine_gs(fptr, fidx, fval, fdinv, x, b, post, fine_blocks, xold)
+            _nb_gs(fptr, fidx, fval, fdinv, x, b, post)
         else:
             _nb_matvec_serial(pp, pi, pv, xc, x, True)
             ap = aptr[aptr_off[lev]:aptr_off[lev] + n + 1]
@@ -433,7 +398,7 @@ class _NumbaHierarchy:
     """pyamg's hierarchy as flat arrays for :func:`_nb_vcycle` (levels >= 1; level 0 is the matrix
     passed to each solve, so a reused hierarchy always smooths the current matrix)."""
 
-    def __init__(self, ml, sweeps: int = 1, fine_blocks: int = 1):
+    def __init__(self, ml, sweeps: int = 1):
         levels = ml.levels
         nlev = len(levels)
         n_l = np.array([lv.A.shape[0] for lv in levels], dtype=np.int64)
@@ -470,7 +435,7 @@ class _NumbaHierarchy:
         self.n = n0
         self.arrays = (np.int64(nlev), n_l, voff, A[0], A[1], A[2], A[3], A[4], adinv,
                        P[0], P[1], P[2], P[3], P[4], R[0], R[1], R[2], R[3], R[4], coarse_inv, np.int64(sweeps),
-                       np.int64(fine_blocks), np.zeros(total), np.zeros(total), np.zeros(total), np.zeros(n0))
+                       np.zeros(total), np.zeros(total), np.zeros(total))
         self.work = np.zeros((8, n0))
         self.dinv = np.zeros(n0)
         self.sparse = None  # buffers of the sparsified fine-level smoother matrix
