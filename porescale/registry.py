@@ -55,6 +55,7 @@ BUILTIN_MODULES = (
     "porescale.builtin.controllers.drainage",
     "porescale.builtin.diagnostics.interfacial_areas",
     "porescale.builtin.scenes.micromodel",
+    "porescale.builtin.scenes.capillary_wave",
 )
 
 

@@ -9,11 +9,11 @@
 #
 # Resolution: coarse, 86 spacings across the width (dx = 11.6 um, 4 x Kunz's 2.9 um): 18,343 fluid
 # (7,224 water, 11,119 FC-43) + 8,505 wall particles (3,110 plate rows, 5,395 pillar rims) + ~1,400
-# mirrored ghosts (Kunz: 1200 x 362 particles).  Cost: dt = 1.6e-6 s (the capillary limit
-# 0.25 sqrt(rho h^3 / (2 pi sigma))), so 0.1 s of flow is ~6e4 steps; a step takes 0.44 s on one
-# core with the numba AMG back end (0.75 s with pyamg's own cycle; measured over 60 steps), i.e.
-# ~7.5 h for 0.1 s.  Try it with --set time.max_steps=20 (~30 s), or at
-# particles_across: 40 (dx = 25 um, ~4,500 particles, ~6 steps/s; S_w 1 -> 0.979 in the first 2 ms).
+# mirrored ghosts (Kunz: 1200 x 362 particles).  Cost: dt = 3.2e-6 s (the capillary limit
+# 0.5 sqrt(rho h^3 / (2 pi sigma))), so 0.1 s of flow is ~3.1e4 steps; docs/performance.md ("The
+# micro-model drainage") has the measured cost per step and the projected wall time.  Try it with
+# --set time.max_steps=20, or at particles_across: 40 (dx = 25 um, ~4,600 fluid particles; S_w
+# 1 -> 0.980 in the first 2 ms).
 # Diagnostics: S_w (wetting saturation of the porous part), inflow_velocity, p_in, p_out; and
 # interfacial_areas over the porous part: L_wn_h, A_wn, A_ws, F, a_wn (Eq. 31-36) and p_c at the
 # interfaces of the continuous phases (Sect. 4.2.2).  The run stops at breakthrough (Fig. 9).
@@ -56,6 +56,9 @@ models:
     breakthrough_stop: {boundary: outlet, distance: 3.0}
 time:
   t_end: 0.1
+  # twice Morris's 0.25: stable on the static drop, the capillary wave and this drainage, S_w
+  # unchanged over 2 ms at 40 across (docs/validation/23-capillary-time-step.md)
+  capillary_factor: 0.5
 output:
   dir: out/kunz2015/dynamic_drainage
   every: 500

@@ -76,6 +76,15 @@ cases:
     # target: within 2 % of sigma / R at R / dx >= 20 (60 across)
     bounds: {laplace_error_mean_late: 0.02}
     quick_bounds: {laplace_error_mean_late: 0.05}
+  - name: capillary_wave
+    title: "Capillary wave: the period of a standing interface wave against Lamb's dispersion relation"
+    config: ../two_phase/capillary_wave.yaml
+    quick: [time.t_end=1.2]
+    # target: the period within 2 % of omega^2 = sigma k^3 / (rho_w coth kd + rho_n coth kd); not
+    # met: the wave is +17 % slow at 40 across and +10 % at 80 (docs/validation/23-capillary-time-step.md)
+    bounds: {wave_period_error: 0.02}
+    # the quick run holds the measured +17.4 % as a regression bound (tests/test_capillary_wave.py)
+    quick_bounds: {wave_period_error: 0.19}
   - name: flat_interface
     title: "Flat interface at rest: no jump"
     config: ../two_phase/flat_interface.yaml
