@@ -71,6 +71,12 @@ def _current_rss_mb() -> float:
     return float("nan")
 
 
+def _completed_steps(sim) -> int:
+    """Steps done (``step_count``; the trees before the public ``Simulation.step()`` called it ``step``)."""
+    n = getattr(sim, "step_count", None)
+    return int(sim.step if n is None else n)
+
+
 def worker(args) -> int:
     tree = Path(args.tree).resolve()
     for p in reversed(_tree_path(tree)):
@@ -121,13 +127,13 @@ def worker(args) -> int:
         def porescale_after_step(self, sim):
             if state["first_end"] is None:
                 state["first_end"] = (time.perf_counter(), time.process_time(), float(sim.time))
-                state["first_step"] = int(sim.step_count)
+                state["first_step"] = _completed_steps(sim)
                 state["pairs_open"] = dict(getattr(sim, "timers", {}))
                 timers.on = True
             elif timers.on and (sim.time >= args.flow * (1.0 - 1e-9)
-                                or (args.segment and sim.step_count >= 1 + args.segment)):
+                                or (args.segment and _completed_steps(sim) >= 1 + args.segment)):
                 timers.on = False
-                state["last_step"] = int(sim.step_count)
+                state["last_step"] = _completed_steps(sim)
                 state["pairs_close"] = dict(getattr(sim, "timers", {}))
                 timers.unwrap()  # a final checkpoint pickles the models
 
@@ -163,7 +169,7 @@ def worker(args) -> int:
     n_fluid = int(np.count_nonzero(sim.particles.fluid_mask))
     n_solid = int(np.count_nonzero(sim.particles.phase == Phase.SOLID))
     fe_wall, fe_cpu, fe_time = state["first_end"]
-    steps = state.get("last_step", int(sim.step_count)) - state["first_step"]
+    steps = state.get("last_step", _completed_steps(sim)) - state["first_step"]
     wall = t_end - fe_wall
     sim_time = float(sim.time) - fe_time
     particle_steps = float(steps) * n
