@@ -130,7 +130,7 @@ def worker(args) -> int:
                 state["first_step"] = _completed_steps(sim)
                 state["pairs_open"] = dict(getattr(sim, "timers", {}))
                 timers.on = True
-            elif timers.on and (sim.time >= args.flow * (1.0 - 1e-9)
+            elif timers.on and (sim.time >= args.flow * (1.0 - 1e-6)
                                 or (args.segment and _completed_steps(sim) >= 1 + args.segment)):
                 timers.on = False
                 state["last_step"] = _completed_steps(sim)
@@ -366,7 +366,8 @@ def main(argv=None) -> int:
             for label, tree, sets in order:
                 d = Path(tmp) / f"{label}{k}"
                 t0 = time.perf_counter()
-                r = _child(tree, args, sets, d, Path(tmp) / f"{label}{k}.json")
+                keep = args.json.with_suffix(f".{label}{k}.json") if args.json else Path(tmp) / f"{label}{k}.json"
+                r = _child(tree, args, sets, d, keep)  # kept beside --json: a later failure loses nothing
                 print(f"[{label} round {k + 1}: {time.perf_counter() - t0:.0f} s, "
                       f"{r['sim_time_per_wall_s']:.4g} simulated s per wall s]", flush=True)
                 results[label].append(r)
