@@ -144,6 +144,8 @@ def worker(args) -> int:
     sim = Simulation(load_config(config, common + size, registry=reg), reg,
                      out_dir=out / "run", observers=[Window()])
     build_s = time.perf_counter() - t1
+    if hasattr(sim, "write_checkpoint"):  # no restart checkpoints (~5 ms each): they would pickle the wrappers
+        sim.write_checkpoint = lambda *a, **k: None
     bs.instrument(sim, timers, [], False, None)
     sch = sim.scheme
     solver = sch.projection.solver if hasattr(sch, "projection") else sch.solver
@@ -316,7 +318,7 @@ def segment(args) -> int:
     per_step = wall / max(steps, 1)
     dt = r["dt_mean"]
     days = 0.1 / dt * per_step / 86400.0
-    print(f"{r['particles']} particles ({r['fluid']} fluid, {r['solid']} solid), {args.across} across, "
+    print(f"status {r['status']}; {r['particles']} particles ({r['fluid']} fluid, {r['solid']} solid), {args.across} across, "
           f"{r['threads']} threads: build {r['build_s']:.1f} s, first step {r['first_step_s']:.1f} s, "
           f"{steps} steps in {wall:.1f} s = {per_step:.3f} s a step "
           f"({r['us_per_particle_step_wall']:.2f} us a particle-step), dt {dt:.3g} s, "
@@ -366,7 +368,8 @@ def main(argv=None) -> int:
             for label, tree, sets in order:
                 d = Path(tmp) / f"{label}{k}"
                 t0 = time.perf_counter()
-                keep = args.json.with_suffix(f".{label}{k}.json") if args.json else Path(tmp) / f"{label}{k}.json"
+                keep = (args.json.resolve().with_suffix(f".{label}{k}.json") if args.json  # the child runs in its tree
+                        else Path(tmp) / f"{label}{k}.json")
                 r = _child(tree, args, sets, d, keep)  # kept beside --json: a later failure loses nothing
                 print(f"[{label} round {k + 1}: {time.perf_counter() - t0:.0f} s, "
                       f"{r['sim_time_per_wall_s']:.4g} simulated s per wall s]", flush=True)

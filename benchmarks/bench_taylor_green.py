@@ -164,6 +164,7 @@ def run_ours(overrides: list[str], stages: bool = True, profile: str | None = No
         build = time.perf_counter() - t0
         timers = StageTimers()
         if stages:
+            sim.write_checkpoint = lambda *a, **k: None  # a checkpoint would pickle the stage wrappers
             _instrument(sim, timers)
         prof = None
         if profile:
