@@ -274,12 +274,14 @@ def build_parser() -> argparse.ArgumentParser:
     from porescale.export_cli import add_parser as add_export
     from porescale.geometry_cli import add_parser as add_geometry
     from porescale.validate import add_parser as add_validate
+    from porescale.stability import add_parser as add_stability
 
     add_compare(sub)
     add_export(sub)
     from porescale.reports_cli import add_parsers; add_parsers(sub)  # noqa: E702
     from porescale.examples import add_parser as add_examples; add_examples(sub)  # noqa: E702
     add_validate(sub)
+    add_stability(sub)
     add_geometry(sub)
     _share_global_flags(p)
     return p
