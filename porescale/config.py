@@ -1,6 +1,6 @@
 """Run configuration: pydantic models, YAML loading, ``--set`` overrides, plugin-aware validation.
 
-A run config has five sections::
+A run config has five sections (and an optional sixth, ``checks``: the bounds that stop a run)::
 
     scene:      {name: rotating_disk, params: {radius: 1.0e-4, omega: 10.0}}
     resolution: {dx: 5.0e-6, h_over_dx: 2.1}
@@ -8,6 +8,7 @@ A run config has five sections::
                  params: {bonet_lok: {min_singular: 0.1}}}
     time:       {t_end: 0.1, dt: 1.0e-3}
     output:     {dir: out/rotating_disk, every: 10}
+    checks:     {density_error_max: 0.2, volume_drift_max: 0.1}
 
 Validation happens in two passes.  The structure is checked by the models below; then every
 selected plugin name is looked up in the registry and its own ``Params`` model validates
@@ -93,6 +94,14 @@ class TimeConfig(_Strict):
                                                        "(a warning in the log and the summary instead of an error)")
 
 
+class ChecksConfig(_Strict):
+    density_error_max: float = Field(0.2, gt=0.0, description="stop when a density-invariant scheme's largest "
+                                                              "relative number-density error exceeds this")
+    volume_drift_max: float = Field(0.1, gt=0.0, description="stop when the real fluid volume between open "
+                                                             "planes drifts from its initial value by more than "
+                                                             "this fraction (plus one inflow row per plane)")
+
+
 class OutputConfig(_Strict):
     dir: str | None = Field(None, description="output folder; default out/<scene name>")
     every: int = Field(10, ge=1, description="write a snapshot every this many steps (and at the end)")
@@ -136,6 +145,7 @@ class RunConfig(_Strict):
     models: ModelsConfig = Field(default_factory=ModelsConfig)
     time: TimeConfig
     output: OutputConfig = Field(default_factory=OutputConfig)
+    checks: ChecksConfig = Field(default_factory=ChecksConfig)
 
     def selected_models(self) -> list[tuple[str, str, str]]:
         """(config field, kind, name) for every selected plugin."""

@@ -31,6 +31,7 @@ from porescale import interface_fields as _interface_fields  # noqa: F401  (regi
 from porescale.config import ResolvedConfig
 from porescale import preflight
 from porescale.errors import ConfigError, SimulationError
+from porescale.failures import largest, simulation_failure
 from porescale.interfaces import KINDS, SCENE_NEEDS, SceneSetup  # noqa: F401  (SceneSetup: the contract's)
 from porescale.neighbours import build_neighbours
 from porescale.pairs import PairCache
@@ -103,6 +104,11 @@ class Simulation:
         self.step_count = 0
         self.dt = 0.0
         self.dt_limits: dict[str, float] = {}
+        self.dt_scaled: dict[str, float] = {}  # the limits of the last step as dt values (cfl scaled) [s]
+        self.dt_limiting_steps: dict[str, int] = {}  # limit name ("fixed": time.dt) -> steps it set dt
+        self._dt_which = "fixed"
+        self._advancing = False  # inside scheme.advance
+        self.last_good: LastGood | None = None  # the core fields before the step under way
         self.last_diagnostics: dict[str, float] = {}
         self.resumed_at: int | None = None  # the step a resumed run continues from
         self._signal: int | None = None
@@ -138,6 +144,11 @@ class Simulation:
     def t_end(self) -> float:
         """The configured end time [s]."""
         return float(self.config.time.t_end)
+
+    @property
+    def checks(self):
+        """The bounds past which a model's ``check`` stops the run (the config's ``checks``)."""
+        return self.config.checks
 
     @property
     def capillary_factor(self) -> float:
@@ -307,8 +318,13 @@ class Simulation:
         p = self.particles
         t0 = _time.perf_counter()
         same_n = self.nlist is not None and self.nlist.n == p.count
-        self.nlist = build_neighbours(p.position, self.support_radius, self.setup.box_lo, self.setup.box_hi,
-                                      self.setup.periodic, reuse=self.nlist if same_n else None)
+        try:
+            self.nlist = build_neighbours(p.position, self.support_radius, self.setup.box_lo, self.setup.box_hi,
+                                          self.setup.periodic, reuse=self.nlist if same_n else None)
+        except ValueError:
+            if not np.all(np.isfinite(p.position)):  # blown up inside a step: the failure names the particles
+                self._check_finite(during_step=self._advancing)
+            raise
         t1 = _time.perf_counter()
         if same_n and self.pairs is not None:
             self.pairs.refill(p.position, self.nlist)  # reuses the buffers when the pairs fit
@@ -339,6 +355,7 @@ class Simulation:
         # the advective limit h / |v|max is scaled by the CFL number; every other limit comes
         # with its own coefficient from the scheme (viscous 0.125 h^2/nu, body 0.25 sqrt(h/g), ...)
         scaled = {k: (cfg.cfl * v if k == "cfl" else v) for k, v in limits.items()}
+        self.dt_scaled = scaled
         dt_limit = min(scaled.values()) if scaled else np.inf
         if cfg.dt is not None:
             dt = cfg.dt
@@ -352,22 +369,21 @@ class Simulation:
             self._dt_limit_first = dt_limit
         which = min(scaled, key=scaled.get) if scaled else "fixed"
         if np.isfinite(dt) and dt < cfg.min_dt_ratio * self._dt_first:
-            raise SimulationError(
-                f"step {self.step_count}, t = {self.time:.6g} s: time step collapsed to {dt:.3g} s "
-                f"({cfg.min_dt_ratio:g} of the first, {self._dt_first:.3g} s; limiting: {which}) - "
-                f"a CFL breach: the velocities have blown up", self.step_count, self.time, "CFL breach")
+            raise self._fastest_failure(
+                "CFL breach", f"time step collapsed to {dt:.3g} s ({cfg.min_dt_ratio:g} of the first, "
+                f"{self._dt_first:.3g} s; limiting: {which}) - the velocities have blown up")
         if cfg.dt is not None and np.isfinite(self._dt_limit_first) and (
                 np.isnan(dt_limit) or dt_limit < cfg.min_dt_ratio * self._dt_limit_first):
             # a fixed time.dt hides the collapse of the limits: check the limits themselves
-            raise SimulationError(
-                f"step {self.step_count}, t = {self.time:.6g} s: the stable time step ({which}) collapsed to "
-                f"{dt_limit:.3g} s, {cfg.min_dt_ratio:g} of its first value {self._dt_limit_first:.3g} s, "
-                f"under the fixed time.dt = {dt:.3g} s - a CFL breach: the velocities have blown up",
-                self.step_count, self.time, "CFL breach")
+            raise self._fastest_failure(
+                "CFL breach", f"the stable time step ({which}) collapsed to {dt_limit:.3g} s, "
+                f"{cfg.min_dt_ratio:g} of its first value {self._dt_limit_first:.3g} s, under the fixed "
+                f"time.dt = {dt:.3g} s - the velocities have blown up")
         if not (np.isfinite(dt) and dt > 0.0):
             lim = ", ".join(f"{k} = {v:.3g} s" for k, v in limits.items())
-            raise SimulationError(f"step {self.step_count}, t = {self.time:.6g} s: time step {dt} is not a positive "
-                                  f"number (limits: {lim})", self.step_count, self.time, "invalid time step")
+            raise self._fastest_failure("invalid time step", f"time step {dt} is not a positive number "
+                                                             f"(limits: {lim})")
+        self._dt_which = "fixed" if cfg.dt is not None else which
         rem = cfg.t_end - self.time
         if rem <= 1e-12 * cfg.t_end:
             return dt
@@ -394,26 +410,55 @@ class Simulation:
         pos = self.particles.position
         self._check_finite()
         margin = 2.0 * self.support_radius
+        # how far each particle is outside the box plus the margin [m] (periodic directions: never)
+        beyond = np.zeros(pos.shape[0])
         for d in range(2):
-            if self.setup.periodic[d]:
-                continue
-            out = (pos[:, d] < lo[d] - margin) | (pos[:, d] > hi[d] + margin)
-            if np.any(out):
-                k = int(np.flatnonzero(out)[0])
-                raise SimulationError(
-                    f"step {self.step_count}, t = {self.time:.6g} s: particle {k} escaped the domain "
-                    f"({'xy'[d]} = {pos[k, d]:.6g} m outside [{lo[d]:.6g}, {hi[d]:.6g}])",
-                    self.step_count, self.time, "particle escape")
+            if not self.setup.periodic[d]:
+                beyond = np.maximum(beyond, np.maximum(lo[d] - margin - pos[:, d], pos[:, d] - hi[d] - margin))
+        out = beyond > 0.0
+        if np.any(out):
+            rows = largest(beyond, among=out)
+            raise simulation_failure(
+                self, "particle escape", f"{int(out.sum())} particle(s) escaped the domain [{lo[0]:.6g}, {hi[0]:.6g}] x "
+                f"[{lo[1]:.6g}, {hi[1]:.6g}] m by more than {margin:.3g} m", rows, beyond[rows],
+                "distance outside [m]", label="escaped particles")
 
-    def _check_finite(self) -> None:
+    #: the per-particle arrays of the state that must stay finite (what a snapshot writes of them)
+    FINITE_FIELDS = ("position", "velocity", "pressure", "density", "volume", "viscosity")
+
+    def _check_finite(self, during_step: bool = False) -> None:
+        """``during_step``: found while the scheme advances, i.e. in step ``step_count + 1``."""
         p = self.particles
-        for name in ("position", "velocity", "pressure"):
+        for name in self.FINITE_FIELDS:
             arr = p.field(name)
             if not np.all(np.isfinite(arr)):
-                bad = int(np.flatnonzero(~np.isfinite(arr).reshape(arr.shape[0], -1).all(axis=1))[0])
-                raise SimulationError(
-                    f"step {self.step_count}, t = {self.time:.6g} s: non-finite {name} (first at particle {bad})",
-                    self.step_count, self.time, f"non-finite {name}")
+                bad = ~np.isfinite(arr).reshape(arr.shape[0], -1).all(axis=1)
+                rows = np.flatnonzero(bad)
+                values = arr[rows[:3]].reshape(min(rows.size, 3), -1)
+                shown = [np.linalg.norm(v) if v.size > 1 else v[0] for v in values]
+                quantity = {"position": "|x| [m]", "velocity": "|v| [m/s]", "pressure": "p [Pa]",
+                            "density": "rho [kg/m^3]", "volume": "V [m^2]", "viscosity": "mu [Pa s]"}[name]
+                raise simulation_failure(self, f"non-finite {name}", f"{rows.size} of {p.count} particles",
+                                         rows, shown, quantity, label="first particles",
+                                         step=self.step_count + 1 if during_step else None,
+                                         time=self.time + self.dt if during_step else None)
+
+    def _fastest_failure(self, cause: str, detail: str) -> SimulationError:
+        """A failure of the time step, naming the fastest particles (|v| is what collapses dt)."""
+        p = self.particles
+        speed = np.hypot(p.velocity[:, 0], p.velocity[:, 1]) if p.count else np.zeros(0)
+        rows = largest(speed, among=p.fluid_mask)
+        return simulation_failure(self, cause, detail, rows, speed[rows], "|v| [m/s]", label="fastest particles")
+
+    def _check_models(self) -> None:
+        """Every selected model's ``check(sim)``: the first failure stops the run at this step."""
+        for m in self.all_models():
+            failure = m.check(self)
+            if failure is not None:
+                rows = np.asarray(failure.particles, dtype=np.int64).ravel()
+                values = None if failure.values is None else np.asarray(failure.values, dtype=float).ravel()
+                raise simulation_failure(self, failure.cause, failure.detail, rows, values, failure.quantity,
+                                         label=failure.label)
 
     # ---- diagnostics --------------------------------------------------------------------
     def all_models(self) -> list:
@@ -427,10 +472,14 @@ class Simulation:
         return out
 
     def compute_diagnostics(self) -> dict[str, float]:
-        """The scalars of the last step: dt, the particle count, the kernel-correction fallbacks and
+        """The scalars of the last step: dt, the particle count, the kernel-correction fallbacks, the
+        time-step limits (``dt_<name>`` [s]: ``dt_cfl``, ``dt_viscous``, ``dt_capillary``, ...) and
         every model's ``diagnostics`` (the scheme's, the projection's included)."""
         values = {"dt": float(self.dt), "particles": float(self.particles.count),
                   "correction_fallbacks": float(self.fields.get("n_correction_fallback", 0))}
+        # each time-step limit of the step as a dt [s] (cfl scaled by time.cfl); an infinite one
+        # (no motion yet) is left out of the row
+        values.update({f"dt_{k}": float(v) for k, v in self.dt_scaled.items() if np.isfinite(v)})
         for m in self.all_models():
             values.update(m.diagnostics(self))
         return values
@@ -448,7 +497,7 @@ class Simulation:
 
     # ---- checkpoint and restart ---------------------------------------------------------
     _ENGINE_STATE = ("time", "step_count", "dt", "dt_limits", "_dt_first", "_dt_limit_first", "counters", "timers",
-                     "last_diagnostics")
+                     "last_diagnostics", "dt_limiting_steps")
 
     def checkpoint_state(self) -> dict:
         """The run's state as one object graph (``porescale.checkpoint``)."""
@@ -529,30 +578,39 @@ class Simulation:
     def step(self) -> dict[str, float]:
         """Advance the run by one time step and return its diagnostics.
 
-        ``before_step`` hooks and controllers -> ``dt`` (:meth:`choose_dt`) -> ``scheme.advance``
-        -> time and step count -> periodic wrap, finite-state and escape checks -> controllers'
-        ``after_step`` -> diagnostics of every model -> ``after_step`` hooks (the observers: HDF5
-        output, progress) -> finite-state check.  A failed check raises ``SimulationError``."""
+        A copy of the state's core fields (:class:`LastGood`, ``last_good``) -> ``before_step``
+        hooks and controllers -> ``dt`` (:meth:`choose_dt`) -> ``scheme.advance`` -> time and step
+        count -> periodic wrap, finite-state and escape checks -> every model's ``check`` ->
+        controllers' ``after_step`` -> diagnostics of every model -> ``after_step`` hooks (the
+        observers: HDF5 output, progress) -> finite-state check.  A failed check raises
+        ``SimulationError`` naming the step, the time, the cause and the worst particles
+        (``porescale.failures``)."""
         if self.pairs is None:
             self.update_pairs()
+        self.last_good = LastGood.keep(self, self.last_good)
         self.pm.hook.porescale_before_step(sim=self)
         for c in self.controllers:
             c.before_step(self)
         self.dt = self.choose_dt()
-        self.scheme.advance(self, self.dt)
+        self._advancing = True
+        try:
+            self.scheme.advance(self, self.dt)
+        finally:
+            self._advancing = False
         self.time += self.dt
         self.step_count += 1
         self._wrap_and_check()
+        self._check_models()
         for c in self.controllers:
             c.after_step(self)
         diag = self.compute_diagnostics()
         for key, value in diag.items():
             if not np.isfinite(value):
-                raise SimulationError(f"step {self.step_count}, t = {self.time:.6g} s: diagnostic {key} is non-finite",
-                                      self.step_count, self.time, f"non-finite {key}")
+                raise self._fastest_failure(f"non-finite {key}", f"diagnostic {key} is {value}")
         self.last_diagnostics = diag
         self.pm.hook.porescale_after_step(sim=self)
         self._check_finite()  # observers and controllers may have changed the state
+        self.dt_limiting_steps[self._dt_which] = self.dt_limiting_steps.get(self._dt_which, 0) + 1
         return diag
 
     def finished(self) -> str | None:
@@ -608,6 +666,7 @@ class Simulation:
                 try:
                     if not resumed:
                         self.update_pairs()
+                        self.dt_scaled = preflight.dt_limits(self)
                         self.last_diagnostics = self.compute_diagnostics()
                     self.pm.hook.porescale_start(sim=self)
                     last_checkpoint = _time.perf_counter()
@@ -625,11 +684,16 @@ class Simulation:
                     status, failure = "failed", exc
                 except OSError as exc:  # disk full, file removed, permission lost
                     status, failure = "failed", _io_failure(self, exc)
+            last_good = None
+            if failure is not None and self.last_good is not None and failure.cause != "I/O error":
+                try:  # the state before the failed step, as the file's last snapshot
+                    last_good = output.write_last_good(self, self.last_good, failure.step)
+                except (OSError, SimulationError) as exc:
+                    log.error("%s: the last good state was not written (%s)", output.path, exc)
             wall = _time.perf_counter() - wall0
             summary = {
                 "status": status,
-                "failure": None if failure is None else {"message": str(failure), "step": failure.step,
-                                                         "time": failure.time, "cause": failure.cause},
+                "failure": None if failure is None else _failure_entry(failure, last_good),
                 "signal": self._signal,
                 "resumed_from_step": self.resumed_at,
                 "warnings": list(self.preflight_warnings),
@@ -645,6 +709,7 @@ class Simulation:
                 "stop_reason": self._stop_reason,
                 "controllers": {c.name: c.summary(self) for c in self.controllers},
                 "counters": dict(self.counters),
+                "dt_limiting_steps": dict(self.dt_limiting_steps),
                 "timers_s": dict(self.timers),
                 "output": str(output.path),
             }
@@ -670,6 +735,55 @@ class Simulation:
         from porescale.io.fields import snapshot_fields
 
         return snapshot_fields(self, selection)
+
+
+class LastGood:
+    """The core fields of a snapshot (``position``, ``velocity``, the physical ``pressure``,
+    ``phase``, ``ident``) at ``time`` and ``step``: the state before the step under way, kept by
+    :meth:`Simulation.step` so that a failed run can write it (``HDF5Output.write_last_good``).
+    Its buffers are reused from step to step while they are large enough."""
+
+    __slots__ = ("time", "step", "count", "_data")
+
+    def __init__(self):
+        self.time = 0.0
+        self.step = 0
+        self.count = 0
+        self._data: dict[str, np.ndarray] = {}
+
+    @classmethod
+    def keep(cls, sim: Simulation, previous: "LastGood | None" = None) -> "LastGood":
+        """Copy ``sim``'s state into ``previous`` (or a new one) and return it."""
+        out = previous if previous is not None else cls()
+        p = sim.particles
+        n = p.count
+        sources = {"position": p.position, "velocity": p.velocity, "pressure": sim.physical_pressure(),
+                   "phase": p.phase, "ident": p.ident}
+        for name, src in sources.items():
+            buf = out._data.get(name)
+            if buf is None or buf.shape[0] < n:
+                buf = out._data[name] = np.empty((max(n, 1) + n // 4,) + src.shape[1:], dtype=src.dtype)
+            buf[:n] = src
+        out.time, out.step, out.count = float(sim.time), int(sim.step_count), n
+        return out
+
+    def _field(self, name: str) -> np.ndarray:
+        return self._data[name][: self.count]
+
+    position = property(lambda self: self._field("position"))
+    velocity = property(lambda self: self._field("velocity"))
+    pressure = property(lambda self: self._field("pressure"))
+    phase = property(lambda self: self._field("phase"))
+    ident = property(lambda self: self._field("ident"))
+
+
+def _failure_entry(failure: SimulationError, last_good: tuple[int, int] | None) -> dict:
+    """The summary's failure entry: message, step, time, cause, the worst particles and where the
+    last good state is in ``run.h5`` (snapshot index and step, or None when not written)."""
+    return {"message": str(failure), "step": failure.step, "time": failure.time, "cause": failure.cause,
+            "particles": list(getattr(failure, "particles", [])),
+            "last_good_snapshot": None if last_good is None else last_good[0],
+            "last_good_step": None if last_good is None else last_good[1]}
 
 
 def _io_failure(sim: Simulation, exc: OSError) -> SimulationError:

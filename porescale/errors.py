@@ -34,7 +34,9 @@ class DuplicatePluginError(PluginError):
 class SimulationError(PorescaleError):
     """The simulated state became invalid (non-finite values, CFL breach, escaped particles, ...).
 
-    The message says at which step, at what time and why; the output written before stays on disk.
+    The message says at which step, at what time and why, and names the worst particles
+    (``particles``: dicts with ``index``, ``ident``, ``phase``, ``position``, ``value``; see
+    ``porescale.failures``); the output written before stays on disk.
     """
 
     exit_code = 3
@@ -43,4 +45,5 @@ class SimulationError(PorescaleError):
         self.step = step
         self.time = time
         self.cause = cause
+        self.particles: list[dict] = []
         super().__init__(message)

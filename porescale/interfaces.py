@@ -119,6 +119,20 @@ class SolveResult:
     fallback: bool = False
 
 
+@dataclass
+class CheckFailure:
+    """What a model's ``check(sim)`` returns when a quantity it watches is past its bound: the
+    engine stops the run at that step with ``step S, t = T s: CAUSE: DETAIL; LABEL: PARTICLES``
+    (``porescale.failures``)."""
+
+    cause: str  # a few words, e.g. "density error past its bound"
+    detail: str = ""  # the numbers and the bound
+    particles: Any = ()  # rows of the worst particles in ``sim.particles``, the worst first (3 are named)
+    values: Any = None  # the quantity of each row that makes it the worst, or None
+    quantity: str = ""  # its name and unit, "name [unit]"
+    label: str = "worst particles"
+
+
 @runtime_checkable
 class SimulationView(Protocol):
     """What a plugin may read of the run (``porescale.engine.Simulation`` implements it).
@@ -140,6 +154,8 @@ class SimulationView(Protocol):
     gradient, else ``pairs.grad_w``) and ``viscous_regulariser`` (eta^2 [m^2] of the Morris
     viscous term).
     ``last_diagnostics``: the scalars of the last step (what the ``after_step`` hooks see).
+    ``checks``: the bounds past which a model's ``check`` stops the run (the config's ``checks``
+    section: ``density_error_max``, ``volume_drift_max``).
     Actions: ``update_pairs()``, ``move_fluid(displacement)``, ``wrap_periodic()``,
     ``request_stop(reason)``, ``physical_pressure()`` (the pressure with the per-phase offsets).
     """
@@ -160,6 +176,7 @@ class SimulationView(Protocol):
     pressure_offsets: np.ndarray
     counters: dict
     last_diagnostics: dict
+    checks: Any
     kernel: Any
     correction: Any
     scheme: Any
@@ -188,8 +205,9 @@ class NoParams(BaseModel):
 class ModelBase:
     """Common part of every plugin implementation.
 
-    Every model may report time-step limits (``max_dt``, collected at the start of each step) and
-    scalars of the last step (``diagnostics``, collected after each step) from every selected model.
+    Every model may report time-step limits (``max_dt``, collected at the start of each step),
+    scalars of the last step (``diagnostics``, collected after each step) and a failure of a
+    bound it watches (``check``, after each step's state checks).
     """
 
     name: ClassVar[str] = ""
@@ -213,6 +231,12 @@ class ModelBase:
     def diagnostics(self, sim) -> dict[str, float]:
         """Named scalars of the last step, recorded in the run's diagnostics table."""
         return {}
+
+    def check(self, sim) -> CheckFailure | None:
+        """After each step's state checks: a :class:`CheckFailure` when a quantity the model
+        watches is past its bound (``sim.checks``), which stops the run at that step; None while
+        all is well (default)."""
+        return None
 
     @classmethod
     def describe(cls) -> str:

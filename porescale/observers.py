@@ -40,7 +40,10 @@ def _io(method):
 class HDF5Output:
     """Writes ``run.h5`` (+ ``run.xdmf``): the initial state, a snapshot every ``every`` steps and
     at the first step at or after each of ``times`` [s], the last state of a run that did not fail,
-    and every step's diagnostics.  Each write is flushed, so a failed run keeps what was written.
+    and every step's diagnostics.  Each write is flushed, so a failed run keeps what was written;
+    ``Simulation.run`` then adds the state before the failed step (:meth:`write_last_good`).
+    Nothing non-finite is written: the state is checked before each row and snapshot
+    (``sim.check_finite()``, and the extra fields by ``porescale.io.fields.check_finite``).
 
     A snapshot holds the core fields with the *physical* pressure (``sim.physical_pressure()``)
     and the extra fields selected by ``fields`` (None: the run config's ``output.fields``; see
@@ -57,13 +60,37 @@ class HDF5Output:
         self.fields = None if fields is None else list(fields)
         self.selection: list[str] | None = None  # the concrete extra-field names, from porescale_start
         self.writer = None
+        self.last_step: int | None = None  # the step of the last snapshot written
 
-    def _snapshot(self, sim) -> None:
-        from porescale.io.fields import snapshot_fields
+    def _extras(self, sim) -> dict:
+        """The snapshot's extra fields, checked: a non-finite one stops the run before it is written."""
+        from porescale.io.fields import check_finite, snapshot_fields
 
         extra = snapshot_fields(sim, self.selection)
+        check_finite(sim, extra)
+        return extra
+
+    def _snapshot(self, sim, extra: dict | None = None) -> None:
+        if extra is None:
+            extra = self._extras(sim)
         self.writer.write_snapshot(sim.time, sim.step_count, sim.particles, extra,
                                    pressure=sim.physical_pressure())
+        self.last_step = int(sim.step_count)
+
+    @_io
+    def write_last_good(self, sim, last_good, failed_step: int | None) -> tuple[int, int] | None:
+        """After a failure: the state before the failed step (``last_good``, an
+        ``porescale.engine.LastGood``: core fields only) as the file's last snapshot, unless that
+        step's snapshot is already the last one, and the file attributes ``last_good_snapshot``
+        and ``failed_step``.  Returns (snapshot index, step), or None without a file."""
+        if self.writer is None:
+            return None
+        if self.last_step != last_good.step:
+            self.writer.write_snapshot(last_good.time, last_good.step, last_good, {})
+            self.last_step = last_good.step
+        index = self.writer.snapshot_count - 1
+        self.writer.mark_last_good(index, last_good.step if failed_step is None else failed_step)
+        return index, last_good.step
 
     @hookimpl
     def porescale_start(self, sim):
@@ -99,12 +126,14 @@ class HDF5Output:
 
     @_io
     def _after_step(self, sim):  # an earlier observer may have changed the state: never write a bad one
-        self.writer.append_diagnostics(sim.time, sim.step_count, sim.last_diagnostics)
         due = [t for t in self.pending_times if sim.time >= t * (1 - 1e-12)]
+        snapshot = sim.step_count % self.every == 0 or bool(due)
+        extra = self._extras(sim) if snapshot else None  # checked before anything of this step is written
+        self.writer.append_diagnostics(sim.time, sim.step_count, sim.last_diagnostics)
         if due:
             self.pending_times = [t for t in self.pending_times if t not in due]
-        if sim.step_count % self.every == 0 or due:
-            self._snapshot(sim)
+        if snapshot:
+            self._snapshot(sim, extra)
 
     @hookimpl
     def porescale_finish(self, sim, summary):

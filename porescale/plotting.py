@@ -72,7 +72,7 @@ UNITS: dict[str, str] = {
 }
 
 _SUFFIX_UNITS = (  # (regular expression, unit) for names not in UNITS, first match wins
-    (r"_deg$", "deg"), (r"_pa$|^p_c_|^p_", "Pa"), (r"_time_s$|_s$", "s"), (r"^kappa_(?!.*error)", "m^2"),
+    (r"_deg$", "deg"), (r"^dt_", "s"), (r"_pa$|^p_c_|^p_", "Pa"), (r"_time_s$|_s$", "s"), (r"^kappa_(?!.*error)", "m^2"),
     (r"_volume$", "m^2"), (r"_velocity$", "m/s"), (r"^flux_", "m^2/s"),
     (r"error|ratio|_rel_|_over_|fraction|residual|iterations|^n_|fallback|count", "-"),
 )

@@ -75,7 +75,9 @@ def test_non_finite_state_stops_with_step_time_and_cause(demo_config, tmp_path):
     msg = str(exc.value)
     assert "step 25" in msg and "non-finite velocity" in msg and "t = " in msg
     run = open_run(tmp_path / "out" / "run.h5")
-    assert [s.step for s in run.snapshots] == [0, 10, 20]
+    # the regular snapshots, then the last good state (before the failed step 25) marked in the file
+    assert [s.step for s in run.snapshots] == [0, 10, 20, 24]
+    assert run.attrs["last_good_snapshot"] == 3 and run.attrs["failed_step"] == 25
     assert read_summary(tmp_path / "out" / "summary.json")["status"] == "failed"
 
 
@@ -101,7 +103,8 @@ def test_cfl_breach_stops_the_run(demo_config, tmp_path):
     with pytest.raises(SimulationError) as exc:
         sim.run()
     assert "CFL breach" in str(exc.value) and "step " in str(exc.value)
-    assert [s.step for s in open_run(tmp_path / "out" / "run.h5").snapshots] == [0, 2, 4]
+    # the last snapshot is the state the breach was found in (step 5, after the kick)
+    assert [s.step for s in open_run(tmp_path / "out" / "run.h5").snapshots] == [0, 2, 4, 5]
 
 
 def test_cfl_breach_stops_a_run_with_fixed_dt(demo_config, tmp_path):
@@ -115,6 +118,6 @@ def test_cfl_breach_stops_a_run_with_fixed_dt(demo_config, tmp_path):
     msg = str(exc.value)
     assert "CFL breach" in msg and "fixed time.dt" in msg and "step 5" in msg
     run = open_run(tmp_path / "out" / "run.h5")
-    assert [s.step for s in run.snapshots] == [0, 2, 4]
+    assert [s.step for s in run.snapshots] == [0, 2, 4, 5]
     # the buffered diagnostics rows (output.diagnostics_buffer = 50) are all on disk: steps 0..5
     assert list(run.diagnostics["step"]) == [0, 1, 2, 3, 4, 5]

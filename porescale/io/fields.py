@@ -228,3 +228,24 @@ def snapshot_fields(sim, selection: Iterable[str] | None = None) -> dict[str, np
         if value is not None:
             out[name] = np.asarray(value)
     return out
+
+
+def check_finite(sim, extra: dict[str, np.ndarray]) -> None:
+    """Stop the run (``SimulationError`` naming the step, the time, the field and its first bad
+    particles) when an extra field of a snapshot holds a non-finite value.  In the fields of
+    ``porescale.io.units.NAN_MARKED_FIELDS`` a NaN marks "not defined here" (``colour`` on walls,
+    ...): only their infinities count."""
+    from porescale.failures import simulation_failure
+    from porescale.io.units import NAN_MARKED_FIELDS
+
+    for name, value in extra.items():
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "fc" or arr.shape[:1] != (sim.particles.count,):
+            continue
+        flat = arr.reshape(arr.shape[0], -1)
+        bad = np.isinf(flat) if name in NAN_MARKED_FIELDS else ~np.isfinite(flat)
+        rows = np.flatnonzero(bad.any(axis=1))
+        if rows.size:
+            shown = [float(flat[r][bad[r]][0]) for r in rows[:3]]
+            raise simulation_failure(sim, f"non-finite {name}", f"{rows.size} of {sim.particles.count} particles "
+                                     f"in the snapshot's field {name}", rows, shown, name, label="first particles")

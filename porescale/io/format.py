@@ -10,7 +10,10 @@ maximum shape.  Every dataset carries the attributes ``units`` (plain ASCII: ``m
 ``description``::
 
     /                           attrs: format, format_version, porescale_version,
-                                       h5py_version, hdf5_version, created (UTC, ISO 8601)
+                                       h5py_version, hdf5_version, created (UTC, ISO 8601);
+                                       a failed run also last_good_snapshot (the index of the
+                                       snapshot of the state before the failed step) and
+                                       failed_step
     /config                     scalar UTF-8 string: the run config as JSON
     /metadata                   scalar UTF-8 string: the metadata dict as JSON
     /commit                     int64 (4,): [n_snapshots, n_diagnostic_rows, schema_nbytes, closed]

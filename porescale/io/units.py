@@ -72,6 +72,10 @@ FIELDS: dict[str, tuple[str, str]] = {
     "u_reference": ("m/s", "reference (depth-averaged) velocity profile"),
 }
 
+#: per-particle fields in which NaN marks "not defined here" (their description says where): a
+#: snapshot may hold those NaN; any other non-finite value stops the run (porescale.io.fields.check_finite)
+NAN_MARKED_FIELDS: frozenset[str] = frozenset({"colour", "x_solved"})
+
 #: scalar diagnostics by exact name -> units
 DIAGNOSTICS: dict[str, str] = {
     "time": "s", "step": "-", "dt": "s", "particles": "-", "correction_fallbacks": "-",
@@ -103,6 +107,7 @@ DIAGNOSTICS: dict[str, str] = {
 #: (regular expression, units) tried in order for names the table does not hold
 DIAGNOSTIC_RULES: tuple[tuple[str, str], ...] = (
     (r".*_deg$", "deg"),
+    (r"^dt_.*", "s"),
     (r".*_(setup|solve)_time$", "s"),
     (r".*_(iterations|residual|fallback)$", "-"),
     (r"^n_.*", "-"),

@@ -199,6 +199,9 @@ class RunWriter:
             g = f["diagnostics"]
             self._diag_time, self._diag_step, self._diag_values = g["time"], g["step"], g["values"]
             n_snap, n_diag, n_schema, _ = (int(x) for x in self._commit[()])
+            for key in ("last_good_snapshot", "failed_step"):  # the continued run has not failed (yet)
+                if key in f.attrs:
+                    del f.attrs[key]
             steps = self._snap["step"][:n_snap]
             keep = int(np.count_nonzero(steps <= step))
             self._n_snapshots = keep
@@ -446,6 +449,14 @@ class RunWriter:
         tmp = self.xdmf_path.with_name(self.xdmf_path.name + ".tmp")
         tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, self.xdmf_path)
+
+    def mark_last_good(self, snapshot: int, failed_step: int) -> None:
+        """Record that snapshot ``snapshot`` is the last good state of a run that failed at step
+        ``failed_step`` (file attributes ``last_good_snapshot``, ``failed_step``)."""
+        self._check_open()
+        self._file.attrs["last_good_snapshot"] = int(snapshot)
+        self._file.attrs["failed_step"] = int(failed_step)
+        self._write_commit()
 
     # ---- closing -----------------------------------------------------------------------
     @property

@@ -220,22 +220,22 @@ class PressureProjection:
         extra = {} if tol is None else {"tol": tol}
         if increment_weight is not None:  # warm start: the last step's increment, kept per particle
             last = p.ensure_field("pressure_increment")
-            res = self.solver.solve(system.matrix, rhs, x0=gauged(last[rows].copy()), **extra)
+            x0 = gauged(last[rows].copy())
+            res = self.solver.solve(system.matrix, rhs, x0=x0, **extra)
             if not every:
                 last[:] = 0.0
             last[rows] = res.x
+            x_solved = res.x
             res.x = res.x + x_old
         else:
-            res = self.solver.solve(system.matrix, rhs, x0=gauged(out[rows].copy()), **extra)
+            x0 = gauged(out[rows].copy())
+            res = self.solver.solve(system.matrix, rhs, x0=x0, **extra)
+            x_solved = res.x
         self.last[label] = res
         if not res.converged:
             self.failures += 1
             if self.failures > self.max_failures:
-                step = sim.step_count + 1
-                raise SimulationError(
-                    f"step {step}, t = {sim.time + dt:.6g} s: PPE did not converge "
-                    f"(residual {res.residual:.3g} after {res.iterations} iterations)",
-                    step, sim.time + dt, "PPE not converged")
+                raise self._failure(sim, dt, label, system, rhs, x0, x_solved, res, tol)
         system.pressure(res.x, out=out)
         if pinned >= 0:  # closed system: pressure defined up to a constant; zero fluid mean
             gauge.remove_mean(out, slice(None) if every else terms.unknown, fluid, p.volume)
@@ -249,6 +249,31 @@ class PressureProjection:
                 for b in sim.selected("boundary"):
                     b.fill_ghosts_homogeneous(sim, out)
         return res
+
+    def _failure(self, sim, dt, label, system, rhs, x0, x, res, tol) -> SimulationError:
+        """The failure of a solve that missed its tolerance: whether the residual grew from the
+        warm start's (diverged) or fell too little (stagnated), and the particles of the rows with
+        the largest residual |b - A x|_i / ||b||.  Two products with the matrix, on failure only."""
+        from porescale.failures import largest, simulation_failure
+
+        step = sim.step_count + 1
+        normb = float(np.linalg.norm(rhs))
+        scale = normb if normb > 0.0 else 1.0
+        with np.errstate(all="ignore"):
+            r0 = float(np.linalg.norm(rhs - system.matrix @ x0)) / scale
+            r = np.abs(rhs - system.matrix @ np.asarray(x, dtype=float)) / scale
+        final = float(res.residual)
+        target = self.solver.tolerance() if tol is None else tol
+        target_text = f"; tol {target:.3g}" if target is not None else ""
+        if not np.isfinite(final) or not final < r0:
+            how = (f"the residual diverged (grew from {r0:.3g} at the warm start to {final:.3g} after "
+                   f"{res.iterations} iterations{target_text})")
+        else:
+            how = (f"the residual stagnated (fell from {r0:.3g} at the warm start to only {final:.3g} after "
+                   f"{res.iterations} iterations{target_text})")
+        k = largest(r)
+        return simulation_failure(sim, "PPE did not converge", f"{label} solve: {how}", system.rows[k], r[k],
+                                  "row residual [-]", label="worst rows", step=step, time=sim.time + dt)
 
     # -- report -------------------------------------------------------------------------------
     def diagnostics(self, label: str = "ppe", timing: bool = True) -> dict[str, float]:

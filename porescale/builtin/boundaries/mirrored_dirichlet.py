@@ -19,6 +19,21 @@ In the PPE the ghosts are not unknowns; their pressure p_j' = 2 p_w - p_j (Eq. 2
 into the rows of their neighbours (``porescale.projection.ppe_matrix.GhostPairs``), which anchors the pressure level
 (a Dirichlet system).  After the solve the ghosts get that pressure, so the pressure force (Eq. 6)
 sees it.  Volume fluxes through each plane are recorded as diagnostics.
+
+Check (``check``), the volume balance of the open planes: every real fluid particle that crosses
+a plane is removed and the inflow planes refill their openings, so in an incompressible run the
+region between the planes stays full and the real fluid volume V = sum_i V_i (real fluid
+particles; all of them lie between the planes) keeps its initial value V_0 up to the granularity
+of the planes: a plane's last lattice row is removed or inserted as a whole, one row of slots
+|extent| / dx, i.e. |extent| dx of volume per plane.  A step with
+
+    |V - V_0| > checks.volume_drift_max * V_0 + sum over the planes of |extent| dx
+
+stops the run (default bound 0.1), naming V, V_0, the inserted and removed volume and the current
+flux of each plane, and the particles moving fastest through a plane (within one spacing of it).
+V - V_0 is the sum over the planes of inserted minus removed volume, so a drift past the bound is
+an imbalance of the plane fluxes: particles lost or created elsewhere, an opening that does not
+refill, or a run that is no longer incompressible.
 """
 
 from __future__ import annotations
@@ -61,6 +76,8 @@ class MirroredDirichlet(BoundaryBase):
         self._solved_at = None
         self._dx = float(sim.dx)
         self.stats = {f"{b.name}_{k}": 0.0 for b in self.planes for k in ("inserted", "removed")}
+        p = sim.particles
+        self.volume0 = float(np.sum(p.volume[p.real_fluid_mask]))  # V_0 of the volume balance [m^2]
 
     def __getstate__(self):
         """A checkpoint drops the cached ghost pairs (the next solve is on new pairs)."""
@@ -264,6 +281,37 @@ class MirroredDirichlet(BoundaryBase):
         f = p.real_fluid_mask
         self._solved_at = (p.ident[f].copy(), p.position[f].copy())
 
+    def check(self, sim):
+        """The volume balance of the open planes (module docstring)."""
+        p = sim.particles
+        f = p.real_fluid_mask
+        volume = float(np.sum(p.volume[f]))
+        v0 = getattr(self, "volume0", volume)
+        slack = sum(abs(b.extent[1] - b.extent[0]) for b in self.planes) * sim.dx
+        bound = sim.checks.volume_drift_max
+        if not abs(volume - v0) > bound * v0 + slack:
+            return None
+        from porescale.failures import largest
+        from porescale.interfaces import CheckFailure
+
+        diag = self.diagnostics(sim)
+        planes = ", ".join(f"{b.name} (in {diag[f'{b.name}_inserted_volume']:.3g} m^2, out "
+                           f"{diag[f'{b.name}_removed_volume']:.3g} m^2, flux {diag[f'flux_{b.name}']:.3g} m^2/s)"
+                           for b in self.planes)
+        through = np.zeros(p.count)  # |v . n| within one spacing of a plane
+        for b in self.planes:
+            x0, n, _ = self._frame(b)
+            near = f & (-((p.position - x0) @ n) < sim.dx)
+            through = np.where(near, np.maximum(through, np.abs(p.velocity @ n)), through)
+        rows = largest(through, among=through > 0.0)
+        change = (volume - v0) / v0 if v0 > 0.0 else np.inf
+        return CheckFailure(
+            "open-boundary volume imbalance",
+            f"real fluid volume {volume:.4g} m^2 is {100 * abs(change):.3g} % {'above' if change > 0 else 'below'} its "
+            f"initial {v0:.4g} m^2 (bound: checks.volume_drift_max = {bound:g} + one row per plane, "
+            f"{slack:.3g} m^2); planes: {planes}", rows, through[rows], "|v . n| [m/s]",
+            label="fastest particles through the planes")
+
     def diagnostics(self, sim) -> dict[str, float]:
         """Cumulative inserted / removed particle volumes and the current volume flux through each
         plane, sum_i V_i (v_i . n) / dx over the real particles within one spacing of it [m^2/s]."""
@@ -285,19 +333,29 @@ class MirroredDirichlet(BoundaryBase):
 def _lattice_ghosts(position, idx, dep, starts, n, dx, radius):
     """The ghosts of the "lattice" layout for the slots of one plane (particles ``idx`` sorted by
     slot, then by depth ``dep`` inside; slot k is ``starts[k]:starts[k+1]``): ghost m of a slot sits
-    at the slot's first particle + m dx n, at depth e = m dx - dep_first outside (e < radius); its
-    mirror point at depth e inside lies between particles a and b of the slot at fraction theta
+    at the slot's first particle + m dx n, at depth e = m dx - dep_first outside (0 < e < radius);
+    its mirror point at depth e inside lies between particles a and b of the slot at fraction theta
     (before the first two: linear extrapolation from them; a = b, theta = 0 for a one-particle
-    slot); its velocity source is the nearer of a and b.  Returns (position, source, a, b, theta)."""
+    slot); its velocity source is the nearer of a and b.  Returns (position, source, a, b, theta).
+
+    Only lattice points beyond the plane get a ghost (m > dep_first / dx): where the slot's first
+    particle lies deeper than one spacing (a column thinned by lateral motion at an outflow plane),
+    the points between it and the plane stay empty instead of holding ghosts inside the fluid
+    domain, which would fill the hole in the number density (the density-invariance correction
+    would not refill it) and extrapolate their pressure over several spacings.  The extrapolation
+    is limited to one spacing of the slot's first pair (theta >= -1), and beyond the slot's last
+    particle to that particle's value (theta <= 1): with disordered particles two of a slot can
+    lie at nearly the same depth, and 1 / (dep_b - dep_a) would amplify the pressure noise."""
     nslots = starts.shape[0] - 1
     count = 0
     for k in range(nslots):
         s0 = starts[k]
         if starts[k + 1] == s0:
             continue
+        m0 = int(math.floor(dep[s0] / dx)) + 1  # the first lattice point beyond the plane
         mmax = int(math.ceil((radius + dep[s0]) / dx))
-        for m in range(1, mmax + 1):
-            if m * dx - dep[s0] < radius:
+        for m in range(m0, mmax + 1):
+            if 0.0 < m * dx - dep[s0] < radius:
                 count += 1
     pos = np.empty((count, 2))
     src = np.empty(count, dtype=np.int64)
@@ -311,10 +369,11 @@ def _lattice_ghosts(position, idx, dep, starts, n, dx, radius):
         if s1 == s0:
             continue
         first = idx[s0]
+        m0 = int(math.floor(dep[s0] / dx)) + 1
         mmax = int(math.ceil((radius + dep[s0]) / dx))
-        for m in range(1, mmax + 1):
+        for m in range(m0, mmax + 1):
             e = m * dx - dep[s0]
-            if e >= radius:
+            if e >= radius or e <= 0.0:
                 continue
             pos[q, 0] = position[first, 0] + m * dx * n[0]
             pos[q, 1] = position[first, 1] + m * dx * n[1]
@@ -329,7 +388,8 @@ def _lattice_ghosts(position, idx, dep, starts, n, dx, radius):
                 j = min(max(j, 0), s1 - s0 - 2)
                 a = idx[s0 + j]
                 b = idx[s0 + j + 1]
-                t = (e - dep[s0 + j]) / (dep[s0 + j + 1] - dep[s0 + j])
+                gap = dep[s0 + j + 1] - dep[s0 + j]
+                t = min(max((e - dep[s0 + j]) / gap, -1.0), 1.0) if gap > 1e-9 * dx else 0.0
                 ga[q] = a
                 gb[q] = b
                 th[q] = t

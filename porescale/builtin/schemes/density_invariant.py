@@ -49,6 +49,12 @@ Diagnostic ``di_shift_over_advection``: the displacement of step 2 over the adve
 summed over the real fluid particles.  It stays small while the divergence-free projection does
 its job; where it approaches one the particles move with the density correction rather than with
 their velocity (docs/validation/30-drainage.md reports it on an under-resolved drainage).
+
+Check (``check``): a step whose ``density_error_max`` exceeds ``checks.density_error_max`` (default
+0.2, i.e. a particle with 20 % more or fewer neighbours by kernel weight than the lattice; the
+shipped runs stay below ~0.05) stops the run, naming the particles with the largest error.  The
+error is the one the density-invariance solve of the step corrects (``di``: at r*, ``dfdi``: at
+the half step), so the run stops before a collapsing or tearing particle arrangement is written.
 """
 
 from __future__ import annotations
@@ -70,6 +76,7 @@ class _DensityInvariantScheme(ISPHScheme):
         super().setup(sim)
         self.sigma0 = lattice_number_density(sim.kernel, sim.h, sim.dx)
         self.density_error = 0.0
+        self._worst = None  # (ident, relative error) of the worst particles of the last source
 
     def density_source(self, sim, dt: float) -> np.ndarray:
         """(sigma_0 - sigma_i) / (sigma_0 dt^2) per particle at the current pairs; records the
@@ -80,7 +87,33 @@ class _DensityInvariantScheme(ISPHScheme):
         rel = (self.sigma0 - sigma) / self.sigma0
         f = p.real_fluid_mask
         self.density_error = float(np.max(np.abs(rel[f]))) if f.any() else 0.0
+        self._worst = None
+        if self.density_error > sim.checks.density_error_max:  # kept for check(); rows change in the step
+            from porescale.failures import largest
+
+            rows = largest(np.abs(rel), among=f)
+            self._worst = (p.ident[rows].copy(), rel[rows].copy())
         return rel / (dt * dt)
+
+    def check(self, sim):
+        """The density error of the step past ``checks.density_error_max`` (module docstring)."""
+        bound = sim.checks.density_error_max
+        if not self.density_error > bound:
+            return None
+        from porescale.interfaces import CheckFailure
+
+        rows, values = [], []
+        if self._worst is not None:
+            ident = sim.particles.ident
+            for i, e in zip(*self._worst):
+                hit = np.flatnonzero(ident == i)
+                if hit.size:  # a particle that left through an open plane since is not named
+                    rows.append(int(hit[0]))
+                    values.append(float(e))
+        return CheckFailure("density error past its bound",
+                            f"largest relative number-density error {self.density_error:.3g} > "
+                            f"checks.density_error_max = {bound:g} ((sigma_0 - sigma) / sigma_0: > 0 "
+                            f"under-dense, < 0 compressed)", rows, values, "(sigma_0 - sigma) / sigma_0 [-]")
 
     def diagnostics(self, sim) -> dict[str, float]:
         out = super().diagnostics(sim)
