@@ -250,6 +250,22 @@ def verdict(case: Case, rname: str, row: dict | None) -> tuple[str, str]:
     return "ok", "survived"
 
 
+def quick_validation_cases(path: Path = SUITE) -> list:
+    """The quick cases of the suite as ``porescale validate`` cases (``stability_<name>``), run with the
+    reference row: a case passes when the run survives and, with a ``reference``, meets its bound."""
+    from porescale.validate import Case as ValidationCase
+
+    suite = load_suite(path)
+    out = []
+    for c in suite.cases:
+        if not c.quick or c.dt is not None or c.expect_failure:
+            continue
+        bounds = {c.reference["metric"]: float(c.reference["bound"])} if c.reference else {}
+        out.append(ValidationCase(f"stability_{c.name}", f"Stability: {c.title}", c.config,
+                                  suite.reference_set + c.overrides, bounds))
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 # the report
 # ---------------------------------------------------------------------------------------------

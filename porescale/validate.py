@@ -10,7 +10,9 @@ reference (they override ``reference_errors``) but no case are listed as not cov
 The runs go through the same Dask execution as ``porescale compare`` (one task per case, resumable
 in ``--out``).  The report, ``docs/validation.md`` by default, starts with the command and the
 generated tables and figures, followed verbatim by the hand-written fragments
-``docs/validation/*.md`` in sorted filename order.  A run of only some cases (``--case``, or
+``docs/validation/*.md`` in sorted filename order.  ``--quick`` also runs the quick subset of the
+stability suite (``porescale.stability``), each case as ``stability_<name>``: it passes when the
+reference set survives it and meets the case's reference bound, if it has one.  A run of only some cases (``--case``, or
 another ``--cases`` index) writes its report next to the run folders (``OUT/validation.md``)
 unless ``--doc`` names one, so the full report is never replaced by a partial one.  Exit status 1
 when a case misses a bound or fails (with one ``error:`` line saying how many).
@@ -320,6 +322,10 @@ def cmd_validate(args) -> int:
     check_threads(args.threads)  # numba threads of each case (in each Dask worker)
     registry = get_registry()
     cases = load_cases(Path(args.cases), registry)
+    if args.quick and Path(args.cases).resolve() == CASES.resolve():
+        from porescale.stability import quick_validation_cases
+
+        cases += quick_validation_cases()  # the quick subset of the stability suite (survive, and any bound)
     n_all = len(cases)
     if args.case:
         unknown = [n for n in args.case if n not in {c.name for c in cases}]

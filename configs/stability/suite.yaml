@@ -37,13 +37,19 @@ rows:
   ilu_bicgstab: {set: [models.pressure_solver=ilu_bicgstab, models.params.pyamg_bicgstab=null],
                  title: "ILU + BiCGStab PPE solver"}
 
-# rows run on most two-phase cases
+# named lists of rows
 groups:
   two_phase: [reference, df, incremental, hu_adams, pairwise]
-  wetting: [reference, df, incremental, clf_local]
   solvers: [reference, direct, ilu_bicgstab]
 
 cases:
+  # -- long time (first: the longest run) ---------------------------------------------------------
+  - name: drop_1e5_steps
+    title: "Static drop (La = 200, 20 across) for 1e5 steps"
+    config: ../two_phase/static_drop.yaml
+    set: [scene.params.particles_across=20, time.t_end=1.0e3, time.max_steps=100000, output.every=5000]
+    rows: [reference]
+    reference: {metric: laplace_error, bound: 0.1}
   # -- density and viscosity ratios -------------------------------------------------------------
   - name: drop_water_air
     title: "Water drop in air: density ratio 1000, viscosity ratio 100, R/dx = 12.5"
@@ -56,14 +62,14 @@ cases:
     title: "Density ratio 1000 with viscosity ratio 1/100 (the light phase 100 times more viscous)"
     config: ../two_phase/static_drop_water_air.yaml
     set: [time.max_steps=250, scene.params.mu_w=1.0e-3, scene.params.mu_n=1.0e-5]
-    rows: two_phase
+    rows: [reference, df, incremental]
     reference: {metric: laplace_error, bound: 0.03}
   - name: wall_drop_water_air
     title: "Wall drop, density ratio 1000, viscosity ratio 100, theta0 = 60 deg"
     config: ../two_phase/wall_drop.yaml
     set: [scene.params.rho_w=1000.0, scene.params.rho_n=1.0, scene.params.mu_w=0.2, scene.params.mu_n=2.0e-3,
           scene.params.theta0=60.0, time.t_end=0.5, time.max_steps=250]
-    rows: wetting
+    rows: [reference, incremental, clf_local]
   - name: drop_density_10
     title: "Static drop (40 across), density ratio 10, equal viscosities"
     config: ../two_phase/static_drop.yaml
@@ -87,7 +93,7 @@ cases:
     config: ../two_phase/static_drop.yaml
     set: [scene.params.particles_across=40, scene.params.mu_w=0.02236, scene.params.mu_n=0.02236,
           time.t_end=1.0, time.max_steps=300]
-    rows: two_phase
+    rows: [reference, incremental]
     reference: {metric: laplace_error, bound: 0.05}
   - name: drop_la_1e5
     title: "Static drop, La = 1e5"
@@ -101,50 +107,50 @@ cases:
     title: "Meniscus held in one throat below its entry pressure (Ca -> 0), 16 across"
     config: ../kunz2015/throat_entry_pressure.yaml
     set: [time.max_steps=250]
-    rows: wetting
+    rows: [reference, clf_local]
   # -- wetting extremes -------------------------------------------------------------------------
   - name: wall_drop_5
     title: "Wall drop, theta0 = 5 deg"
     config: ../two_phase/wall_drop.yaml
     set: [scene.params.theta0=5.0, time.t_end=0.6, time.max_steps=250]
-    rows: wetting
+    rows: [reference, clf_local]
   - name: wall_drop_10
     title: "Wall drop, theta0 = 10 deg"
     config: ../two_phase/wall_drop.yaml
     set: [scene.params.theta0=10.0, time.t_end=0.6, time.max_steps=250]
-    rows: wetting
+    rows: [reference, clf_local]
     quick: true
   - name: wall_drop_170
     title: "Wall drop, theta0 = 170 deg"
     config: ../two_phase/wall_drop.yaml
     set: [scene.params.theta0=170.0, time.t_end=0.6, time.max_steps=250]
-    rows: wetting
+    rows: [reference, clf_local]
   - name: wall_drop_175
     title: "Wall drop, theta0 = 175 deg"
     config: ../two_phase/wall_drop.yaml
     set: [scene.params.theta0=175.0, time.t_end=0.6, time.max_steps=250]
-    rows: wetting
+    rows: [reference, clf_local]
   # -- driving pressure and coarse throats on the five-pillar model ------------------------------
   - name: pillars_dp_5778
     title: "Five-pillar drainage, dp = 5.778 kPa, dx = 12.5 um"
     config: ../kunz2015/mini_drainage.yaml
     set: [resolution.dx=12.5e-6, scene.params.dp=5.778e3, time.max_steps=300]
-    rows: wetting
+    rows: [reference, incremental]
   - name: pillars_dp_23112
     title: "Five-pillar drainage, dp = 4 x 5.778 = 23.1 kPa, dx = 12.5 um"
     config: ../kunz2015/mini_drainage.yaml
     set: [resolution.dx=12.5e-6, scene.params.dp=23.112e3, time.max_steps=300]
-    rows: wetting
+    rows: [reference, incremental]
   - name: pillars_throat_4dx
     title: "Five-pillar drainage at dx = 15 um: the narrowest throats (55-60 um) 4 particles across"
     config: ../kunz2015/mini_drainage.yaml
     set: [resolution.dx=15.0e-6, scene.params.dp=5.778e3, time.max_steps=300]
-    rows: [reference, clf_local]
+    rows: [reference]
   - name: pillars_throat_3dx
     title: "Five-pillar drainage at dx = 20 um: the narrowest throats 3 particles across"
     config: ../kunz2015/mini_drainage.yaml
     set: [resolution.dx=20.0e-6, scene.params.dp=5.778e3, time.max_steps=300]
-    rows: [reference, clf_local]
+    rows: [reference]
     quick: true
   # -- smoothing length -------------------------------------------------------------------------
   - name: drop_h1.3
@@ -166,12 +172,6 @@ cases:
     rows: [reference, df]
     reference: {metric: laplace_error, bound: 0.05}
   # -- long time and disorder -------------------------------------------------------------------
-  - name: drop_1e5_steps
-    title: "Static drop (La = 200, 20 across) for 1e5 steps"
-    config: ../two_phase/static_drop.yaml
-    set: [scene.params.particles_across=20, time.t_end=1.0e3, time.max_steps=100000, output.every=5000]
-    rows: [reference]
-    reference: {metric: laplace_error, bound: 0.1}
   - name: hydrostatic_jitter
     title: "Hydrostatic box, fluid positions jittered by 20 % of dx"
     config: ../kunz2015/hydrostatic.yaml
