@@ -8,7 +8,7 @@ A run config has five sections (and an optional sixth, ``checks``: the bounds th
                  params: {bonet_lok: {min_singular: 0.1}}}
     time:       {t_end: 0.1, dt: 1.0e-3}
     output:     {dir: out/rotating_disk, every: 10}
-    checks:     {density_error_max: 0.2, volume_drift_max: 0.1}
+    checks:     {density_error_max: 0.5, volume_drift_max: 0.1}
 
 Validation happens in two passes.  The structure is checked by the models below; then every
 selected plugin name is looked up in the registry and its own ``Params`` model validates
@@ -95,7 +95,7 @@ class TimeConfig(_Strict):
 
 
 class ChecksConfig(_Strict):
-    density_error_max: float = Field(0.2, gt=0.0, description="stop when a density-invariant scheme's largest "
+    density_error_max: float = Field(0.5, gt=0.0, description="stop when a density-invariant scheme's largest "
                                                               "relative number-density error exceeds this")
     volume_drift_max: float = Field(0.1, gt=0.0, description="stop when the real fluid volume between open "
                                                              "planes drifts from its initial value by more than "

@@ -141,6 +141,26 @@ def test_non_finite_output_field_stops_before_it_is_written(tmp_path, monkeypatc
     assert [s.step for s in run.snapshots] == [0, 5, 9]  # 9: the last good state
 
 
+def test_non_finite_diagnostic_stops_before_its_row(tmp_path, monkeypatch):
+    """A scene diagnostic that turns infinite at step 6 (an overflow with a finite state): the run
+    stops at step 6 naming the diagnostic, with the fastest particles as the pointer, and the
+    diagnostics table ends at step 5 (the infinite value is never written)."""
+    scene_cls = type(Simulation(load_config(DISK), out_dir=None).scene)
+    original = scene_cls.diagnostics
+
+    def overflowing(self, sim):
+        out = dict(original(self, sim))
+        if sim.step_count == 6:
+            out["position_error_max"] = np.inf
+        return out
+
+    monkeypatch.setattr(scene_cls, "diagnostics", overflowing)
+    err, _ = _fail(DISK, tmp_path)
+    msg = _assert_names(err, 6, "non-finite position_error_max")
+    assert "diagnostic position_error_max is inf" in msg and "fastest particles" in msg
+    assert list(open_run(tmp_path / "out" / "run.h5").diagnostics["step"]) == list(range(6))
+
+
 # ---- 2. time-step collapse -------------------------------------------------------------------
 class _KickOne:
     """Fault injection: particle ``row`` at 1e4 m/s and ``row2`` at 1e3 m/s after step 3."""
@@ -223,7 +243,7 @@ def test_ppe_diverging_is_told_from_stagnating(tmp_path):
 # ---- 5. density error ------------------------------------------------------------------------
 def test_density_error_past_its_bound(tmp_path):
     """dfdi measures the number-density error each step; the channel starts on the lattice, so its
-    error is ~1e-7 after one step: a bound of 1e-9 must stop the run (and the default 0.2 must not,
+    error is ~1e-7 after one step: a bound of 1e-9 must stop the run (and the default 0.5 must not,
     which the other tests on this config show).  The worst particles carry the error value."""
     err, _ = _fail(POIS, tmp_path, POIS_BASE + ["time.max_steps=4", "models.scheme=dfdi",
                                                 "checks.density_error_max=1.0e-9"])
