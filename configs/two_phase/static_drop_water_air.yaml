@@ -17,6 +17,11 @@ models:
   shifting: xu2009
   params:
     pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
+    # the density-scaled delta puts the force on the water side of the band, where the particles'
+    # own curvature 1/r is larger than 1/R: the jump comes out ~h/(2R) high (+6 % at R/dx = 25).
+    # Two Shepard passes give each band particle the band's curvature: +0.2 % at R/dx = 25
+    # (docs/stability.md, "Water in air")
+    csf: {curvature_smoothing: 2}
 time:
   t_end: 1.0
   max_steps: 10000

@@ -5,13 +5,17 @@ predictor (``porescale.predictor.Predictor``, Eq. 20) and a pressure projection
 
 from __future__ import annotations
 
+import logging
 from typing import Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.interfaces import SchemeBase
 from porescale.predictor import Predictor
 from porescale.projection import PressureProjection
+
+log = logging.getLogger(__name__)
 
 
 class ISPHParams(BaseModel):
@@ -20,8 +24,9 @@ class ISPHParams(BaseModel):
     position_update: Literal["end_velocity", "trapezoidal"] = Field(
         "trapezoidal", description="df: r += dt v^{n+1}, or dt (v^n + v^{n+1}) / 2 (Cummins & Rudman)")
     max_ppe_failures: int = Field(0, ge=0, description="non-converged PPE solves tolerated before the run stops")
-    projection: Literal["standard", "incremental"] = Field(
-        "standard", description="solve for p^{n+1} (Eq. 17-21), or for its increment over p^n")
+    projection: Literal["standard", "incremental", "auto"] = Field(
+        "standard", description="solve for p^{n+1} (Eq. 17-21), for its increment over p^n, or auto: the "
+                                "increment where it is stable (incremental_is_stable), else standard")
     increment_weight: float = Field(
         1.0, ge=0.0, le=1.0, description="lambda of the incremental projection (1: pure increment)")
     pressure_force: Literal["auto", "eq6", "pair_density"] = Field(
@@ -31,6 +36,38 @@ class ISPHParams(BaseModel):
     viscous_time: Literal["euler", "ab2"] = Field(
         "euler", description="viscous term in the predictor: Euler (Eq. 20) or Adams-Bashforth 2")
     viscous_eta2: float = Field(1e-4, gt=0.0, le=0.1, description="Morris viscous regulariser eta^2 / h^2")
+
+
+#: the largest fluid density ratio at which ``projection: auto`` uses the increment
+INCREMENTAL_DENSITY_RATIO = 10.0
+
+
+def incremental_is_stable(sim) -> tuple[bool, str]:
+    """Whether the incremental projection is inside its measured stable range for this scene, and
+    why not.  Measured (docs/stability.md, "The incremental projection"): with surface tension, a
+    density jump and walls together the pressure map has a growing mode next to the walls (the
+    five-pillar drainage diverges at step 116); with walls it was measured stable only at equal
+    densities, so ``auto`` keeps the standard projection next to any wall; without walls it runs up
+    to the density ratio ``INCREMENTAL_DENSITY_RATIO`` (at 1000 the spurious currents triple)."""
+    from porescale.particles import Phase
+
+    p = sim.particles
+    fluid = p.real_fluid_mask
+    if not fluid.any():
+        return True, ""
+    rho = p.density[fluid]
+    ratio = float(rho.max() / rho.min())
+    walls = bool(np.any(p.phase[:p.count] == Phase.SOLID))
+    capillary = bool(sim.setup.sigma) and bool(sim.selected("surface_tension"))
+    if walls and capillary and ratio > 1.0 + 1e-9:
+        return False, (f"surface tension with a density jump (ratio {ratio:.3g}) next to walls, where the "
+                       "incremental projection grows a wall mode")
+    if walls:
+        return False, "walls (the increment is measured stable only on periodic scenes and at equal densities)"
+    if ratio > INCREMENTAL_DENSITY_RATIO:
+        return False, (f"density ratio {ratio:.3g} above {INCREMENTAL_DENSITY_RATIO:g} (water in air: Ca 3e-3 "
+                       "and a Laplace jump 16 % off with the increment, against 1e-3 and 7 % without)")
+    return True, ""
 
 
 class ISPHScheme(SchemeBase):
@@ -48,10 +85,26 @@ class ISPHScheme(SchemeBase):
     @property
     def increment_weight(self) -> float | None:
         """lambda of the incremental projection, None for the standard one."""
-        return self.params.increment_weight if self.params.projection == "incremental" else None
+        return self.params.increment_weight if self._projection == "incremental" else None
+
+    _projection = "standard"
 
     def setup(self, sim) -> None:
         P = self.params
+        self._projection = P.projection
+        if P.projection != "standard":
+            stable, why = incremental_is_stable(sim)
+            if P.projection == "auto":
+                self._projection = "incremental" if stable else "standard"
+                note = f"{self.name}: projection auto -> {self._projection}" + (f" ({why})" if why else "")
+            elif not stable:
+                note = (f"{self.name}: projection incremental outside its measured stable range: {why} "
+                        "(docs/stability.md); projection auto would use standard")
+                log.warning(note)
+            else:
+                note = ""
+            if note:
+                sim.setup.notes.append(note)
         self.predictor = Predictor(P.corrected, P.viscous_eta2, P.viscous_time)
         self.projection = PressureProjection.for_simulation(
             sim, corrected=P.corrected, pressure_force=P.pressure_force, wall_density=P.wall_density,
