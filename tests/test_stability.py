@@ -92,3 +92,27 @@ def test_stability_cli_survived_and_failed_cells(tmp_path, cli):
     r = cli(["stability", "--suite", str(suite), "--doc", str(doc), "--out", str(tmp_path / "o3"), "--workers", "1"])
     assert r.returncode == 0, r.stderr[-2000:]
     assert "Known failure of the reference set: dt above the viscous limit" in doc.read_text()
+
+
+@pytest.mark.parametrize("config, overrides, expected", [
+    ("two_phase/static_drop.yaml", ["scene.params.particles_across=20"], "incremental"),
+    ("two_phase/static_drop.yaml", ["scene.params.particles_across=20", "scene.params.rho_n=100.0"], "standard"),
+    ("two_phase/wall_drop.yaml", ["scene.params.particles_across=12", "scene.params.rho_w=1.8"], "standard"),
+    ("two_phase/wall_drop.yaml", ["scene.params.particles_across=12"], "standard"),
+    ("kunz2015/mini_drainage.yaml", ["resolution.dx=25.0e-6"], "standard"),
+])
+def test_projection_auto_uses_the_increment_only_inside_its_measured_range(config, overrides, expected):
+    """`projection: auto` takes the increment on periodic scenes up to density ratio 10 (the drop:
+    spurious currents below Ca 1e-3) and the standard projection next to walls (where the increment
+    grows a wall mode with surface tension and a density jump: the five-pillar drainage diverges at
+    step 116) and at large density ratios; the run's notes say which and why."""
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    sim = Simulation(load_config(ROOT / "configs" / config,
+                                 overrides + ['models.params.dfdi={"projection": "auto"}']), out_dir=None)
+    assert sim.scheme._projection == expected
+    assert (sim.scheme.increment_weight is not None) == (expected == "incremental")
+    note = next(n for n in sim.setup.notes if "projection auto" in n)
+    assert note.startswith(f"dfdi: projection auto -> {expected}")
+    assert (expected == "standard") == ("(" in note)  # the reason when the increment is not used
