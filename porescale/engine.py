@@ -447,7 +447,7 @@ class Simulation:
         """A failure of the time step, naming the fastest particles (|v| is what collapses dt)."""
         p = self.particles
         speed = np.hypot(p.velocity[:, 0], p.velocity[:, 1]) if p.count else np.zeros(0)
-        rows = largest(speed, among=p.fluid_mask)
+        rows = largest(speed, among=p.real_fluid_mask)
         return simulation_failure(self, cause, detail, rows, speed[rows], "|v| [m/s]", label="fastest particles")
 
     def _check_models(self) -> None:

@@ -258,7 +258,7 @@ def test_open_plane_volume_imbalance(tmp_path):
     """The inlet plane of the channel no longer refills (its ``inflow`` flag off), so fluid leaves
     at the outlet and nothing enters: the real fluid volume falls by a lattice row each time the
     flow advances one spacing.  With the default bound (0.1 + one row per plane) the run stops
-    within 60 steps (measured: at step 26, 17 % below), naming the plane volumes and fluxes (the
+    within 60 steps (measured: at steps 26-32, 17 % below), naming the plane volumes and fluxes (the
     outlet's removed volume > 0, the inlet's inserted 0) and the fastest particles at the planes."""
 
     def prepare(sim):
