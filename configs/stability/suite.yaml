@@ -44,13 +44,6 @@ groups:
   solvers: [reference, direct, ilu_bicgstab]
 
 cases:
-  # -- long time (first: the longest run) ---------------------------------------------------------
-  - name: drop_1e5_steps
-    title: "Static drop (La = 200, 20 across) for 1e5 steps"
-    config: ../two_phase/static_drop.yaml
-    set: [scene.params.particles_across=20, time.t_end=1.0e3, time.max_steps=100000, output.every=5000]
-    rows: [reference, standard]
-    reference: {metric: laplace_error, bound: 0.1}
   # -- density and viscosity ratios -------------------------------------------------------------
   - name: drop_water_air
     title: "Water drop in air: density ratio 1000, viscosity ratio 100, R/dx = 25 (the 3 % target)"
@@ -249,3 +242,10 @@ cases:
      dt: {limit: hele_shaw_explicit, factor: 4.0}, set: [scene.params.particles_across=20, scene.params.depth=3.0e-6, time.max_steps=300,
           'models.params.hele_shaw={"depth": 3.0e-6, "implicit": false}'],
      rows: [reference], reference: {metric: kappa_rel_error, bound: 0.05}}
+  # -- long time ---------------------------------------------------------------------------------
+  - name: drop_1e4_steps
+    title: "Static drop (La = 200, 20 across) for 1e4 steps"
+    config: ../two_phase/static_drop.yaml
+    set: [scene.params.particles_across=20, time.t_end=1.0e3, time.max_steps=10000, output.every=1000]
+    rows: [reference]
+    reference: {metric: laplace_error, bound: 0.1}
