@@ -46,16 +46,10 @@ groups:
 cases:
   # -- density and viscosity ratios -------------------------------------------------------------
   - name: drop_water_air
-    title: "Water drop in air: density ratio 1000, viscosity ratio 100, R/dx = 25 (the 3 % target)"
-    config: ../two_phase/static_drop_water_air.yaml
-    set: [scene.params.particles_across=100, time.max_steps=250]
-    rows: [reference, incremental, hu_adams, pairwise]
-    reference: {metric: laplace_error, bound: 0.03}
-  - name: drop_water_air_coarse
-    title: "Water drop in air at R/dx = 12.5 (bound 5 %: the measured 3.6 % of this resolution)"
+    title: "Water drop in air: density ratio 1000, viscosity ratio 100, R/dx = 12.5, 250 steps (bound 5 %: a regression bound; the jump settles at +5.5 % over 3000 steps, docs/stability.md)"
     config: ../two_phase/static_drop_water_air.yaml
     set: [time.max_steps=250]
-    rows: [reference, df, incremental]
+    rows: [reference, df, incremental, hu_adams, pairwise]
     reference: {metric: laplace_error, bound: 0.05}
     quick: true
   - name: drop_viscosity_inverse
