@@ -46,7 +46,7 @@ groups:
 cases:
   # -- density and viscosity ratios -------------------------------------------------------------
   - name: drop_water_air
-    title: "Water drop in air: density ratio 1000, viscosity ratio 100, R/dx = 12.5, 250 steps (bound 5 %: a regression bound; the jump settles at +5.5 % over 3000 steps, docs/stability.md)"
+    title: "Water drop in air: density ratio 1000, viscosity ratio 100, R/dx = 12.5, 250 steps (bound 5 %: a regression bound; the mean jump over steps 200-3000 is +5.8 %, docs/stability.md)"
     config: ../two_phase/static_drop_water_air.yaml
     set: [time.max_steps=250]
     rows: [reference, df, incremental, hu_adams, pairwise]

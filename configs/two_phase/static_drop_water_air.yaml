@@ -19,7 +19,7 @@ models:
     pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
     # the density-scaled delta puts the force on the water side of the band, where the particles'
     # own curvature 1/r is larger than 1/R, so the jump comes out high by ~h/(2R). Two Shepard
-    # passes of kappa over the band lower it: mean jump over 3000 steps +9 % -> +5.5 % at R/dx = 12.5
+    # passes of kappa over the band lower it: mean jump over steps 200-3000 +9.3 % -> +5.8 % at R/dx = 12.5
     # (docs/stability.md, "Water in air")
     csf: {curvature_smoothing: 2}
 time:
