@@ -53,7 +53,7 @@ their velocity (docs/validation/30-drainage.md reports it on an under-resolved d
 Check (``check``): a step whose ``density_error_max`` exceeds ``checks.density_error_max`` (default
 0.5: a particle with half again or half the kernel-weighted neighbour sum of the lattice; the
 shipped two-phase runs reach ~0.2 next to their open planes, e.g. 0.18 in the drainage demo and
-0.22 in the capillary rise, single-phase ones ~1e-3) stops the run, naming the particles with the
+0.19-0.22 in two runs of the capillary rise, single-phase ones ~1e-3) stops the run, naming the particles with the
 largest error.  The
 error is the one the density-invariance solve of the step corrects (``di``: at r*, ``dfdi``: at
 the half step), so the run stops before a collapsing or tearing particle arrangement is written.
