@@ -8,14 +8,16 @@ optional fixed time step as a multiple of a stability limit).  The runs go throu
 execution of ``porescale compare`` (resumable in ``--out``).
 
 For each run the report gives: survived or failed (step, time, cause), the largest spurious speed
-(as a capillary number where the scene reports one), the largest number-density error, the
-largest phase-mixing index, the change of the real fluid particle count (the mass in a closed box:
-any change is an escape or an open-boundary imbalance), the kinetic energy at the end against its
-largest value, the PPE iterations, the reference error against its bound and the cost.  The page,
-``docs/stability.md`` by default, starts with the command and the wall time of the whole suite,
-then the map (``docs/stability/generated/stability_map.png``) and a table per case, followed
-verbatim by the hand-written fragments ``docs/stability/*.md`` (the mechanism and the bound of each
-known instability).  Exit status 1 when a run of the reference row fails or misses its bound.
+over the second half of the run (as a capillary number where the scene reports one), the largest
+number-density error, the largest phase-mixing index, the change of the real fluid particle count
+(the mass in a closed box: any change is an escape or an open-boundary imbalance), the kinetic
+energy at the end against its largest value, the PPE iterations, the reference error against its
+bound and the cost. The page, ``docs/stability.md`` by default, starts with the command and the
+wall time of the whole suite, then the map (``docs/stability/generated/stability_map.png``) and a
+table per case, followed verbatim by the hand-written fragments ``docs/stability/*.md`` (the
+mechanism and the bound of each known instability).  Exit status 1 when a run of the reference row
+fails or misses its bound, unless the case names it as a known failure (``expect_failure``: the
+bound it lies outside).
 """
 
 from __future__ import annotations
@@ -217,16 +219,18 @@ def run_measures(run_dir: Path, row: dict) -> dict:
     except Exception:
         return m
 
-    def finite_max(name):
+    def finite_max(name, late: bool = False):
         v = d.get(name)
         if v is None or v.size == 0:
             return math.nan
+        if late:  # the second half of the run: past the start-up transient
+            v = v[v.size // 2:]
         v = v[np.isfinite(v)]
         return float(v.max()) if v.size else math.nan
 
     for name in ("capillary_number", "max_speed_ratio", "max_speed"):
         if name in d:
-            m["spurious"], m["spurious_name"] = finite_max(name), name
+            m["spurious"], m["spurious_name"] = finite_max(name, late=True), name
             break
     m["density_error"] = finite_max("density_error_max")
     m["mixing"] = finite_max("mixing_index")
@@ -273,6 +277,7 @@ def _fmt(v, spec: str = ".3g") -> str:
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
 
 
+_SPURIOUS_UNIT = {"capillary_number": " (Ca)", "max_speed_ratio": " (/sqrt(gH))", "max_speed": " m/s"}
 _COLOURS = {"ok": "#4caf50", "unbounded": "#ffc107", "failed": "#e53935", "n/a": "#e0e0e0"}
 
 
@@ -326,7 +331,7 @@ def write_report(doc: Path, command: str, suite: Suite, results, elapsed_s: floa
              f"{elapsed_s:.0f} s wall time for the whole suite (runs resumed from an earlier call count as 0).",
              f"Cases and rows: `{_display(suite.path)}`; the mechanisms and bounds of the known instabilities are "
              "the hand-written notes below the tables (`docs/stability/*.md`).", "",
-             "Columns: the largest spurious speed over the run (capillary number mu |v|max / sigma where the "
+             "Columns: the largest spurious speed over the second half of the run, past the start-up (capillary number mu |v|max / sigma where the "
              "scene reports it, else |v|max / sqrt(g H) or |v|max in m/s), the largest number-density error "
              "(density-invariant schemes), the largest phase-mixing index, the change of the real fluid count "
              "from the first to the last snapshot, the kinetic energy per unit mass (1/2 mean |v|^2 of the real fluid) "
@@ -361,7 +366,8 @@ def write_report(doc: Path, command: str, suite: Suite, results, elapsed_s: floa
                 res += ": " + text.replace("|", "/")[:240]
             refv = row["errors"].get(case.reference["metric"]) if case.reference else None
             lines.append(
-                f"| {rname} | {res} | {_fmt(meas['spurious'])} | {_fmt(meas['density_error'])} | "
+                f"| {rname} | {res} | {_fmt(meas['spurious'])}{_SPURIOUS_UNIT.get(meas['spurious_name'], '')} | "
+                f"{_fmt(meas['density_error'])} | "
                 f"{_fmt(meas['mixing'])} | {_fmt(meas['fluid_change'], '+.2%')} | "
                 f"{_fmt(meas['energy_end_over_max'])} | {_fmt(row['ppe_iterations_mean'], '.1f')} / "
                 f"{_fmt(meas['ppe_max'], '.0f')} | {_fmt(refv)} | {_fmt(row['wall_time_s'], '.0f')} |")
