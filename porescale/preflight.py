@@ -335,5 +335,33 @@ def check_run(sim) -> list[str]:
             text += "; running anyway (time.allow_unstable_dt: true)"
             log.warning(text)
             warnings.append(text)
+    warnings += _outside_measured_range(sim)
     _CHECKED[sim] = list(warnings)
     return warnings
+
+
+#: the largest fluid density ratio next to walls at which the two-phase models were measured
+#: stable with any viscosity ratio (docs/stability.md, "Two fluids of very different density next to walls")
+WALL_DENSITY_RATIO = 2.0
+
+
+def _outside_measured_range(sim) -> list[str]:
+    """A warning (logged, and in the summary) for a scene outside the measured stable range of the
+    two-phase models: surface tension, walls and a fluid density ratio above ``WALL_DENSITY_RATIO``."""
+    import numpy as np
+
+    from porescale.particles import Phase
+
+    p = sim.particles
+    fluid = p.real_fluid_mask
+    if not (sim.setup.sigma and fluid.any() and np.any(p.phase[:p.count] == Phase.SOLID)):
+        return []
+    rho = p.density[fluid]
+    ratio = float(rho.max() / rho.min())
+    if ratio <= WALL_DENSITY_RATIO:
+        return []
+    text = (f"two fluids of density ratio {ratio:.3g} with surface tension next to walls: outside the measured "
+            f"stable range (ratio <= {WALL_DENSITY_RATIO:g}; at 10 stable only with equal viscosities, at 10-1000 "
+            f"with a viscosity ratio of 100 the wall drop fails within 75 steps; docs/stability.md)")
+    log.warning(text)
+    return [text]

@@ -129,8 +129,8 @@ def test_hele_shaw_implicit_and_explicit_agree():
     v_imp = v / (1 + dt * c)[:, None]
     v_exp = v + dt * acc
     assert np.max(np.abs(v_imp - v_exp)) <= np.max((dt * c) ** 2) * np.max(np.abs(v)) * 1.01
-    # explicit stability limit dt < 2/c_max; none for the implicit variant
-    assert explicit.max_dt(sim)["hele_shaw_explicit"] == pytest.approx(2 / c.max())
+    # explicit limit 1/c_max, half the stability bound 2/c (the suite's duct fails at 2/c); none for the implicit one
+    assert explicit.max_dt(sim)["hele_shaw_explicit"] == pytest.approx(1 / c.max())
     assert implicit.max_dt(sim) == {}
     # 'auto' (the default): explicit while c_max dt <= 0.5, implicit beyond
     auto = reg.create("dimension_reduction", "hele_shaw", {"depth": A})

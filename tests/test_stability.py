@@ -116,3 +116,39 @@ def test_projection_auto_uses_the_increment_only_inside_its_measured_range(confi
     note = next(n for n in sim.setup.notes if "projection auto" in n)
     assert note.startswith(f"dfdi: projection auto -> {expected}")
     assert (expected == "standard") == ("(" in note)  # the reason when the increment is not used
+
+
+@pytest.mark.parametrize("rho_w, warned", [(1.8, False), (1000.0, True)])
+def test_two_fluids_of_very_different_density_next_to_walls_are_flagged(rho_w, warned):
+    """Next to walls the two-phase models were measured stable up to a density ratio of 2 with any
+    viscosity ratio (the Fluorinert / water pair is 1.8); the wall drop at 10-1000 with a
+    viscosity ratio of 100 fails within 75 steps.  A scene outside that range runs with a warning
+    in the log and the summary naming the bound."""
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    sim = Simulation(load_config(ROOT / "configs" / "two_phase" / "wall_drop.yaml",
+                                 ["scene.params.particles_across=12", f"scene.params.rho_w={rho_w}"]), out_dir=None)
+    flagged = [w for w in sim.preflight_warnings if "outside the measured stable range" in w]
+    assert bool(flagged) == warned
+    if warned:
+        assert flagged[0].startswith("two fluids of density ratio 1e+03 with surface tension next to walls")
+
+
+def test_jittered_hydrostatic_box_is_stable_with_the_reference_set(tmp_path):
+    """The hydrostatic box with every fluid position jittered by 20 % of dx: `df` alone drifts (in
+    the suite: speed 0.07 sqrt(gH), pressure error 7 % after 250 steps; at 10 % jitter it blew up
+    near step 240), the reference set (dfdi: density-invariant correction + shifting) holds the
+    state.  Bounds: the ordered box's own validation bounds (pressure error 5e-3 of rho g H, speed
+    1e-3 sqrt(gH) there; 5e-3 here for the disorder's start-up)."""
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+    from porescale.stability import load_suite
+
+    suite = load_suite(SUITE)
+    ov = suite.reference_set + ["scene.params.particles_across=20", "scene.params.perturb=0.2", "time.max_steps=150",
+                                "output.every=1000"]
+    s = Simulation(load_config(ROOT / "configs" / "kunz2015" / "hydrostatic.yaml", ov), out_dir=tmp_path).run()
+    assert s["status"] == "max_steps"
+    assert s["reference_errors"]["pressure_error"] < 5e-3
+    assert s["final_diagnostics"]["max_speed_ratio"] < 5e-3

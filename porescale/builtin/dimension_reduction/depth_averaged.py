@@ -22,8 +22,9 @@ for water (mu = 1e-3 Pa s, rho = 1000 kg/m^3).
 * ``implicit: false``: the explicit acceleration -c_i v_i is added to ``acc``.  Forward Euler of
   dv/dt = -c v is stable only for |1 - c dt| < 1, i.e. **dt < 2/c** (0.64 ms for FC-43, 1.67 ms for
   water at a = 100 um); it is monotone (no sign flip) only for dt < 1/c.  :meth:`HeleShaw.max_dt`
-  reports that limit (as ``hele_shaw_explicit``) so a scheme can fold it into its time-step choice;
-  in Kunz's runs it is far above the viscous and capillary limits.
+  reports 1/c, half that bound (as ``hele_shaw_explicit``), so a scheme can fold it into its
+  time-step choice: at 2/c itself the Hele-Shaw duct of the stability suite fails in 82 steps
+  (docs/stability.md).  In Kunz's runs it is far above the viscous and capillary limits.
 
 ``vertical_curvature`` -- Kunz Eq. 29-30: a meniscus spanning the gap with static contact angle
 theta0 on the top and bottom plates has the constant vertical curvature 2 cos(theta0) / a, which
@@ -138,12 +139,13 @@ class HeleShaw(DimensionReductionBase):
         return c
 
     def max_dt(self, sim) -> dict[str, float]:
-        """{"hele_shaw_explicit": 2 / max c_i} for the explicit variant; {} when implicit or auto."""
+        """{"hele_shaw_explicit": 1 / max c_i} (half the stability bound 2 / c, the monotone limit) for
+        the explicit variant; {} when implicit or auto."""
         if self.params.implicit is not False:
             return {}
         c = self.coefficients(sim)
         cmax = float(np.max(c)) if c.size else 0.0
-        return {"hele_shaw_explicit": 2.0 / cmax} if cmax > 0 else {}
+        return {"hele_shaw_explicit": 1.0 / cmax} if cmax > 0 else {}
 
 
 class VerticalCurvatureParams(BaseModel):
