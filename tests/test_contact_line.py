@@ -225,7 +225,8 @@ def test_reduced_model_static_limit_and_friction_fit():
 
 def test_capillary_rise_initial_state():
     """The built scene: mean wetting level = h_w0 within one spacing; open planes at the bottom
-    (p = rho_n g H = 91.2 Pa, inflow) and top (p = 0); contact angle and sigma handed to the models."""
+    (p = rho_n g H = 91.2 Pa) and top (p = 0), both passing the flow either way (inflow); contact
+    angle and sigma handed to the models."""
     sim = Simulation(load_config(RISE, ["scene.params.particles_across=8"]), out_dir=None)
     sim.update_pairs()
     d = sim.scene.diagnostics(sim)
@@ -234,6 +235,7 @@ def test_capillary_rise_initial_state():
     planes = sim.scene.open_boundaries(sim)
     assert [b.name for b in planes] == ["bottom", "top"]
     assert planes[0].pressure == pytest.approx(91.23, abs=0.01) and planes[0].inflow
+    assert planes[1].pressure == 0.0 and planes[1].inflow  # the level falls back after its overshoot
     assert sim.setup.contact_angle == 45.0 and sim.setup.sigma == 0.055
     # the static arc it starts from (mid-plane circle fit; 15 across: 46.2 deg, 8 across is too coarse)
     sim15 = Simulation(load_config(RISE, ["scene.params.particles_across=15"]), out_dir=None)

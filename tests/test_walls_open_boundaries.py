@@ -150,3 +150,35 @@ def test_poiseuille_pressure_stays_linear_from_the_steady_profile():
     errs = _pressure_profile_errors_from_steady([])
     assert errs[0] < 1e-6  # first step: exact up to the PPE tolerance (measured 5e-8)
     assert errs.max() < 3e-3
+
+
+def test_lattice_ghosts_stay_beyond_the_plane_of_a_thinned_column():
+    """At an outflow plane a slot whose first particle lies deeper than one spacing (its last
+    particles left, or moved into a neighbouring slot) gets no ghosts inside the fluid domain (they
+    would fill the hole in the number density), and the pressure extrapolation of a ghost is
+    bounded by one spacing of its slot's pair even where two particles of the slot lie at nearly
+    the same depth (theta in [-1, 1])."""
+    from porescale.builtin.boundaries.mirrored_dirichlet import _lattice_ghosts
+
+    dx, radius = 1.0, 8.4
+    n = np.array([0.0, 1.0])  # plane y = 0, fluid below
+    regular = 0.3 + np.arange(11.0)  # slot 0: an ordered column
+    thinned = 2.44 + np.arange(8.0)  # slot 1: the first two rows gone
+    paired = np.r_[0.95, 0.97, 1.95 + np.arange(8.0)]  # slot 2: two particles at nearly one depth
+    deps = [regular, thinned, paired]
+    pos = np.vstack([np.c_[np.full(d.size, k + 0.5), -d] for k, d in enumerate(deps)])
+    dep = np.concatenate(deps)
+    idx = np.arange(dep.size)
+    starts = np.r_[0, np.cumsum([d.size for d in deps])]
+    gpos, src, a, b, th = _lattice_ghosts(pos, idx, dep, starts, n, dx, radius)
+    e = gpos[:, 1]  # depth beyond the plane
+    assert np.all(e > 0.0) and np.all(e < radius)
+    assert np.all((th >= -1.0) & (th <= 1.0))
+    slot = np.floor(gpos[:, 0]).astype(int)
+    # the ordered column: ghosts at 0.7, 1.7, ... continue it, each mirror point at its depth
+    np.testing.assert_allclose(np.sort(e[slot == 0]), 0.7 + np.arange(8.0))
+    mirror = (1.0 - th) * dep[a] + th * dep[b]
+    np.testing.assert_allclose(mirror[slot == 0], e[slot == 0])
+    # the thinned column: the lattice points at depths 1.44 and 0.44 inside stay empty
+    np.testing.assert_allclose(np.sort(e[slot == 1]), 0.56 + np.arange(8.0))
+    assert np.all(np.isin(a[slot == 1], idx[starts[1]:starts[2]]))

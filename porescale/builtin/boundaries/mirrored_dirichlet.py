@@ -10,7 +10,9 @@ Each step, before the neighbour search (``before_pairs``):
 2. real fluid particles that crossed a boundary plane are removed (outflow);
 3. at inflow boundaries a new particle is inserted one spacing behind the first particle of each
    lattice slot along the opening whenever the gap to the plane has grown beyond one spacing
-   (velocity, phase and material copied from that particle);
+   while that particle moves inward (v . n < 0; velocity, phase and material copied from it), so
+   a plane with ``inflow`` passes the flow both ways: it refills where the flow comes in and
+   removes where it goes out;
 4. every real fluid particle within the kernel support of a plane gets a mirrored ghost
    j' (Kunz Fig. 4b): position reflected in the plane, velocity copied unchanged (homogeneous
    Neumann for the velocity, div v = 0 at the boundary, Eq. 23), same phase, volume and density.
@@ -136,7 +138,14 @@ class MirroredDirichlet(BoundaryBase):
             sel = np.flatnonzero(ok)
             hit = depth[sel] == best[slot[sel]]
             owner[slot[sel[hit]]] = fluid[sel[hit]]
-            new = np.flatnonzero((best >= dx) & (owner >= 0))
+            # only where the flow comes in: the slot's first particle moves away from the plane
+            # (v . n < 0).  A gap at a plane the fluid leaves is the lateral disorder of the
+            # particles (a neighbouring slot holds its particle), and a particle put there would
+            # sit next to that one
+            inward = np.zeros(nslots, dtype=bool)
+            has = owner >= 0
+            inward[has] = p.velocity[owner[has]] @ n < 0.0
+            new = np.flatnonzero((best >= dx) & inward)
             if new.size:
                 src = owner[new]
                 pos = p.position[src] + dx * n  # one spacing closer to the plane

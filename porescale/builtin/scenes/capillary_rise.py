@@ -3,8 +3,9 @@
 ``capillary_rise``
     Kunz Sect. 4.1.2 (Fig. 6-7): two vertical plates d = 1.55 mm apart, H = 9.3 mm, water
     (non-wetting, above) and Fluorinert FC-43 (wetting, 1800 kg/m^3, 4.7e-3 Pa s, below), theta0 =
-    45 deg, sigma = 0.055 N/m, gravity, Dirichlet pressures p_bottom = 91.2 Pa (inflow, w) and
-    p_top = 0 (outflow) through mirrored ghosts.  Diagnostics: the mean wetting level h_w = A_w / d,
+    45 deg, sigma = 0.055 N/m, gravity, Dirichlet pressures p_bottom = 91.2 Pa (w) and p_top = 0
+    (n) through mirrored ghosts; both planes pass the flow either way (the level oscillates about
+    h_eq after its overshoot).  Diagnostics: the mean wetting level h_w = A_w / d,
     the apparent dynamic angle of the meniscus (circle centred on the mid-plane, fitted to the
     colour-change points more than one spacing from the walls; cos theta = (d/2)/r with the sign of
     its concavity), the CLF's local angle, and the contact-line height (highest w
@@ -115,9 +116,11 @@ class CapillaryRise(SceneBase):
 
     def open_boundaries(self, sim):
         P = self.params
-        # extent: the range of the lateral coordinate (r - point) . t, t = (-n_y, n_x)
+        # extent: the range of the lateral coordinate (r - point) . t, t = (-n_y, n_x).  Both planes
+        # pass the flow both ways (inflow: refilled where the flow comes in): past the overshoot
+        # the level falls and oscillates about h_eq, and water then flows in through the top
         return [OpenBoundary("bottom", (0.0, 0.0), (0.0, -1.0), (0.0, P.gap), self.p_bottom(), inflow=True),
-                OpenBoundary("top", (0.0, P.height), (0.0, 1.0), (-P.gap, 0.0), P.p_top, inflow=False)]
+                OpenBoundary("top", (0.0, P.height), (0.0, 1.0), (-P.gap, 0.0), P.p_top, inflow=True)]
 
     def wall_distance(self, position: np.ndarray):
         d = self.params.gap
