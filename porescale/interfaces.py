@@ -60,6 +60,9 @@ class Capabilities:
     conserves_momentum: bool = False
     #: surface tension: largest speed / (sigma / mu) on the kit's flat interface
     flat_interface_tolerance: float = 1e-6
+    #: surface tension: the largest fluid density ratio at which the model was measured to give a
+    #: usable Laplace jump (None: none declared); a run above it warns (porescale.preflight)
+    density_ratio_max: float | None = None
     #: scene: what its geometry offers (``wall_distance``, ``velocity``, ``open_boundaries``,
     #: ``porous_region``); each named method is implemented when listed
     scene_provides: tuple[str, ...] = ()

@@ -346,22 +346,31 @@ WALL_DENSITY_RATIO = 2.0
 
 
 def _outside_measured_range(sim) -> list[str]:
-    """A warning (logged, and in the summary) for a scene outside the measured stable range of the
-    two-phase models: surface tension, walls and a fluid density ratio above ``WALL_DENSITY_RATIO``."""
+    """Warnings (logged, and in the summary) for a scene outside the measured range of the two-phase
+    models: a fluid density ratio above a surface-tension model's ``density_ratio_max``, and surface
+    tension with walls at a density ratio above ``WALL_DENSITY_RATIO``."""
     import numpy as np
 
     from porescale.particles import Phase
 
     p = sim.particles
     fluid = p.real_fluid_mask
-    if not (sim.setup.sigma and fluid.any() and np.any(p.phase[:p.count] == Phase.SOLID)):
+    if not (sim.setup.sigma and fluid.any()):
         return []
     rho = p.density[fluid]
     ratio = float(rho.max() / rho.min())
-    if ratio <= WALL_DENSITY_RATIO:
-        return []
+    out = []
+    for m in sim.selected("surface_tension"):
+        limit = m.capabilities.density_ratio_max
+        if limit is not None and ratio > limit * (1.0 + 1e-9):
+            text = (f"surface tension {m.name!r} at a fluid density ratio {ratio:.3g}: outside the range it was "
+                    f"measured usable in (ratio <= {limit:g}; docs/stability.md)")
+            log.warning(text)
+            out.append(text)
+    if ratio <= WALL_DENSITY_RATIO or not np.any(p.phase[:p.count] == Phase.SOLID):
+        return out
     text = (f"two fluids of density ratio {ratio:.3g} with surface tension next to walls: outside the measured "
             f"stable range (ratio <= {WALL_DENSITY_RATIO:g}; at 10 stable only with equal viscosities, at 10-1000 "
             f"with a viscosity ratio of 100 the wall drop fails within 75 steps; docs/stability.md)")
     log.warning(text)
-    return [text]
+    return out + [text]

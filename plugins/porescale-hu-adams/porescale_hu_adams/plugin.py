@@ -139,8 +139,11 @@ class HuAdams(SurfaceTensionBase):
     #: lattice (measured; it depends on h / dx only), declared 0.25.  The check then proves no
     #: force beyond that gradient; the package's tests prove it is exactly normal and sums to zero
     #: across the interface, and that isotropic: full gives zero (1e-15) on the same scene
+    #: density_ratio_max: measured at equal densities; in water in air (ratio 1000) the jump is off by
+    #: a factor of several (porescale's docs/stability.md); ratios in between are not measured
     capabilities = SurfaceTensionBase.capabilities.replace(laplace_tolerance=0.03, flat_interface_tolerance=0.25,
-                                                           conserves_momentum=True)
+                                                           conserves_momentum=True,
+                                                           density_ratio_max=1.0)
 
     def __init__(self, params=None):
         super().__init__(params)

@@ -186,8 +186,11 @@ class Pairwise(SurfaceTensionBase):
     #: accuracy claim.  flat_interface_tolerance: the exact (smoothed) band force of the
     #: lattice-aligned flat interface, module docstring.  conserves_momentum: exact only with
     #: smoothing: 0 (the default smooths the force, see the module docstring)
+    #: density_ratio_max: measured at equal densities; in water in air (ratio 1000) the jump is off by
+    #: a factor of several (porescale's docs/stability.md); ratios in between are not measured
     capabilities = SurfaceTensionBase.capabilities.replace(laplace_tolerance=0.2, flat_interface_tolerance=0.36,
-                                                           conserves_momentum=False)
+                                                           conserves_momentum=False,
+                                                           density_ratio_max=1.0)
 
     def __init__(self, params=None):
         super().__init__(params)
