@@ -206,11 +206,11 @@ cases:
   - {name: dt_viscous_x2, title: "... dt = 2 x the viscous limit",
      config: ../kunz2015/poiseuille.yaml, dt: {limit: viscous, factor: 2.0},
      set: [scene.params.particles_across=16, time.t_end=0.004, "output.times=[]", time.max_steps=400],
-     rows: [reference], reference: {metric: velocity_error_mean, bound: 0.02}}
+     rows: [reference], reference: {metric: velocity_error_mean, bound: 0.02}, expect_failure: "2x the viscous limit: stable over the run, the velocity error past 2 %"}
   - {name: dt_viscous_x4, title: "... dt = 4 x the viscous limit",
      config: ../kunz2015/poiseuille.yaml, dt: {limit: viscous, factor: 4.0},
      set: [scene.params.particles_across=16, time.t_end=0.004, "output.times=[]", time.max_steps=400],
-     rows: [reference], reference: {metric: velocity_error_mean, bound: 0.02}}
+     rows: [reference], reference: {metric: velocity_error_mean, bound: 0.02}, expect_failure: "4x the viscous limit"}
   - {name: dt_capillary_x0.5, title: "Static drop (La = 200, 30 across: R/dx = 7.5, whose own jump error is 4.8 %), dt = 0.5 x the capillary limit; bound: that error + 0.7 points",
      config: ../two_phase/static_drop.yaml, dt: {limit: capillary, factor: 0.5},
      set: [scene.params.particles_across=30, time.t_end=1.0, time.max_steps=250], rows: [reference],
