@@ -309,7 +309,7 @@ def stability_map(results, path: Path) -> Path:
     ax.grid(which="minor", color="white", linewidth=1.0)
     ax.grid(which="major", visible=False)
     ax.tick_params(which="minor", length=0)
-    ax.set_title("stability map: green survived within bound, amber out of bound, red failed (step), grey n/a",
+    ax.set_title("stability map: green survived within bound, amber out of bound, red failed (at step), grey n/a, white not run",
                  fontsize=7)
     return save(fig, path)
 
@@ -445,8 +445,10 @@ def cmd_stability(args) -> int:
         results.append((case, rname, row, run_measures(d, row)))
     command = "porescale stability" + (" --quick" if args.quick else "") + "".join(f" --case {n}" for n in args.case)
     doc, n_bad = write_report(doc_path, command, suite, results, elapsed)
-    n_ref = sum(1 for _, r, row, _ in results if r == REFERENCE_ROW and row is not None)
-    print(f"wrote {doc}: {n_ref - n_bad} of {n_ref} reference-row runs survived within their bounds")
+    ref = [(c, row) for c, r, row, _ in results if r == REFERENCE_ROW and row is not None]
+    known = sum(1 for c, row in ref if c.expect_failure and verdict(c, REFERENCE_ROW, row)[0] != "ok")
+    print(f"wrote {doc}: {len(ref) - n_bad - known} of {len(ref)} reference-row runs survived within their bounds, "
+          f"{known} known failures (expect_failure)")
     if n_bad:
         print(f"error: {n_bad} reference-row runs failed or missed their bound (see {doc})", file=sys.stderr)
     return 1 if n_bad else 0
