@@ -139,8 +139,8 @@ def test_jittered_hydrostatic_box_is_stable_with_the_reference_set(tmp_path):
     """The hydrostatic box with every fluid position jittered by 20 % of dx: `df` alone drifts (in
     the suite: speed 0.07 sqrt(gH), pressure error 7 % after 250 steps; at 10 % jitter it blew up
     near step 240), the reference set (dfdi: density-invariant correction + shifting) holds the
-    state.  Bounds: the ordered box's own validation bounds (pressure error 5e-3 of rho g H, speed
-    1e-3 sqrt(gH) there; 5e-3 here for the disorder's start-up)."""
+    state.  Bounds: the ordered box's own validation bounds, pressure error 5e-3 of rho g H and
+    speed 1e-3 sqrt(gH) (configs/validation/cases.yaml, hydrostatic)."""
     from porescale.config import load_config
     from porescale.engine import Simulation
     from porescale.stability import load_suite
@@ -151,4 +151,4 @@ def test_jittered_hydrostatic_box_is_stable_with_the_reference_set(tmp_path):
     s = Simulation(load_config(ROOT / "configs" / "kunz2015" / "hydrostatic.yaml", ov), out_dir=tmp_path).run()
     assert s["status"] == "max_steps"
     assert s["reference_errors"]["pressure_error"] < 5e-3
-    assert s["final_diagnostics"]["max_speed_ratio"] < 5e-3
+    assert s["final_diagnostics"]["max_speed_ratio"] < 1e-3

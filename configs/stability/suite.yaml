@@ -211,19 +211,19 @@ cases:
      config: ../kunz2015/poiseuille.yaml, dt: {limit: viscous, factor: 4.0},
      set: [scene.params.particles_across=16, time.t_end=0.004, "output.times=[]", time.max_steps=400],
      rows: [reference], reference: {metric: velocity_error_mean, bound: 0.02}, expect_failure: "4x the viscous limit"}
-  - {name: dt_capillary_x0.5, title: "Static drop (La = 200, 30 across: R/dx = 7.5, whose own jump error is 4.8 %), dt = 0.5 x the capillary limit; bound: that error + 0.7 points",
+  - {name: dt_capillary_x0.5, title: "Static drop (La = 200, 30 across: R/dx = 7.5, whose own jump error is 4.8 %), dt = 0.5 x the capillary limit",
      config: ../two_phase/static_drop.yaml, dt: {limit: capillary, factor: 0.5},
      set: [scene.params.particles_across=30, time.t_end=1.0, time.max_steps=250], rows: [reference],
-     reference: {metric: laplace_error, bound: 0.055}}
+     reference: {metric: laplace_error, bound: 0.05}}
   - {name: dt_capillary_x1, title: "... dt = 1 x the capillary limit", config: ../two_phase/static_drop.yaml,
      dt: {limit: capillary, factor: 1.0}, set: [scene.params.particles_across=30, time.t_end=1.0, time.max_steps=250],
-     rows: [reference], reference: {metric: laplace_error, bound: 0.055}}
+     rows: [reference], reference: {metric: laplace_error, bound: 0.05}}
   - {name: dt_capillary_x2, title: "... dt = 2 x the capillary limit", config: ../two_phase/static_drop.yaml,
      dt: {limit: capillary, factor: 2.0}, set: [scene.params.particles_across=30, time.t_end=1.0, time.max_steps=250],
-     rows: [reference], reference: {metric: laplace_error, bound: 0.055}}
+     rows: [reference], reference: {metric: laplace_error, bound: 0.05}, expect_failure: "2x the capillary limit: stable, the jump 5.1 % (0.3 points over the 0.5x run) just past the 5 % bound"}
   - {name: dt_capillary_x4, title: "... dt = 4 x the capillary limit", config: ../two_phase/static_drop.yaml,
      dt: {limit: capillary, factor: 4.0}, set: [scene.params.particles_across=30, time.t_end=1.0, time.max_steps=250],
-     rows: [reference], reference: {metric: laplace_error, bound: 0.055}, expect_failure: "4x the capillary limit: stable on the drop, the jump 1.1 points off the 0.5x run (the capillary wave runs away here)"}
+     rows: [reference], reference: {metric: laplace_error, bound: 0.05}, expect_failure: "4x the capillary limit: stable on the drop, the jump 1.1 points off the 0.5x run (the capillary wave runs away here)"}
   - {name: dt_drag_x0.5, title: "Duct b = 80 um, depth 3 um (explicit Hele-Shaw drag, stiffer than viscosity; 20 across), dt = 0.5 x the drag limit",
      config: ../kunz2015/table1_b080.yaml, dt: {limit: hele_shaw_explicit, factor: 0.5},
      set: [scene.params.particles_across=20, scene.params.depth=3.0e-6, time.max_steps=300,
