@@ -276,6 +276,24 @@ class Run:
         return names
 
     def _read_snapshot(self, i: int) -> Snapshot:
+        """Snapshot ``i``.  A SWMR reader can see a writer's new dataset extent before the file's
+        end-of-allocation it cached at open ("addr overflow"); the file is then reopened and the
+        read tried again (the committed snapshots never change, so ``i`` stays valid)."""
+        import time
+
+        for attempt in range(_TRIES):
+            try:
+                return self._read_snapshot_once(i)
+            except OSError:
+                if attempt == _TRIES - 1:
+                    raise
+                time.sleep(_PAUSE)
+                self._file.close()
+                self._file = _open(self.path)
+                self._ds = {}
+                self.refresh()
+
+    def _read_snapshot_once(self, i: int) -> Snapshot:
         ds = self._ds
         off, n = int(self._snap_offset[i]), int(self._snap_count[i])
         fields = {name: ds[f"particles/{name}"][off:off + n] for name in CORE_FIELDS}
