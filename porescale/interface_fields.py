@@ -149,6 +149,51 @@ def shepard_average(ptr, idx, w, volume, valid, phi, out):
 
 
 @nb.njit(cache=True, parallel=True)
+def smoothed_colour(ptr, idx, w, volume, colour, is_fluid, rows, out):
+    """c~_i = sum_j V_j c_j W_ij / sum_j V_j W_ij over fluid j, for ``rows`` (0 elsewhere)."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        out[i] = 0.0
+        if not rows[i]:
+            continue
+        num = 0.0
+        den = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if is_fluid[j]:
+                a = volume[j] * w[k]
+                num += a * colour[j]
+                den += a
+        if den > 0.0:
+            out[i] = num / den
+
+
+def flat_colour_profile(kernel, h: float, samples: int = 801) -> tuple[np.ndarray, np.ndarray]:
+    """(s, c~(s)) for a straight interface: the smoothed colour of a point at signed distance s
+    from it (positive on the n side), the kernel's mass on the n side, c~(s) = int_{x < s} g(x) dx
+    with the marginal g(x) = int W(sqrt(x^2 + y^2)) dy; strictly increasing from 0 to 1 over the
+    support (-r_s, r_s), so that s = profile^-1(c~) is the distance of a particle from c~ = 1/2."""
+    rs = kernel.support_radius(h)
+    x = np.linspace(-rs, rs, samples)
+    y = (np.arange(samples) + 0.5) * (rs / samples)  # midpoints of [0, r_s]; W is even in y
+    r = np.hypot(x[:, None], y[None, :])
+    g = 2.0 * kernel.w(r.ravel(), h).reshape(r.shape).sum(axis=1) * (rs / samples)
+    cum = np.concatenate(([0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(x))))
+    cum /= cum[-1]
+    keep = np.concatenate(([True], np.diff(cum) > 0.0))
+    return x[keep], cum[keep]
+
+
+@nb.njit(cache=True, parallel=True)
+def curvature_at_interface(kappa, s, out):
+    """kappa_i / (1 + s_i kappa_i): the curvature of the interface at distance s_i from row i,
+    from the curvature kappa_i of the level set through row i (a circle: kappa = 1/r at r = R + s
+    gives 1/R); the denominator is kept >= 1/2."""
+    for i in nb.prange(kappa.shape[0]):
+        out[i] = kappa[i] / max(1.0 + s[i] * kappa[i], 0.5)
+
+
+@nb.njit(cache=True, parallel=True)
 def _wall_moment(ptr, idx, rij, w, volume, is_solid, rows, out):
     n = ptr.shape[0] - 1
     for i in nb.prange(n):

@@ -46,12 +46,18 @@ groups:
 cases:
   # -- density and viscosity ratios -------------------------------------------------------------
   - name: drop_water_air
-    title: "Water drop in air: density ratio 1000, viscosity ratio 100, R/dx = 12.5, 250 steps (bound 5 %: a regression bound; the mean jump over steps 200-3000 is +5.8 %, docs/stability.md)"
+    title: "Water drop in air: density ratio 1000, viscosity ratio 100, R/dx = 12.5, 250 steps (bound 5 %: the jump's start-up transient is still in it; the settled jump is the next case)"
     config: ../two_phase/static_drop_water_air.yaml
     set: [time.max_steps=250]
     rows: [reference, df, incremental, hu_adams, pairwise]
     reference: {metric: laplace_error, bound: 0.05}
     quick: true
+  - name: drop_water_air_settled
+    title: "Water drop in air, R/dx = 12.5, 3000 steps (about one capillary period of the jump's oscillation): mean jump over the second half within 3 %"
+    config: ../two_phase/static_drop_water_air.yaml
+    set: [time.max_steps=3000]
+    rows: [reference]
+    reference: {metric: laplace_error_mean_late, bound: 0.03}
   - name: drop_viscosity_inverse
     title: "Density ratio 1000 with viscosity ratio 1/100 (the light phase 100 times more viscous), R/dx = 12.5"
     config: ../two_phase/static_drop_water_air.yaml

@@ -17,11 +17,12 @@ models:
   shifting: xu2009
   params:
     pyamg_bicgstab: {tol: 1.0e-6, reuse: same_shape}
-    # the density-scaled delta puts the force on the water side of the band, where the particles'
-    # own curvature 1/r is larger than 1/R, so the jump comes out high by ~h/(2R). Two Shepard
-    # passes of kappa over the band lower it: mean jump over steps 200-3000 +9.3 % -> +5.8 % at R/dx = 12.5
-    # (docs/stability.md, "Water in air")
-    csf: {curvature_smoothing: 2}
+    # the density-scaled delta puts the force on the water side of the band, where each particle's
+    # own curvature 1/r is larger than 1/R, so the jump comes out high by <s>/R (~0.4 h/R).
+    # at_interface moves each particle's curvature to the interface, kappa / (1 + s kappa); two
+    # Shepard passes of kappa over the band keep Ca low. Mean jump over steps 200-3000 at R/dx = 12.5:
+    # +9.3 % (neither), +5.8 % (smoothing), -1.9 % (both) (docs/stability.md, "Water in air")
+    csf: {curvature_smoothing: 2, at_interface: true}
 time:
   t_end: 1.0
   max_steps: 10000

@@ -38,8 +38,9 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from porescale.hooks import hookimpl
-from porescale.interface_fields import (MORRIS, PLAIN, REPRODUCING, curvature, curvature_weighted, mixing_index,
-                                 shepard_average, shepard_average_weighted, unit_normals)
+from porescale.interface_fields import (MORRIS, PLAIN, REPRODUCING, colour, curvature, curvature_at_interface,
+                                        curvature_weighted, flat_colour_profile, mixing_index, shepard_average,
+                                        shepard_average_weighted, smoothed_colour, unit_normals)
 from porescale.interfaces import SurfaceTensionBase
 
 
@@ -60,6 +61,8 @@ class CSFParams(BaseModel):
                                            "(0: Morris' hard switch)")
     ramp_force: bool = Field(False, description="with normal_ramp: scale the force by psi_i too (False: psi weights "
                                                 "only the curvature sums)")
+    at_interface: bool = Field(False, description="move each particle's curvature to the interface: kappa / (1 + s kappa), "
+                                                  "s its distance from colour 1/2")
 
 
 class CSF(SurfaceTensionBase):
@@ -75,6 +78,7 @@ class CSF(SurfaceTensionBase):
     def __init__(self, params=None):
         super().__init__(params)
         self._psi = None  # the validity ramp of the last interface_state (normal_ramp > 0)
+        self._profile = None  # (h, s, c~(s)) of at_interface
         self._last = (0, 0.0)  # (interface particles, median curvature) of the last force
 
     def interface_curvature(self, sim):
@@ -117,10 +121,25 @@ class CSF(SurfaceTensionBase):
             else:
                 shepard_average(pairs.ptr, pairs.idx, pairs.w, p.volume, valid, kappa, smoothed)
             kappa = smoothed
+        if self.params.at_interface:
+            kappa = self._at_interface(sim, valid, kappa)
         offset = sum(d.curvature_offset(sim) for d in sim.selected("dimension_reduction"))
         if offset:
             kappa[valid] += offset
         return normal, valid, unit, kappa
+
+    def _at_interface(self, sim, valid, kappa):
+        """kappa / (1 + s kappa) with s the distance of each valid particle from the interface,
+        from its smoothed colour through the straight-interface profile of the kernel."""
+        p, pairs = sim.particles, sim.pairs
+        if self._profile is None or self._profile[0] != sim.h:
+            self._profile = (sim.h, *flat_colour_profile(sim.kernel, sim.h))
+        ct = np.empty(p.count)
+        smoothed_colour(pairs.ptr, pairs.idx, pairs.w, p.volume, colour(p), p.fluid_mask, valid, ct)
+        s = np.where(valid, np.interp(ct, self._profile[2], self._profile[1]), 0.0)
+        moved = np.empty_like(kappa)
+        curvature_at_interface(kappa, s, moved)
+        return moved
 
     def add_acceleration(self, sim, acc: np.ndarray) -> None:
         p = sim.particles
