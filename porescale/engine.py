@@ -49,6 +49,20 @@ class Stage:
         return {"stage": self.name, "provider": self.provider, "detail": self.detail}
 
 
+
+def _fill_new_attributes(restored, fresh) -> None:
+    """Give a model restored from a checkpoint of an earlier porescale the attributes (and
+    parameters) that this version added, with the values of the freshly built ``fresh`` of the same
+    config: a parameter or a cache that the old pickle lacks takes its new default."""
+    if type(restored) is not type(fresh):
+        return
+    for k, v in vars(fresh).items():
+        vars(restored).setdefault(k, v)
+    old_p, new_p = getattr(restored, "params", None), getattr(fresh, "params", None)
+    if old_p is not None and type(old_p) is type(new_p) and hasattr(old_p, "__dict__"):
+        for k, v in vars(new_p).items():
+            vars(old_p).setdefault(k, v)
+
 class Simulation:
     """One run: the state, the selected models, the plan, the loop."""
 
@@ -509,11 +523,15 @@ class Simulation:
         """Continue from ``checkpoint_state()`` of a run of the same config: the models and
         particles of the checkpoint replace the freshly built ones, and the pairs of the
         restored positions are made (the counters keep the checkpoint's values)."""
+        fresh = [self.scene, *self.models.values(), *(m for ms in self.model_lists.values() for m in ms)]
         self.particles = state["particles"]
         self.setup = state["setup"]
         self.scene = state["scene"]
         self.models = state["models"]
         self.model_lists = state["model_lists"]
+        restored = [self.scene, *self.models.values(), *(m for ms in self.model_lists.values() for m in ms)]
+        for old, new in zip(restored, fresh):
+            _fill_new_attributes(old, new)
         self.kernel = self.models["kernel"]
         self.correction = self.models["correction"]
         self.scheme = self.models["scheme"]

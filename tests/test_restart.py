@@ -108,6 +108,31 @@ def test_resume_with_a_longer_end_continues_a_finished_run(tmp_path):
     _same_run(tmp_path / "a", tmp_path / "b", a_sim, c_sim, exact=True)
 
 
+def test_a_checkpoint_of_an_earlier_version_resumes_with_the_new_defaults(tmp_path):
+    """A checkpoint pickles the models; one written by an earlier porescale lacks the parameters
+    and caches added since.  Simulated here by deleting a parameter and a cache from the pickled
+    models: the resumed run gets them from the freshly built models of the same config (the
+    parameter's default), and continues exactly like the uninterrupted run."""
+    import pickle
+
+    from porescale import checkpoint
+
+    a_sim, _ = _run(tmp_path / "a", [f"time.max_steps={STEPS}"] + DIRECT)
+    _run(tmp_path / "b", ["time.max_steps=12"] + DIRECT)
+    path = checkpoint.path_in(tmp_path / "b")
+    record = pickle.loads(path.read_bytes())
+    scheme = record["state"]["models"]["scheme"]
+    removed = sorted(type(scheme.params).model_fields)[0]
+    del vars(scheme.params)[removed]
+    cache = next(k for k in vars(scheme) if k != "params")
+    del vars(scheme)[cache]
+    path.write_bytes(pickle.dumps(record))
+    c_sim = Simulation.resume(tmp_path / "b", overrides=[f"time.max_steps={STEPS}"])
+    assert hasattr(c_sim.scheme.params, removed) and hasattr(c_sim.scheme, cache)
+    c_sim.run()
+    _same_run(tmp_path / "a", tmp_path / "b", a_sim, c_sim, exact=True)
+
+
 def _cli(args, **kw):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     return subprocess.Popen([sys.executable, "-m", "porescale", "run", *args], cwd=ROOT, env=env,
