@@ -13,6 +13,9 @@ and users' commands name ``configs/...``.  They ship inside the package as
 * nothing is copied or linked in the source tree (an editable install reads ``configs/`` of the
   checkout directly: :func:`porescale.config.examples_dir`).
 
+The package's own data files (``PACKAGE_DATA``: the shipped pillar layouts of
+``porescale/micromodel/data/``) are listed here too.
+
 ``tests/test_wheel.py`` builds the sdist, the wheel from it, installs the wheel into a fresh
 virtual environment and runs the README's commands there.
 """
@@ -25,6 +28,9 @@ CONFIG_FILES = ["*.yaml", "*.yml", "*.json", "*.csv", "*.txt", "*.md", "*.png"]
 
 #: porescale/example_configs and one data-only package per folder under configs/ (each listed, so
 #: that setuptools distributes the folder as the package it is to Python)
+#: data files inside porescale's own packages
+PACKAGE_DATA = {"porescale.micromodel": ["data/*.json"]}
+
 EXAMPLES = ["porescale.example_configs"] + [
     f"porescale.example_configs.{p}" for p in find_namespace_packages(where="configs", exclude=["*__pycache__*"])
 ]
@@ -32,5 +38,5 @@ EXAMPLES = ["porescale.example_configs"] + [
 setup(
     packages=find_packages(include=["porescale", "porescale.*"]) + EXAMPLES,
     package_dir={"porescale.example_configs": "configs"},
-    package_data={p: CONFIG_FILES for p in EXAMPLES},
+    package_data={**{p: CONFIG_FILES for p in EXAMPLES}, **PACKAGE_DATA},
 )

@@ -5,6 +5,8 @@ random distribution of round pillars; Kunz quote a mean pore diameter of 160 um 
 (throat) widths of 80 ... 500 um (Sect. 4.2.1).  The exact pillar layout of the experiment is not
 published, so :func:`random_micromodel` generates statistically similar ones, reproducibly from a
 seed; a scanned or drawn layout can be read from a binary image with :meth:`MicroModel.from_png`.
+One generated layout with the paper's statistics ships with the package as a pillar file,
+``kunz2015_reference`` (:mod:`.layout`; docs/validation/31-micromodel-geometry.md).
 
 Coordinates: x along the model (0 ... ``length``, the flow direction, open at both ends), y across
 it (0 ... ``width``, the top and bottom walls are the lines y = 0 and y = width).
@@ -27,17 +29,18 @@ Image convention for :meth:`MicroModel.write_png` / :meth:`MicroModel.from_png`:
 
 Modules: :mod:`.model` (:class:`MicroModel`), :mod:`.generate` (:func:`random_micromodel`),
 :mod:`.distance` (signed distance fields), :mod:`.throats` (throat segments and widths),
-:mod:`.pores` (pore-body diameters), :mod:`.errors` (:class:`GeometryError`); the public names
-are re-exported here.
+:mod:`.pores` (pore-body diameters), :mod:`.layout` (pillar layout files, the shipped layouts in
+``data/``), :mod:`.errors` (:class:`GeometryError`); the public names are re-exported here.
 """
 
 from __future__ import annotations
 
 from porescale.micromodel.errors import GeometryError
 from porescale.micromodel.generate import random_micromodel
+from porescale.micromodel.layout import load_layout, resolve_layout, shipped_layouts, write_layout
 from porescale.micromodel.model import MicroModel
 from porescale.micromodel.pores import mask_pore_diameters
 from porescale.micromodel.throats import mask_throat_widths, pillar_throat_segments
 
 __all__ = ["GeometryError", "MicroModel", "random_micromodel", "mask_pore_diameters", "mask_throat_widths",
-           "pillar_throat_segments"]
+           "pillar_throat_segments", "load_layout", "resolve_layout", "shipped_layouts", "write_layout"]

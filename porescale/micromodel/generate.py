@@ -73,7 +73,8 @@ def random_micromodel(seed: int = 3, length: float = 2.5e-3, width: float = 1.0e
        generator: still a function of the seed); then the target is too dense
        (:class:`GeometryError` on ``porosity``).
 
-    The result is checked exactly (all pairs) before it is returned."""
+    The result is checked exactly (all pairs) before it is returned; its ``generator`` holds every
+    argument of this call (the defaults filled in), so that a layout file can record them."""
     if not (isinstance(seed, (int, np.integer)) and seed >= 0):
         raise GeometryError("seed", f"{seed!r} must be a non-negative integer")
     rng = np.random.default_rng(seed)
@@ -88,6 +89,10 @@ def random_micromodel(seed: int = 3, length: float = 2.5e-3, width: float = 1.0e
         raise GeometryError("radius_max", f"a pillar of radius {radius_max:g} m with the gap min_throat "
                                           f"{min_throat:g} m to both walls does not fit the {width:g} x "
                                           f"{length:g} m void")
+    generator = {"seed": int(seed), "length": float(length), "width": float(width), "porosity": float(porosity),
+                 "radius_min": float(radius_min), "radius_max": float(radius_max), "min_throat": float(min_throat),
+                 "spread": float(spread), "spread_sweeps": int(spread_sweeps), "max_iter": int(max_iter),
+                 "restarts": int(restarts)}
     target = (1.0 - porosity) * length * width
     radii = []
     area = 0.0
@@ -122,7 +127,7 @@ def random_micromodel(seed: int = 3, length: float = 2.5e-3, width: float = 1.0e
             _separate(c, r, float(g_soft), float(length), float(width), int(spread_sweeps))
         used = _separate(c, r, float(min_throat), float(length), float(width), int(max_iter))
         mm = MicroModel(length=float(length), width=float(width), centres=c, radii=r,
-                        min_throat=float(min_throat), seed=seed)
+                        min_throat=float(min_throat), seed=seed, generator=generator)
         if used <= max_iter and mm.min_gap() >= min_throat:
             return mm
     raise GeometryError("porosity", f"{porosity:g} is too dense for radii {radius_min:g} ... {radius_max:g} m "

@@ -26,7 +26,8 @@ def _as_points(points) -> np.ndarray:
 class MicroModel:
     """A micro-model: a ``length`` x ``width`` void with round pillars (``centres`` (k, 2),
     ``radii`` (k,)) or with an image ``mask`` of pixel size ``pixel_size``.  ``min_throat`` is the
-    gap the generator guaranteed (informational; 0 for an image)."""
+    gap the generator guaranteed (informational; 0 for an image); ``generator`` the keyword
+    arguments of :func:`random_micromodel` that made the layout (None when unknown)."""
 
     length: float
     width: float
@@ -36,6 +37,7 @@ class MicroModel:
     seed: int | None = None
     mask: np.ndarray | None = None
     pixel_size: float | None = None
+    generator: dict | None = None
 
     def __post_init__(self):
         c = np.ascontiguousarray(np.asarray(self.centres, dtype=np.float64).reshape(-1, 2))
@@ -207,8 +209,11 @@ class MicroModel:
         return {"pillars": float(self.n_pillars), "porosity": self.porosity(),
                 "throat_min": float(np.min(t)) if t.size else math.nan,
                 "throat_median": float(np.median(t)) if t.size else math.nan,
+                "throat_mean": float(np.mean(t)) if t.size else math.nan,
                 "throat_max": float(np.max(t)) if t.size else math.nan,
+                "throats": float(t.size),
                 "pore_diameter_mean": float(np.mean(d)) if d.size else math.nan,
+                "pore_diameter_median": float(np.median(d)) if d.size else math.nan,
                 "pores": float(d.size)}
 
     # ---- mask internals -----------------------------------------------------------------

@@ -6,14 +6,25 @@ import numpy as np
 
 
 def mask_pore_diameters(mask: np.ndarray, pixel: float) -> np.ndarray:
-    """Pore bodies of an image: the fluid pixels whose distance r to the solid edge (walls above and
-    below the image are solid, the open ends are not) is the largest within a square of half-size
-    >= r around them (centres of maximal inscribed disks; the square is evaluated for 24
-    geometric bands of r with the band's upper edge as half-size), a connected plateau counting
-    once; a peak inside the inscribed disk of a larger one is dropped (same pore body).  Returns
-    2 r [m] per pore body.  Needs about 20 pixels across the narrowest throat: coarser images show
-    spurious ridge maxima (on the default model the mean was 176, 174, 160, 149 um and the count
-    38, 38, 43, 49 at 2.5, 5, 7.5, 10 um pixels)."""
+    """Pore bodies of an image, each measured by its maximal inscribed disk; returns the disk
+    diameters 2 r [m], one per pore body.
+
+    1. r: for every fluid pixel, the Euclidean distance transform (distance of its centre to the
+       nearest solid pixel centre) minus half a pixel, i.e. the distance to the solid's pixel
+       edge.  The rows just above and below the image are solid (the walls); beyond the open
+       left and right ends nothing is solid.
+    2. Candidate centres: the fluid pixels whose r is the largest within the square window of
+       half-size ceil(r_hi) pixels around them, r_hi the upper edge of r's band (the band edges
+       are the distinct integer parts of 24 geometric steps from 1 pixel to the largest r; r
+       below 1 pixel is no pore body), so the window holds the pixel's own inscribed disk: a
+       candidate is a local maximum of r over that disk.
+    3. 8-connected candidates (a plateau of r) count once, at their largest r.
+    4. In order of decreasing r, a candidate whose centre lies inside a disk already kept is
+       dropped (the same pore body seen twice); the rest are the pore bodies.
+
+    Needs about 20 pixels across the narrowest throat: coarser images show spurious ridge
+    maxima (on the seed-3 model of :func:`random_micromodel` the mean was 176, 174, 160, 149 um
+    and the count 38, 38, 43, 49 at 2.5, 5, 7.5, 10 um pixels)."""
     from scipy.ndimage import distance_transform_edt, label, maximum, maximum_filter, maximum_position
 
     ny, nx = mask.shape
