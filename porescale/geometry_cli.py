@@ -2,16 +2,21 @@
 
     porescale geometry micromodel --seed 3 --png out/mm.png [--length L --width W --porosity PHI
                                   --radius-min R --radius-max R --min-throat T --dx DX]
-                                  [--mask out/mm_mask.png]
+                                  [--mask out/mm_mask.png] [--json out/mm.json]
     porescale geometry micromodel --from-png mm_mask.png --pixel-size P [--png preview.png]
+    porescale geometry micromodel --from-json mm.json|kunz2015_reference [--png preview.png]
 
-prints one line per statistic (pillars, porosity, throat width min / median / max, mean pore
-diameter); a bad parameter is one ``error: --name: ...`` line and exit status 2.
+prints one line per statistic (pillars, porosity, throat width min / median / mean / max, mean and
+median pore diameter, a pillar model's pore bodies measured on its image at ``--dx``); a bad
+parameter is one ``error: --name: ...`` line and exit status 2.
 
 ``--png`` writes a preview to look at: the solid (drawn at pixel size ``--dx``) with the top and
 bottom walls, the open inflow and outflow ends, the flow direction, a scale bar and the throats
 coloured by width.  ``--mask`` writes the bare geometry image (solid black, fluid white, one pixel
-= ``--dx``), the input format of ``--from-png`` and of the scene's ``geometry: image``.
+= ``--dx``), the input format of ``--from-png`` and of the scene's ``geometry: image``.  ``--json``
+writes the pillar layout with the generator's parameters (``porescale.micromodel.layout``), the
+input of the scene's ``pillars_file``; ``--from-json`` reads one (a file, or the name of a layout
+shipped with porescale: ``kunz2015_reference``).
 """
 
 from __future__ import annotations
@@ -33,22 +38,31 @@ def add_parser(sub) -> None:
     m.add_argument("--radius-min", type=float, default=80e-6, help="smallest pillar radius [m]")
     m.add_argument("--radius-max", type=float, default=160e-6, help="largest pillar radius [m]")
     m.add_argument("--min-throat", type=float, default=60e-6, help="smallest gap between pillars / to the walls [m]")
-    m.add_argument("--dx", type=float, default=2.5e-6, help="pixel size of the --mask image and of the solid drawn "
-                                                            "in the --png preview [m]")
+    m.add_argument("--dx", type=float, default=2.5e-6, help="pixel size of the --mask image, of the solid drawn "
+                                                            "in the --png preview and of the pore-diameter image "
+                                                            "of a pillar model [m]")
     m.add_argument("--png", default=None, help="write a preview figure (walls, flow direction, scale bar, throat "
                                                "widths)")
     m.add_argument("--mask", default=None, help="write the geometry image (solid black, pixel --dx): the input of "
                                                 "--from-png and of geometry: image")
+    m.add_argument("--json", default=None, help="write the pillar layout (JSON, lengths in m, with the generator's "
+                                                "parameters): the input of the scene's pillars_file")
     m.add_argument("--from-png", default=None, metavar="PATH", help="inspect this image instead (solid = dark)")
+    m.add_argument("--from-json", default=None, metavar="PATH", help="inspect this pillar layout instead (a file or "
+                                                                     "a shipped layout: kunz2015_reference)")
     m.add_argument("--pixel-size", type=float, default=None, help="pixel size of --from-png [m]")
     m.set_defaults(func=cmd_micromodel)
 
 
 def _flag(field: str) -> str:
-    return "--" + {"image": "from-png"}.get(field, field).replace("_", "-")
+    return "--" + {"image": "from-png", "pillars_file": "from-json"}.get(field, field).replace("_", "-")
 
 
 _FLOAT_ARGS = ("length", "width", "porosity", "radius_min", "radius_max", "min_throat", "dx", "pixel_size")
+
+
+def _source(args) -> str:
+    return f"pillar layout {args.from_json}" if args.from_json else f"random pillars, seed {args.seed}"
 
 
 def cmd_micromodel(args) -> int:
@@ -61,19 +75,27 @@ def cmd_micromodel(args) -> int:
            if getattr(args, f) is not None and not math.isfinite(getattr(args, f))]
     if bad:
         raise ConfigError(bad)
-    for flag, path in (("--png", args.png), ("--mask", args.mask)):
+    for flag, path in (("--png", args.png), ("--mask", args.mask), ("--json", args.json)):
         if path:
             check_output_file(path, flag)  # before the (possibly long) generation
     try:
-        if args.from_png is not None:
+        if args.from_png is not None and args.from_json is not None:
+            raise GeometryError("from_json", "give --from-png or --from-json, not both")
+        if args.from_json is not None:
+            from porescale.micromodel import load_layout, resolve_layout
+
+            mm = load_layout(resolve_layout(args.from_json))
+        elif args.from_png is not None:
             if args.pixel_size is None:
                 raise GeometryError("pixel_size", "is required with --from-png")
             mm = MicroModel.from_png(args.from_png, args.pixel_size)
+            if args.json:
+                raise GeometryError("json", "an image has no pillar layout to write")
         else:
             mm = random_micromodel(seed=args.seed, length=args.length, width=args.width, porosity=args.porosity,
                                    radius_min=args.radius_min, radius_max=args.radius_max,
                                    min_throat=args.min_throat)
-        if args.png or args.mask:
+        if args.png or args.mask or not mm.is_image:
             if not args.dx > 0.0:
                 raise GeometryError("dx", f"{args.dx!r} must be a positive pixel size [m]")
         if args.mask:
@@ -81,11 +103,18 @@ def cmd_micromodel(args) -> int:
                 mm.write_png(args.mask, None if mm.is_image else args.dx)
             except OSError as exc:
                 raise ConfigError([f"--mask: cannot write {args.mask} ({exc.strerror or exc})"]) from None
+        if args.json:
+            from porescale.micromodel import write_layout
+
+            try:
+                write_layout(mm, args.json, name=_source(args))
+            except OSError as exc:
+                raise ConfigError([f"--json: cannot write {args.json} ({exc.strerror or exc})"]) from None
     except GeometryError as exc:
         raise ConfigError([f"{_flag(exc.field)}: {exc.message}"]) from None
-    s = mm.stats()
+    s = mm.stats(None if mm.is_image else args.dx)
     um = 1e6
-    src = f"image {args.from_png}" if mm.is_image else f"random pillars, seed {args.seed}"
+    src = f"image {args.from_png}" if mm.is_image else _source(args)
     if args.png:
         try:
             write_preview(mm, args.png, None if mm.is_image else args.dx, title=src, stats=s)
@@ -96,9 +125,11 @@ def cmd_micromodel(args) -> int:
     print(f"porosity: {s['porosity']:.4f}")
     print(f"throat width min: {s['throat_min'] * um:.1f} um")
     print(f"throat width median: {s['throat_median'] * um:.1f} um")
-    print(f"throat width max: {s['throat_max'] * um:.1f} um")
+    print(f"throat width mean: {s['throat_mean'] * um:.1f} um")
+    print(f"throat width max: {s['throat_max'] * um:.1f} um ({int(s['throats'])} throats)")
     print(f"mean pore diameter: {s['pore_diameter_mean'] * um:.1f} um ({int(s['pores'])} pore bodies)")
-    for path in (args.png, args.mask):
+    print(f"median pore diameter: {s['pore_diameter_median'] * um:.1f} um")
+    for path in (args.png, args.mask, args.json):
         if path:
             print(f"wrote: {path}")
     return 0

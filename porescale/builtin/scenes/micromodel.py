@@ -14,7 +14,8 @@ Layout along x (y across, walls at y = 0 and y = width):
 
 * ``0 <= x < inflow_length``: the inflow channel (default 0.98 mm = 3.48 - 2.5 mm), water;
 * ``inflow_length <= x <= L``: the micro-model (``porescale.micromodel``: random pillars from
-  ``seed``/``porosity``/..., or an image), FC-43; L = inflow_length + length rounded to whole
+  ``seed``/``porosity``/..., a list of pillars or a pillar layout file, e.g. the shipped
+  ``kunz2015_reference``, or an image), FC-43; L = inflow_length + length rounded to whole
   spacings;
 * inlet plane x = 0 (open, normal (-1, 0), p_in = p_out + dp) and outlet plane x = L
   (open, normal (+1, 0), p_out), both reservoirs that may take in fluid, by mirrored ghosts
@@ -72,8 +73,13 @@ class MicromodelDrainageParams(BaseModel):
     pillars: list[tuple[float, float, float]] | None = Field(
         None, description="geometry: pillars: [x, y, r] per pillar [m]; x from the porous part's start, y from the "
                           "bottom wall")
-    length: float = Field(2.5e-3, gt=0.0, description="length of the micro-model (porous part) [m] (random_pillars)")
-    width: float = Field(1.0e-3, gt=0.0, description="width between the top and bottom walls [m] (random_pillars)")
+    pillars_file: str | None = Field(
+        None, description="geometry: pillars: a pillar layout file (JSON, porescale.micromodel.layout) or the name of "
+                          "a shipped one (kunz2015_reference); its length and width replace the defaults")
+    length: float = Field(2.5e-3, gt=0.0, description="length of the micro-model (porous part) [m] (random_pillars, "
+                                                      "pillars; a pillars_file has its own)")
+    width: float = Field(1.0e-3, gt=0.0, description="width between the top and bottom walls [m] (random_pillars, "
+                                                     "pillars; a pillars_file has its own)")
     inflow_length: float = Field(0.98e-3, gt=0.0, description="length of the inflow channel before the porous part "
                                                               "[m]")
     seed: int = Field(3, ge=0, description="random seed of the pillar layout")
@@ -104,8 +110,12 @@ class MicromodelDrainageParams(BaseModel):
             raise ValueError(f"radius_max: {self.radius_max:g} m is below radius_min {self.radius_min:g} m")
         if self.geometry == "image" and (self.image is None or self.pixel_size is None):
             raise ValueError("image, pixel_size: both are required with geometry: image")
-        if self.geometry == "pillars" and not self.pillars:
-            raise ValueError("pillars: geometry: pillars needs a non-empty list of [x, y, r]")
+        if self.geometry == "pillars" and self.pillars_file is not None and self.pillars is not None:
+            raise ValueError("pillars, pillars_file: give one of them, not both")
+        if self.geometry == "pillars" and not self.pillars and self.pillars_file is None:
+            raise ValueError("pillars: geometry: pillars needs a non-empty list of [x, y, r] or a pillars_file")
+        if self.pillars_file is not None and self.geometry != "pillars":
+            raise ValueError(f"pillars_file: is read with geometry: pillars only, not {self.geometry}")
         return self
 
     @field_validator("pillars")
@@ -142,6 +152,16 @@ class MicromodelDrainage(SceneBase):
             try:
                 if P.geometry == "image":
                     self._mm = MicroModel.from_png(P.image, P.pixel_size)
+                elif P.geometry == "pillars" and P.pillars_file is not None:
+                    from porescale.micromodel import load_layout, resolve_layout
+
+                    mm = load_layout(resolve_layout(P.pillars_file))
+                    for name in ("length", "width"):
+                        given, own = getattr(P, name), getattr(mm, name)
+                        if name in P.model_fields_set and not math.isclose(given, own, rel_tol=1e-9):
+                            raise GeometryError(name, f"{given:g} m differs from the {own:g} m of pillars_file "
+                                                      f"{P.pillars_file} (leave it out to use the file's)")
+                    self._mm = mm
                 elif P.geometry == "pillars":
                     c = np.array([(x, y) for x, y, _ in P.pillars], dtype=float)
                     r = np.array([r for _, _, r in P.pillars], dtype=float)
@@ -262,7 +282,8 @@ class MicromodelDrainage(SceneBase):
             widths = self.throat_segments()
             narrowest = (f", narrowest throat {float(np.min(widths[:, 4])) * 1e6:.0f} um"
                          if widths.ndim == 2 and widths.shape[0] and widths.shape[1] > 4 else "")
-            geo = f"{mm.n_pillars} pillars of the config, porosity {mm.porosity():.4f}{narrowest}"
+            src = f"pillars_file {P.pillars_file}" if P.pillars_file is not None else "the config"
+            geo = f"{mm.n_pillars} pillars of {src}, porosity {mm.porosity():.4f}{narrowest}"
         else:
             geo = (f"{mm.n_pillars} random pillars (seed {P.seed}), porosity {mm.porosity():.4f}, "
                    f"min throat {P.min_throat * 1e6:.0f} um")
