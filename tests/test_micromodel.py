@@ -5,6 +5,7 @@ Tolerances are justified per test; measured values are quoted.
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from scipy.spatial import cKDTree
 from porescale.config import load_config, load_raw
 from porescale.engine import Simulation
 from porescale.errors import ConfigError
-from porescale.micromodel import MicroModel, random_micromodel
+from porescale.micromodel import MicroModel, load_layout, random_micromodel, resolve_layout, write_layout
 from porescale.particles import Phase
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -229,10 +230,13 @@ def test_scene_builds_phases_walls_and_open_planes(tmp_path, across):
     ("scene.params.min_throat=40e-6", "scene.params.min_throat"),
     ("resolution.dx=2.6e-5", "resolution.dx"),
     ("scene.params.geometry=image", "scene.params"),
+    ("scene.params.pillars_file=kunz2015_reference", "scene.params"),
+    ("scene.params.geometry=pillars", "scene.params"),
 ])
 def test_scene_unphysical_input_names_the_field(tmp_path, override, field):
     """One line per error, starting with the field at fault (min_throat 40 um < 2 dx = 50 um;
-    dx = 26 um does not divide the 0.6 mm width; an image geometry without its image)."""
+    dx = 26 um does not divide the 0.6 mm width; an image geometry without its image; a
+    pillars_file with the random geometry; geometry: pillars with neither pillars nor a file)."""
     with pytest.raises(ConfigError) as exc:
         _sim(tmp_path, [override])
     assert len(exc.value.lines) == 1 and exc.value.lines[0].startswith(field)
@@ -271,6 +275,25 @@ def test_cli_geometry(cli, tmp_path):
         assert key in res.stdout
     bad = cli(["geometry", "micromodel", "--porosity", "1.5"])
     assert bad.returncode == 2 and bad.stderr.strip().splitlines() == ["error: --porosity: 1.5 must lie in (0, 1)"]
+
+
+def test_cli_geometry_layout_files(cli, tmp_path):
+    """``--json`` writes the layout (the same pillars as random_micromodel, bit for bit, and the
+    generator's arguments), ``--from-json`` reads it back with the same statistics; a missing
+    layout is one error line naming --from-json."""
+    out = tmp_path / "mm.json"
+    res = cli(["geometry", "micromodel", "--seed", "3", "--json", str(out)])
+    assert res.returncode == 0, res.stderr
+    mm, ref = load_layout(out), random_micromodel(seed=3)
+    assert np.array_equal(mm.centres, ref.centres) and np.array_equal(mm.radii, ref.radii)
+    assert mm.generator == ref.generator
+    back = cli(["geometry", "micromodel", "--from-json", str(out)])
+    assert back.returncode == 0, back.stderr
+    stat = lambda text: [ln for ln in text.splitlines() if ln.startswith(("pillars", "porosity", "throat", "mean", "median"))]  # noqa: E731
+    assert stat(back.stdout) == stat(res.stdout) and len(stat(res.stdout)) == 8
+    bad = cli(["geometry", "micromodel", "--from-json", str(tmp_path / "none.json")])
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert bad.stderr.startswith("error: --from-json: ") and "kunz2015_reference" in bad.stderr
 
 
 MINI = ROOT / "configs" / "kunz2015" / "mini_drainage.yaml"
@@ -328,3 +351,113 @@ def test_throat_segments_and_occupancy_of_the_initial_state(tmp_path):
     assert t[0]["entry_pressure_Pa"] == pytest.approx(0.055 * math.cos(math.pi / 4) * (2 / 70e-6 + 2 / 100e-6), rel=1e-12)
     assert not t[0]["passable_at_dp"] and t[-1]["passable_at_dp"]  # 1889 Pa > 1860 Pa > 1174 Pa
     assert all(x["particles"] > 0 and x["nonwetting_fraction"] == 0.0 and not x["invaded"] for x in t)
+
+
+# ---------------------------------------------------------------------------------------------
+# pillar layout files and the shipped reference layout (docs/validation/31-micromodel-geometry.md)
+# ---------------------------------------------------------------------------------------------
+#: the pixel at which the docs state the reference's pore diameters (studies/micromodel_reference.py)
+REF_PIXEL = 2.5e-6
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return load_layout(resolve_layout("kunz2015_reference"))
+
+
+def test_reference_layout_has_the_papers_statistics(reference):
+    """The shipped ``kunz2015_reference`` against what docs/validation/31-micromodel-geometry.md
+    states, all computed from the file:
+
+    * Kunz's 2.5 mm x 1 mm void and the generator's target porosity (recorded in the file) to
+      round-off (1e-12): the generator hits the solid area exactly and the file keeps every digit;
+    * every throat (exact gaps of the Delaunay pillar-pillar and pillar-wall throats) within the
+      paper's channel widths 80 ... 500 um (Sect. 4.2.1); the generator separates to min_throat
+      (1 + 1e-3), so 80 um holds without tolerance beyond 1e-12 relative round-off;
+    * mean pore diameter (maximal inscribed disks at 2.5 um pixels) 160 um within 5 %, the target
+      the layout was chosen for (the paper's 160 um is a round figure); the method's own pixel
+      dependence on this layout is about 2 % (157 ... 163 um at 5 ... 1.25 um pixels), inside it;
+    * about 1.6 pore bodies per pillar, as for every random layout (between 1 and 3: Euler)."""
+    raw = json.loads(resolve_layout("kunz2015_reference").read_text())
+    gen = reference.generator
+    assert raw["generator"]["function"] == "porescale.micromodel.random_micromodel"
+    assert (reference.length, reference.width) == (2.5e-3, 1.0e-3) == (gen["length"], gen["width"])
+    assert reference.n_pillars == len(raw["pillars"])
+    assert reference.porosity() == pytest.approx(gen["porosity"], abs=1e-12)
+    t = reference.throat_widths()
+    assert t.min() >= 80e-6 * (1 - 1e-12) and t.max() <= 500e-6
+    assert reference.min_throat == pytest.approx(t.min(), rel=1e-12)  # a wall or pillar gap: the same 80 um
+    d = reference.pore_diameters(REF_PIXEL)
+    assert abs(d.mean() / 160e-6 - 1.0) <= 0.05
+    assert reference.n_pillars <= d.size <= 3 * reference.n_pillars
+
+
+def test_reference_layout_regenerates_from_its_generator(reference):
+    """The file is reproducible: random_micromodel with the recorded arguments gives the same
+    pillars.  The file holds every digit (repr), numpy's default_rng and the numba separation are
+    deterministic, so on one platform the result is bitwise equal; 1e-12 of the width (1 fm)
+    only allows for round-off of another compiler's floating-point code."""
+    mm = random_micromodel(**reference.generator)
+    assert mm.n_pillars == reference.n_pillars
+    assert np.allclose(mm.centres, reference.centres, rtol=0.0, atol=1e-12 * reference.width)
+    assert np.allclose(mm.radii, reference.radii, rtol=0.0, atol=1e-12 * reference.width)
+
+
+def test_layout_file_round_trip(model, tmp_path):
+    """write_layout then load_layout gives back the pillars, the void and the generator's
+    arguments exactly (numbers written with repr); min_throat becomes the smallest gap."""
+    back = load_layout(write_layout(model, tmp_path / "m.json", name="seed 3"))
+    assert np.array_equal(back.centres, model.centres) and np.array_equal(back.radii, model.radii)
+    assert (back.length, back.width, back.seed) == (model.length, model.width, 3)
+    assert back.generator == model.generator and back.min_throat == model.min_gap()
+
+
+@pytest.mark.parametrize("text, fragment", [
+    (None, "is not a file"),
+    ("{not json", "not JSON (line 1"),
+    ("[1, 2]", "the top level must be an object"),
+    ('{"length": 1e-3, "width": 0, "pillars": [[5e-4, 5e-4, 1e-4]]}', "'width' must be a positive length"),
+    ('{"length": 1e-3, "width": 1e-3}', "'pillars' must be a non-empty list"),
+    ('{"length": 1e-3, "width": 1e-3, "pillars": [[5e-4, 5e-4]]}', "pillar 0 is [0.0005, 0.0005], not [x, y, r]"),
+    ('{"length": 1e-3, "width": 1e-3, "pillars": [[5e-4, 5e-4, -1e-5]]}', "pillar 0: radius -1e-05 m must be"),
+    ('{"length": 1e-3, "width": 1e-3, "pillars": [[4e-4, 5e-4, 1e-4], [5e-4, 5e-4, 1e-4]]}', "pillars overlap"),
+])
+def test_bad_layout_file_is_one_line_naming_the_field(tmp_path, text, fragment):
+    """A missing file, not JSON, not an object, a non-positive width, no pillars, a pillar that is
+    not [x, y, r], a negative radius, overlapping pillars: one line, from load_layout naming
+    pillars_file and from the scene naming scene.params.pillars_file, never a traceback."""
+    path = tmp_path / "layout.json"
+    if text is not None:
+        path.write_text(text)
+    with pytest.raises(ConfigError) as exc:
+        load_layout(path)
+    assert len(exc.value.lines) == 1 and exc.value.lines[0].startswith("pillars_file: ") and fragment in str(exc.value)
+    with pytest.raises(ConfigError) as exc:
+        _sim(tmp_path, ["scene.params.geometry=pillars", f"scene.params.pillars_file={path}"])
+    (line,) = exc.value.lines
+    assert line.startswith("scene.params.pillars_file: ") and fragment in line
+
+
+def test_scene_builds_on_the_reference_layout(tmp_path):
+    """``geometry: pillars, pillars_file: kunz2015_reference`` in the drainage config at 40 across
+    (dx = 25 um, the 80 um throats 3.2 dx): the porous part is the file's, every fluid particle
+    lies outside every pillar, and every throat's Eq. 29-30 entry pressure (depth 100 um) is
+    below the config's dp = 1.86 kPa (all throats passable, the narrowest at 1750 Pa).  A
+    config length or width that differs from the file's is one line naming it."""
+    sim = Simulation(load_config(DRAINAGE, ["scene.params.geometry=pillars", "scene.params.pillars_file=kunz2015_reference",
+                                            "scene.params.particles_across=40", "output.every=1000"]),
+                     out_dir=tmp_path / "ref")
+    sc = sim.scene
+    mm = sc.micromodel()
+    ref = load_layout(resolve_layout("kunz2015_reference"))
+    assert np.array_equal(mm.centres, ref.centres) and np.array_equal(mm.radii, ref.radii)
+    p = sim.particles
+    local = p.position[p.real_fluid_mask] - np.array([sc.params.inflow_length, 0.0])
+    gap = np.hypot(local[:, None, 0] - mm.centres[None, :, 0], local[:, None, 1] - mm.centres[None, :, 1]) - mm.radii
+    assert gap.min() > 0.0
+    widths = sc.throat_segments()[:, 4]
+    assert np.all(sc.entry_pressures(widths, 100e-6) < sc.params.dp)
+    with pytest.raises(ConfigError) as exc:
+        _sim(tmp_path, ["scene.params.geometry=pillars", "scene.params.pillars_file=kunz2015_reference"])
+    (line,) = exc.value.lines
+    assert line.startswith("scene.params.length: 0.001 m differs from the 0.0025 m of pillars_file")

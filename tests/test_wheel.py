@@ -7,7 +7,8 @@ virtual environment and makes the dependencies importable there by a ``.pth`` fi
 environment's site-packages.  porescale's own editable install here is a ``__editable__*.pth``
 finder, and ``.pth`` files inside a folder that a ``.pth`` file adds are not processed, so the
 wheel's porescale is the one imported (asserted).  Then, in an empty working folder: ``porescale
---help``, ``porescale examples``, a README run of ``configs/...`` and ``porescale validate``, with
+--help``, ``porescale examples``, a README run of ``configs/...``, ``porescale validate`` and the
+shipped pillar layout (``porescale geometry micromodel --from-json kunz2015_reference``), with
 nothing written into the installed package.  The tests before it check the same pieces in this
 environment: a config path naming an example, ``porescale examples [copy]``, the plugin-API check
 of the registry and the one-line error of a missing Dask.
@@ -239,10 +240,13 @@ def test_wheel_installs_and_runs_the_readme_commands(tmp_path):
     assert in_wheel == shipped and len(shipped) >= 20
     assert not [n for n in names if n.startswith(("configs/", "docs/", "tests/"))], "files outside the package"
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
+    layouts = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "porescale" / "micromodel" / "data").glob("*.json"))
+    assert layouts and set(layouts) <= set(names), "the shipped pillar layouts (setup.py PACKAGE_DATA)"
     if sdist is not None:
         with tarfile.open(sdist) as tar:
             members = {m.name.split("/", 1)[1] for m in tar.getmembers() if "/" in m.name}
         assert {f"configs/{n}" for n in shipped} <= members and {"LICENSE", "setup.py"} <= members
+        assert set(layouts) <= members
 
     # a fresh virtual environment with the wheel and this environment's dependencies
     env_dir = tmp_path / "venv"
@@ -287,6 +291,7 @@ def test_wheel_installs_and_runs_the_readme_commands(tmp_path):
     r = cli("validate", "--quick", "--case", "rotating_disk", "--out", "vq")
     assert (work / "vq" / "validation.md").is_file(), r.stdout
     assert "| [rotating_disk](#rotating_disk) | rotating_disk |" in (work / "vq" / "validation.md").read_text()
+    assert "pillars: " in cli("geometry", "micromodel", "--from-json", "kunz2015_reference").stdout
     cli("examples", "copy", "demo")
     assert (work / "porescale-examples" / "demo" / "rotating_disk.yaml").is_file()
     assert _files(site) == before, "porescale wrote into the installed package"
