@@ -28,6 +28,12 @@
 # interfacial_areas over the porous part: L_wn_h, A_wn, A_ws, F, a_wn (Eq. 31-36) and p_c at the
 # interfaces of the continuous phases (Sect. 4.2.2).
 # Post-processing: python -m porescale.analysis.drainage_report OUT_DIR PREFIX (pc-Sw-awn curves).
+# Geometry: the seed-3 stand-in has throats of 60-248 um (the paper: 80-500 um).  The shipped
+# reference layout has the paper's statistics (mean pore diameter 160 um, throats 80-257 um, porosity
+# 0.725; docs/validation/31-micromodel-geometry.md); select it with
+#   --set scene.params.geometry=pillars --set scene.params.pillars_file=kunz2015_reference
+# or, below, geometry: pillars, pillars_file: kunz2015_reference (the seed and the random-pillar
+# parameters are then unused; length and width are the file's).
 scene:
   name: micromodel_drainage
   params: {geometry: random_pillars, seed: 3, length: 2.5e-3, width: 1.0e-3, inflow_length: 0.98e-3,
