@@ -136,6 +136,8 @@ RUN_CASES = [
      "scene.params.image: '/nonexistent/mm.png' is not a file"),
     ("image-without-pixel-size", DRAIN, ["scene.params.geometry=image", "scene.params.image=mm.png"],
      "image, pixel_size: both are required"),
+    ("pillars-file-missing", DRAIN, ["scene.params.pillars=null", "scene.params.pillars_file=/nonexistent/mm.json"],
+     "scene.params.pillars_file: '/nonexistent/mm.json' is not a file"),
     ("dx-not-dividing-width", DRAIN, ["resolution.dx=7.0e-6"], "resolution.dx: 7e-06 m does not divide the width"),
     # checks of the built scene and of the time step at t = 0 (porescale.preflight)
     ("empty-domain", DISK, ["resolution.dx=1.0e-3"], "resolution.dx: 0.001 m gives 0 fluid particles"),
@@ -334,6 +336,8 @@ GEOMETRY_CASES = [
     ("porosity-above-one", ["--porosity", "1.5"], "--porosity: 1.5"),
     ("radius-min-negative", ["--radius-min", "-1"], "--radius-min: "),
     ("dx-zero", ["--dx", "0", "--png", "TMP/mm.png"], "--dx: 0.0 must be a positive pixel size"),
+    ("from-json-missing", ["--from-json", "TMP/nope.json"], "--from-json: "),
+    ("from-json-not-json", ["--from-json", "FILE"], "not JSON (line 1"),
 ]
 
 
