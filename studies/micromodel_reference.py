@@ -42,7 +42,8 @@ PIXEL = 2.5e-6
 #: Kunz et al. (2015): mean pore diameter 160 um (Sect. 2.1), channel widths 80 ... 500 um (Sect. 4.2.1)
 TARGETS = {"pore_mean": 160e-6, "pore_rel_tol": 0.05, "throat_min": 80e-6, "throat_max": 500e-6}
 #: the candidates: porosity x (radius_min, radius_max) x seed, all at min_throat = 80 um in the
-#: paper's 2.5 mm x 1 mm void (at porosity 0.6 no radius range we tried keeps 80 um throats)
+#: paper's 2.5 mm x 1 mm void (the stand-in's porosity 0.6 is too dense for 80 um throats,
+#: docs/validation/30-drainage.md; at 0.65 none of these can be separated either)
 GRID = {"porosity": (0.65, 0.675, 0.7, 0.725, 0.75),
         "radii": ((40e-6, 120e-6), (50e-6, 100e-6), (50e-6, 120e-6), (60e-6, 120e-6)),
         "seed": tuple(range(5)), "min_throat": 80e-6}
