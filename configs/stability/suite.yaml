@@ -32,6 +32,8 @@ rows:
              title: "Hu-Adams stress (plugin porescale-hu-adams)"}
   pairwise: {set: [models.surface_tension=pairwise, models.params.csf=null], needs: [surface_tension],
              title: "pairwise force (plugin porescale-pairwise)"}
+  csf_at_interface: {set: [models.params.csf.at_interface=true], needs: [surface_tension],
+                     title: "csf with the curvature moved to the interface (at_interface)"}
   clf_local: {set: ['models.params.clf={"angle": "local"}'], needs: [contact_line],
               title: "contact-line angle from the local colour normal"}
   direct: {set: [models.pressure_solver=direct, models.params.pyamg_bicgstab=null], title: "sparse LU PPE solver"}
@@ -75,13 +77,13 @@ cases:
     title: "Static drop (40 across), density ratio 10, equal viscosities"
     config: ../two_phase/static_drop.yaml
     set: [scene.params.particles_across=40, scene.params.rho_n=10.0, time.t_end=1.0, time.max_steps=300]
-    rows: [reference, standard, incremental]
+    rows: [reference, standard, incremental, csf_at_interface]
     reference: {metric: laplace_error, bound: 0.05}
   - name: drop_density_100
     title: "Static drop (40 across), density ratio 100, equal viscosities"
     config: ../two_phase/static_drop.yaml
     set: [scene.params.particles_across=40, scene.params.rho_n=100.0, time.t_end=1.0, time.max_steps=300]
-    rows: [reference, standard, incremental]
+    rows: [reference, standard, incremental, csf_at_interface]
     reference: {metric: laplace_error, bound: 0.05}
     expect_failure: "the Laplace jump high by ~h/2R at a large density ratio without curvature smoothing (see 'Water in air')"
   - name: wall_drop_density_1.8
