@@ -85,7 +85,7 @@ cases:
     set: [scene.params.particles_across=40, scene.params.rho_n=100.0, time.t_end=1.0, time.max_steps=300]
     rows: [reference, standard, incremental, csf_at_interface]
     reference: {metric: laplace_error, bound: 0.05}
-    expect_failure: "the Laplace jump high by ~h/2R at a large density ratio without curvature smoothing (see 'Water in air')"
+    expect_failure: "the Laplace jump high by ~<s>/R at a large density ratio with the curvature at the particles; the row csf_at_interface (the curvature at the interface) meets the bound (see 'Water in air')"
   - name: wall_drop_density_1.8
     title: "Wall drop, density ratio 1.8 (Fluorinert / water), theta0 = 45 deg"
     config: ../two_phase/wall_drop.yaml

@@ -12,6 +12,7 @@ import math
 import numba as nb
 import numpy as np
 
+from porescale.interface_fields import smoothed_colour as shepard_colour
 from porescale.particles import Phase
 
 
@@ -42,22 +43,6 @@ def fit_circle(points: np.ndarray, geometric: bool = True) -> tuple[float, float
 
 
 @nb.njit(cache=True, parallel=True)
-def _shepard_colour(ptr, idx, w, volume, colour, is_fluid, out):
-    """out_i = sum_j V_j c_j W_ij / sum_j V_j W_ij over fluid j, for every row (0 without fluid j)."""
-    n = ptr.shape[0] - 1
-    for i in nb.prange(n):
-        num = 0.0
-        den = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            if is_fluid[j]:
-                a = volume[j] * w[k]
-                num += a * colour[j]
-                den += a
-        out[i] = num / den if den > 0.0 else 0.0
-
-
-@nb.njit(cache=True, parallel=True)
 def _half_crossings(ptr, idx, r, position, cs, real, r_max, start, out):
     """Pass 1 (``out`` of length 0): per-row count of the pairs (i, j) of real fluid particles with
     r_ij < r_max, cs_i < 1/2 <= cs_j, into ``start[i + 1]``.  Pass 2: the linearly interpolated 1/2
@@ -85,8 +70,9 @@ def smoothed_colour(sim) -> np.ndarray:
     p = sim.particles
     pairs = sim.pairs
     out = np.empty(p.count)
-    _shepard_colour(pairs.ptr, pairs.idx, pairs.w, np.ascontiguousarray(p.volume, dtype=np.float64),
-                    (p.phase == Phase.NONWETTING).astype(np.float64), p.fluid_mask, out)
+    shepard_colour(pairs.ptr, pairs.idx, pairs.w, np.ascontiguousarray(p.volume, dtype=np.float64),
+                   (p.phase == Phase.NONWETTING).astype(np.float64), p.fluid_mask,
+                   np.ones(p.count, dtype=np.bool_), out)
     return out
 
 

@@ -66,7 +66,7 @@ def incremental_is_stable(sim) -> tuple[bool, str]:
         return False, "walls (the increment is measured stable only on periodic scenes and at equal densities)"
     if ratio > INCREMENTAL_DENSITY_RATIO:
         return False, (f"density ratio {ratio:.3g} above {INCREMENTAL_DENSITY_RATIO:g} (water in air: Ca 3e-3 "
-                       "and a Laplace jump 16 % off with the increment, against 1e-3 and 7 % without)")
+                       "with the increment, against 1e-3 without)")
     return True, ""
 
 
