@@ -33,7 +33,7 @@ import numpy as np
 UNITS: dict[str, str] = {
     # generic
     "time": "s", "dt": "s", "step": "-", "particles": "-", "max_speed": "m/s", "kinetic_energy": "J/m",
-    "mean_velocity": "m/s", "inflow_velocity": "m/s", "v_y_max": "m/s", "t_star": "-",
+    "mean_velocity": "m/s", "inflow_velocity": "m/s", "volume_flux": "m^3/s", "v_y_max": "m/s", "t_star": "-",
     "density_error_max": "-", "correction_fallbacks": "-", "mixing_index": "-", "interface_particles": "-",
     "curvature_median": "1/m", "ppe_iterations": "-", "ppe_residual": "-", "ppe_setup_time": "s",
     "ppe_solve_time": "s", "di_ppe_iterations": "-", "di_ppe_residual": "-", "di_shift_over_advection": "-",

@@ -461,3 +461,36 @@ def test_scene_builds_on_the_reference_layout(tmp_path):
         _sim(tmp_path, ["scene.params.geometry=pillars", "scene.params.pillars_file=kunz2015_reference"])
     (line,) = exc.value.lines
     assert line.startswith("scene.params.length: 0.001 m differs from the 0.0025 m of pillars_file")
+
+
+# ---------------------------------------------------------------------------------------------
+# the single-phase flux (Kunz Sect. 5)
+# ---------------------------------------------------------------------------------------------
+FLUX = ROOT / "configs" / "kunz2015" / "single_phase_flux.yaml"
+
+
+def test_single_phase_fills_with_water_and_computes_no_interface(tmp_path):
+    """``single_phase``: every fluid particle is water, the scene sets no surface tension, the plan
+    has no colour field and no surface model, and ``volume_flux`` is the inflow channel's mean
+    velocity times the width times the Hele-Shaw depth (the depth-averaged 2D velocity) after a
+    few steps of the shipped config at 30 across.  Exact bookkeeping: no tolerance beyond round-off."""
+    sim = Simulation(load_config(FLUX, ["scene.params.particles_across=30", "time.max_steps=3",
+                                        "output.every=100000"]), out_dir=tmp_path / "flux")
+    p = sim.particles
+    assert np.all(p.phase[p.fluid_mask] == Phase.NONWETTING)
+    assert sim.setup.sigma == 0.0 and sim.setup.contact_angle is None
+    stages = " ".join(s.name for s in sim.plan)
+    assert "colour" not in stages and not sim.selected("surface_tension")
+    s = sim.run()
+    d = s["final_diagnostics"]
+    assert "S_w" not in d and d["inflow_velocity"] > 0.0
+    assert d["volume_flux"] == pytest.approx(d["inflow_velocity"] * 1.0e-3 * 100.0e-6, rel=1e-12)
+    assert "invaded_above_entry_pressure" not in s["reference_errors"]
+
+
+def test_single_phase_with_a_surface_model_is_one_line(tmp_path):
+    with pytest.raises(ConfigError) as exc:
+        Simulation(load_config(FLUX, ["scene.params.particles_across=30", "models.surface_tension=csf"]),
+                   out_dir=tmp_path / "bad")
+    assert len(exc.value.lines) == 1
+    assert exc.value.lines[0].startswith("scene.params.single_phase:") and "surface_tension: csf" in exc.value.lines[0]

@@ -80,7 +80,7 @@ NAN_MARKED_FIELDS: frozenset[str] = frozenset({"colour", "x_solved"})
 DIAGNOSTICS: dict[str, str] = {
     "time": "s", "step": "-", "dt": "s", "particles": "-", "correction_fallbacks": "-",
     "kinetic_energy": "J/m", "max_speed": "m/s", "mean_velocity": "m/s", "v_y_max": "m/s",
-    "inflow_velocity": "m/s", "max_speed_ratio": "-",
+    "inflow_velocity": "m/s", "volume_flux": "m^3/s", "max_speed_ratio": "-",
     # errors against references (relative unless named otherwise)
     "decay_error": "-", "velocity_l1_error": "-", "laplace_error": "-", "laplace_error_mean_late": "-",
     "velocity_error_mean": "-", "pressure_error": "-", "pressure_error_max": "-", "pressure_profile_error": "-",

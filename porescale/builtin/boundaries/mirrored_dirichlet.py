@@ -85,6 +85,25 @@ class MirroredDirichlet(BoundaryBase):
         """A checkpoint drops the cached ghost pairs (the next solve is on new pairs)."""
         return dict(self.__dict__, _ghost_rows=None)
 
+    def max_dt(self, sim) -> dict[str, float]:
+        """``open_plane_drive``: 0.25 sqrt(h / a) with the acceleration a = |p_i - p_j| / (rho_min d_ij)
+        that the pressures of two open planes a distance d_ij apart impose on the lightest fluid,
+        for the pair with the largest a: the body-force limit of a pressure-driven flow.  At the
+        start of a pressure-driven run from rest nothing else may bound dt (no velocity yet for the
+        CFL limit); the first steps then carry the fluid several spacings at once."""
+        p = sim.particles
+        fluid = p.real_fluid_mask
+        if len(self.planes) < 2 or not fluid.any():
+            return {}
+        rho = float(np.min(p.density[fluid]))
+        a = 0.0
+        for i, bi in enumerate(self.planes):
+            for bj in self.planes[i + 1:]:
+                d = float(np.linalg.norm(np.subtract(bi.point, bj.point)))
+                if d > 0.0:
+                    a = max(a, abs(float(bi.pressure) - float(bj.pressure)) / (rho * d))
+        return {"open_plane_drive": 0.25 * math.sqrt(sim.h / a)} if a > 0.0 else {}
+
     # -- boundary data (controllers change the pressures between steps: ``set_pressure``) --------
     def open_planes(self) -> list[OpenBoundary]:
         return self.planes

@@ -31,8 +31,14 @@ Initial state: at rest, pressure linear from p_in to p_out.
 
 Diagnostics: ``S_w`` (wetting area / fluid area of the real particles in the porous part, by
 particle volume; Kunz Fig. 9, 15), ``inflow_velocity`` (mean x-velocity of the real fluid particles
-in the inflow channel), ``p_in``, ``p_out`` (the plane pressures in force: a controller may change
-``p_in``).
+in the inflow channel), ``volume_flux`` (with a dimension-reduction term that has a depth a:
+inflow_velocity x width x a [m^3/s], the 2D velocity being the depth average), ``p_in``, ``p_out``
+(the plane pressures in force: a controller may change ``p_in``).
+
+``single_phase: true`` fills the inflow channel and the micro-model with water: the single-phase
+flux of Kunz Sect. 5 (0.88 ml/min simulated, 0.32 ml/min measured at dp = 1.86 kPa), from which
+the permeability ratio of the RSP rescaling (Eq. 37) follows; the config then selects no surface
+tension or contact-line model.
 
 There is no analytic reference for the whole drainage.  ``reference_errors`` are two checks that
 must hold whatever the layout:
@@ -103,6 +109,8 @@ class MicromodelDrainageParams(BaseModel):
                                                             "for the kernel support plus one spacing")
     initial_pressure: Literal["linear", "uniform"] = Field(
         "linear", description="initial pressure: linear from p_in to p_out, or p_out everywhere")
+    single_phase: bool = Field(False, description="fill the whole domain with the non-wetting phase (water): the "
+                                                  "single-phase flux of Kunz Sect. 5; no surface tension")
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -133,7 +141,7 @@ class MicromodelDrainage(SceneBase):
     name = "micromodel_drainage"
     Params = MicromodelDrainageParams
     capabilities = SceneBase.capabilities.replace(scene_provides=("wall_distance", "open_boundaries", "porous_region"))
-    diagnostic_names = ("S_w", "inflow_velocity", "p_in", "p_out")
+    diagnostic_names = ("S_w", "inflow_velocity", "volume_flux", "p_in", "p_out")
 
     def __init__(self, params=None):
         super().__init__(params)
@@ -228,6 +236,12 @@ class MicromodelDrainage(SceneBase):
         if P.inflow_length < 2.0 * R:
             raise ConfigError([f"scene.params.inflow_length: {P.inflow_length:g} m is shorter than two kernel "
                                f"supports ({2 * R:g} m): the inlet would act on the interface directly"])
+        if P.single_phase:
+            two_phase = [f"models.{kind}: {m.name}" for kind in ("surface_tension", "contact_line")
+                         for m in sim.selected(kind)]
+            if two_phase:
+                raise ConfigError([f"scene.params.single_phase: the domain holds one phase; remove "
+                                   f"{', '.join(two_phase)}"])
         layers = P.wall_layers if P.wall_layers is not None else int(math.ceil(R / dx + 0.5))
         check_wall_layers(layers, dx, R)
         self._notes_models(sim)
@@ -265,6 +279,8 @@ class MicromodelDrainage(SceneBase):
         bottom = square_lattice((xs[0], -t), (xs[1], 0.0), dx)
         top = square_lattice((xs[0], W), (xs[1], W + t), dx)
         phase = np.where(fluid[:, 0] < P.inflow_length, int(Phase.NONWETTING), int(Phase.WETTING)).astype(np.int8)
+        if P.single_phase:
+            phase[:] = int(Phase.NONWETTING)
         rho, mu = _materials(P)
         walls = np.vstack([bottom, top, pillar_wall])
         ps = ParticleSet.from_arrays(fluid, phase, dx * dx, rho, mu, capacity=int(1.3 * (len(fluid) + len(walls))))
@@ -287,11 +303,13 @@ class MicromodelDrainage(SceneBase):
         else:
             geo = (f"{mm.n_pillars} random pillars (seed {P.seed}), porosity {mm.porosity():.4f}, "
                    f"min throat {P.min_throat * 1e6:.0f} um")
-        notes = [f"micro-model drainage: {geo}; domain {L * 1e3:.4g} x {W * 1e3:.4g} mm (inflow channel "
+        kind = "single-phase flow (water everywhere)" if P.single_phase else "drainage"
+        notes = [f"micro-model {kind}: {geo}; domain {L * 1e3:.4g} x {W * 1e3:.4g} mm (inflow channel "
                  f"{P.inflow_length * 1e3:.4g} mm), {int(round(W / dx))} spacings across (dx = {dx * 1e6:.3g} um, "
                  f"{dx / KUNZ_DX:.2f} x Kunz's)",
-                 f"particles: {len(fluid) - n_w} non-wetting (inflow channel), {n_w} wetting (porous part), "
-                 f"{len(bottom) + len(top)} wall rows ({layers} layers), {len(pillar_wall)} pillar wall; "
+                 (f"particles: {len(fluid)} water" if P.single_phase else
+                  f"particles: {len(fluid) - n_w} non-wetting (inflow channel), {n_w} wetting (porous part)") +
+                 f", {len(bottom) + len(top)} wall rows ({layers} layers), {len(pillar_wall)} pillar wall; "
                  f"p_in = {self.p_in():.6g} Pa, p_out = {P.p_out:.6g} Pa (dp = {P.dp:.6g} Pa)"]
         if abs(L - (P.inflow_length + mm.length)) > 1e-9 * L:
             notes.append(f"outlet at x = {L:.6g} m: inflow_length + length = {P.inflow_length + mm.length:.6g} m "
@@ -299,8 +317,9 @@ class MicromodelDrainage(SceneBase):
         notes += self._model_notes
         pad_x = 2.0 * R + 2.0 * dx
         pad_y = t + dx
-        return SceneSetup(ps, (xs[0] - pad_x, -pad_y), (xs[1] + pad_x, W + pad_y), sigma=P.sigma,
-                          contact_angle=P.theta0, notes=notes)
+        return SceneSetup(ps, (xs[0] - pad_x, -pad_y), (xs[1] + pad_x, W + pad_y),
+                          sigma=0.0 if P.single_phase else P.sigma,
+                          contact_angle=None if P.single_phase else P.theta0, notes=notes)
 
     def open_boundaries(self, sim):
         """Inlet x = 0 (normal (-1, 0), p_in) and outlet x = L (normal (+1, 0), p_out); both are
@@ -328,7 +347,13 @@ class MicromodelDrainage(SceneBase):
         handler = sim.open_boundary_handler  # the pressures in force (a controller may set them)
         if handler is not None and handler.open_planes():
             p_in, p_out = float(handler.plane("inlet").pressure), float(handler.plane("outlet").pressure)
-        return {"S_w": v_w / v_all if v_all > 0 else 0.0, "inflow_velocity": u_in, "p_in": p_in, "p_out": p_out}
+        out = {"inflow_velocity": u_in, "p_in": p_in, "p_out": p_out}
+        if not self.params.single_phase:
+            out = {"S_w": v_w / v_all if v_all > 0 else 0.0, **out}
+        depth = next((m.cell_depth() for m in sim.selected("dimension_reduction") if m.cell_depth()), None)
+        if depth:  # the 2D velocity is the depth average: Q = u_in W a
+            out["volume_flux"] = u_in * self.width * float(depth)
+        return out
 
     def diagnostics(self, sim) -> dict[str, float]:
         m = self._measure(sim)
@@ -376,7 +401,7 @@ class MicromodelDrainage(SceneBase):
         if "inlet" in volumes and "outlet" in volumes:
             (in_ins, in_rem), (out_ins, out_rem) = volumes["inlet"], volumes["outlet"]
             out["volume_balance_error"] = abs((in_ins - in_rem) - (out_rem - out_ins)) / pore
-        if not mm.is_image:
+        if not mm.is_image and not self.params.single_phase:
             real = ~p.is_ghost
             widths, invaded = self.invaded_throats(p.position[real], p.phase[real], sim.dx)
             dp = self._dp_max if self._dp_max > -math.inf else self.p_in() - self.params.p_out
