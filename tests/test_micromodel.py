@@ -473,7 +473,8 @@ def test_single_phase_fills_with_water_and_computes_no_interface(tmp_path):
     """``single_phase``: every fluid particle is water, the scene sets no surface tension, the plan
     has no colour field and no surface model, and ``volume_flux`` is the inflow channel's mean
     velocity times the width times the Hele-Shaw depth (the depth-averaged 2D velocity) after a
-    few steps of the shipped config at 30 across.  Exact bookkeeping: no tolerance beyond round-off."""
+    few steps of the shipped config at 30 across, whose first steps the open planes' pressure-drive
+    limit bounds.  Exact bookkeeping: no tolerance beyond round-off."""
     sim = Simulation(load_config(FLUX, ["scene.params.particles_across=30", "time.max_steps=3",
                                         "output.every=100000"]), out_dir=tmp_path / "flux")
     p = sim.particles
@@ -482,6 +483,12 @@ def test_single_phase_fills_with_water_and_computes_no_interface(tmp_path):
     stages = " ".join(s.name for s in sim.plan)
     assert "colour" not in stages and not sim.selected("surface_tension")
     s = sim.run()
+    # the open planes' drive 0.25 sqrt(h / a), a = dp / (rho L): without it the first step is the
+    # viscous limit, 3e-4 s here, and the run stops at step 2 on the number-density bound
+    L = float(np.linalg.norm(np.subtract(*[b.point for b in sim.scene.open_boundaries(sim)])))
+    drive = 0.25 * math.sqrt(sim.h / (1860.0 / (1000.0 * L)))
+    assert sim.dt_limits["open_plane_drive"] == pytest.approx(drive, rel=1e-12)
+    assert s["steps"] == 3
     d = s["final_diagnostics"]
     assert "S_w" not in d and d["inflow_velocity"] > 0.0
     assert d["volume_flux"] == pytest.approx(d["inflow_velocity"] * 1.0e-3 * 100.0e-6, rel=1e-12)
