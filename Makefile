@@ -7,8 +7,7 @@ PLUGIN_DIRS := $(patsubst %/pyproject.toml,%,$(wildcard plugins/*/pyproject.toml
 
 .PHONY: demo test install bench wheel
 
-# `.[test]` pulls porescale[compare] (Dask, for compare/validate), pytest-xdist (the suite runs one
-# worker a core, each test file on one worker) and what tests/test_wheel.py needs
+# `.[test]` pulls porescale[compare] (Dask, for compare/validate) and what tests/test_wheel.py needs
 $(VENV)/.installed: pyproject.toml setup.py $(wildcard plugins/*/pyproject.toml)
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
@@ -24,7 +23,7 @@ demo: $(VENV)/.installed
 	$(PY) -m porescale.analysis.phase_snapshots out/demo/drainage/run.h5 out/demo/drainage/demo_drainage.png --count 4 --curves --throats
 
 test: $(VENV)/.installed
-	$(PY) -m pytest -q -n auto --dist loadfile tests $(foreach p,$(PLUGIN_DIRS),$(p)/tests)
+	$(PY) -m pytest -q tests $(foreach p,$(PLUGIN_DIRS),$(p)/tests)
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/bench_neighbours.py

@@ -7,16 +7,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: the test files that run longest (minutes each), collected first so that the workers of
-#: ``pytest -n auto --dist loadfile`` start on them and the short files fill in around them
-LONGEST_FIRST = ("test_tutorial.py", "test_throat_entry_pressure.py", "test_capillary_wave.py",
-                 "test_spurious_currents.py", "test_taylor_green.py")
-
-
-def pytest_collection_modifyitems(session, config, items):
-    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the rest keep their order
-
 
 def run_cli(args, cwd=None, extra_path=(), timeout=300):
     """Run ``python -m porescale ARGS`` in a subprocess; returns CompletedProcess."""
