@@ -148,9 +148,7 @@ class Run:
         for attempt in range(_TRIES):
             try:
                 if self._ds and not self._file.swmr_mode or attempt:
-                    self._file.close()
-                    self._file = _open(self.path)
-                    self._ds = {}
+                    self._reopen()
                 self._refresh()
                 return
             except (OSError, RuntimeError, KeyError, ValueError):
@@ -288,10 +286,14 @@ class Run:
                 if attempt == _TRIES - 1:
                     raise
                 time.sleep(_PAUSE)
-                self._file.close()
-                self._file = _open(self.path)
-                self._ds = {}
+                self._reopen()
                 self.refresh()
+
+    def _reopen(self) -> None:
+        """Close and open the file again (HDF5 caches its metadata and end-of-allocation per open)."""
+        self._file.close()
+        self._file = _open(self.path)
+        self._ds = {}
 
     def _read_snapshot_once(self, i: int) -> Snapshot:
         ds = self._ds
