@@ -56,6 +56,7 @@ UNITS: dict[str, str] = {
     # contact line
     "contact_angle_fit_deg": "deg", "contact_angle_error_deg": "deg", "contact_angle_error_mean_late_deg": "deg",
     "apparent_angle_deg": "deg", "clf_angle_deg": "deg", "clf_particles": "-", "clf_delta_sum": "-",
+    "surface_force_x": "N/m", "surface_force_y": "N/m", "contact_line_force_x": "N/m", "contact_line_force_y": "N/m",
     "drop_height": "m", "fit_radius": "m", "fit_residual_over_dx": "-", "fit_points": "-",
     # capillary rise, static meniscus, throat entry pressure
     "h_w": "m", "h_eq": "m", "h_w_reduced_model": "m", "h_w_error_over_rise": "-", "h_w_over_h_eq": "-",

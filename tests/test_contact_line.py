@@ -243,6 +243,37 @@ def test_capillary_rise_initial_state():
     assert abs(sim15.scene.diagnostics(sim15)["contact_angle_fit_deg"] - 45.0) < 3.0
 
 
+
+def test_surface_forces_carry_the_wall_pull_of_a_rise():
+    """The vertical force balance of the capillary rise (Kunz Sect. 4.1.2): in the continuum the CSF
+    over the meniscus pulls with sigma cos(theta) at each wall and the contact-line force adds
+    sigma (cos theta0 - cos theta), so together they lift the column with 2 sigma cos(theta0) in
+    every state, and the level at rest is h_eq times their ratio to it (the "lift").  Here the
+    diagnostics ``surface_force_y`` and ``contact_line_force_y`` (sum_i m_i a_i of each model) on
+    the lattice start at 20 across (meniscus radius 14 dx), averaged over four sub-spacing
+    positions of the level: measured 1.015 (0.988-1.031 per position; the staircase of the lattice
+    arc moves the contact-line estimate by a few degrees).  Bound: 3 % on the mean, the size of the
+    resting level's discretisation error at 12-16 across (docs/validation/21-contact-line.md).  The
+    CSF alone carries ~0.90, so a contact-line force that is lost or doubled is far outside."""
+    lifts, csf_only = [], []
+    for k in range(4):
+        dx = 1.55e-3 / 20
+        sim = Simulation(load_config(RISE, ["scene.params.particles_across=20", "models.params.clf.angle=wall_colour",
+                                            f"scene.params.h_w0={3.1e-3 + 0.25 * k * dx}"]), out_dir=None)
+        sim.update_pairs()
+        p = sim.particles
+        d = {}
+        for kind in ("surface_tension", "contact_line"):
+            model = sim.selected(kind)[0]
+            model.add_acceleration(sim, np.zeros((p.count, 2)))
+            d.update(model.diagnostics(sim))
+        pull = 2.0 * 0.055 * math.cos(math.radians(45.0))
+        lifts.append((d["surface_force_y"] + d["contact_line_force_y"]) / pull)
+        csf_only.append(d["surface_force_y"] / pull)
+        assert abs(d["surface_force_x"] + d["contact_line_force_x"]) < 0.05 * pull  # symmetric about the mid-plane
+    assert abs(np.mean(lifts) - 1.0) < 0.03, lifts
+    assert np.mean(csf_only) < 0.95, csf_only
+
 # ---------------------------------------------------------------------------------------------
 # the interface points of the angle measurement (numba) against the numpy formulation
 # ---------------------------------------------------------------------------------------------

@@ -284,7 +284,7 @@ def test_numba_vcycle_equals_pyamg_cycle():
 def test_numba_backend_solves_like_pyamg(name):
     reg = build_registry(load_entry_points=False)
     sim, sysm, b = _ppe_problem()
-    ref = reg.create("pressure_solver", name, {"tol": 1e-10}).solve(sysm.matrix, b)
+    ref = reg.create("pressure_solver", name, {"tol": 1e-10, "backend": "pyamg"}).solve(sysm.matrix, b)
     res = reg.create("pressure_solver", name, {"tol": 1e-10, "backend": "numba"}).solve(sysm.matrix, b)
     assert ref.converged and res.converged and res.residual <= 1e-10
     r = np.linalg.norm(b - sysm.matrix @ res.x) / np.linalg.norm(b)

@@ -94,6 +94,7 @@ DIAGNOSTICS: dict[str, str] = {
     "fit_points": "-", "fit_residual_over_dx": "-", "h_w": "m", "h_eq": "m", "h_w_reduced_model": "m",
     "h_w_over_h_eq": "-", "h_w_error_over_rise": "-", "contact_line_height": "m",
     "clf_particles": "-", "clf_delta_sum": "-",
+    "surface_force_x": "N/m", "surface_force_y": "N/m", "contact_line_force_x": "N/m", "contact_line_force_y": "N/m",
     # drainage
     "S_w": "-", "S_w_region": "-", "p_in": "Pa", "p_out": "Pa", "p_c_interfaces": "Pa", "p_n_interfaces": "Pa",
     "p_w_interfaces": "Pa", "p_c_planes": "Pa", "p_c_mean": "Pa", "p_c_reference": "Pa",

@@ -143,6 +143,7 @@ class CLF(ContactLineBase):
         super().__init__(params)
         self._noted = False  # the fallback to 'local' is noted once
         self._last = (np.zeros(0), np.zeros(0))  # (cos theta_i, delta_wns,i) of the last force evaluation
+        self._force = np.zeros(2)  # its total force sum_i m_i a_i [N per unit depth]
 
     # ---- the normals the contact line uses ---------------------------------------------
     def _wall_colours(self, sim, theta0: float):
@@ -252,11 +253,13 @@ class CLF(ContactLineBase):
         cos_i = np.empty(p.count)
         delta = np.empty(p.count)
         dphi = self._curvature_shift(sim, normal, wall_n) if self.params.curvature_correction else np.zeros(p.count)
+        acc_before = acc.copy()
         clf_acceleration(sim.pairs.ptr, sim.pairs.idx, sim.pairs.grad_w, p.volume, p.density,
                          p.phase == Phase.SOLID, p.real_fluid_mask, normal, wall_n,
                          self.params.normal_threshold / sim.h, float(sim.setup.sigma), math.cos(theta0),
                          dphi, acc, cos_i, delta)
         self._last = (cos_i, delta)
+        self._force = (p.density * p.volume) @ (acc - acc_before)
 
     def _curvature_shift(self, sim, normal, wall_n) -> np.ndarray:
         """kappa_i s_i: how far the interface normal has turned between the contact point and the
@@ -293,13 +296,14 @@ class CLF(ContactLineBase):
     def diagnostics(self, sim) -> dict[str, float]:
         cos_i, delta = self.contact_state(sim)
         m = delta > 0.0
+        force = {"contact_line_force_x": float(self._force[0]), "contact_line_force_y": float(self._force[1])}
         if not m.any():
-            return {"clf_particles": 0.0, "clf_angle_deg": 0.0, "clf_delta_sum": 0.0}
+            return {"clf_particles": 0.0, "clf_angle_deg": 0.0, "clf_delta_sum": 0.0, **force}
         wsum = float(np.sum(delta[m]))
         cbar = float(np.sum(delta[m] * cos_i[m]) / wsum)
         v0 = float(sim.dx ** 2)
         return {"clf_particles": float(m.sum()), "clf_angle_deg": math.degrees(math.acos(max(-1.0, min(1.0, cbar)))),
-                "clf_delta_sum": wsum * v0}
+                "clf_delta_sum": wsum * v0, **force}
 
 
 @nb.njit(cache=True, parallel=True)

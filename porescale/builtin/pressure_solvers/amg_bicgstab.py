@@ -55,7 +55,7 @@ class AmgParams(ReuseParams):
         0.0, ge=0.0, lt=0.1,
         description="numba: smooth with off-diagonals below this fraction of the diagonal lumped (0: off)")
     backend: Literal["pyamg", "numba"] = Field(
-        "pyamg", description="who runs the cycles on pyamg's hierarchy: pyamg (Python) or numba (compiled loops)")
+        "numba", description="who runs the cycles on pyamg's hierarchy: numba (compiled loops) or pyamg (Python)")
 
 
 class _AmgSetup:

@@ -79,7 +79,8 @@ class CSF(SurfaceTensionBase):
         super().__init__(params)
         self._psi = None  # the validity ramp of the last interface_state (normal_ramp > 0)
         self._profile = None  # (h, s, c~(s)) of at_interface
-        self._last = (0, 0.0)  # (interface particles, median curvature) of the last force
+        # (interface particles, median curvature, total force x, y) of the last force evaluation
+        self._last = (0, 0.0, 0.0, 0.0)
 
     def interface_curvature(self, sim):
         _, valid, _, kappa = self.interface_state(sim)
@@ -147,12 +148,12 @@ class CSF(SurfaceTensionBase):
         rows = valid & p.real_fluid_mask
         sigma = float(sim.setup.sigma)
         kf = kappa if self._psi is None or not self.params.ramp_force else kappa * self._psi  # force ramps with psi
-        if self.params.density_weighting:
-            rho = self._mean_density(p)
-            acc[rows] += (sigma * kf[rows] / rho)[:, None] * normal[rows]
-        else:
-            acc[rows] += (sigma * kf[rows] / p.density[rows])[:, None] * normal[rows]
-        self._last = (int(rows.sum()), float(np.median(kappa[rows])) if rows.any() else 0.0)
+        rho = self._mean_density(p) if self.params.density_weighting else p.density[rows]
+        a = (sigma * kf[rows] / rho)[:, None] * normal[rows]
+        acc[rows] += a
+        force = (p.density[rows] * p.volume[rows]) @ a if rows.any() else np.zeros(2)
+        self._last = (int(rows.sum()), float(np.median(kappa[rows])) if rows.any() else 0.0,
+                      float(force[0]), float(force[1]))
 
     @staticmethod
     def _mean_density(p) -> float:
@@ -167,8 +168,13 @@ class CSF(SurfaceTensionBase):
         return float(np.mean(rho))
 
     def diagnostics(self, sim) -> dict[str, float]:
-        n, k = self._last
-        return {"interface_particles": float(n), "curvature_median": k, "mixing_index": mixing_index(sim)}
+        """``surface_force_x/y``: the total force sum_i m_i a_i on the fluid [N per unit depth]; it
+        vanishes for a free interface (momentum conservation) and equals the wall's pull next to
+        walls (capillary rise: 2 sigma cos theta0 together with the contact-line force)."""
+        n, k, *force = self._last  # a checkpoint of an earlier version holds (n, k) only
+        fx, fy = force if force else (0.0, 0.0)
+        return {"interface_particles": float(n), "curvature_median": k, "mixing_index": mixing_index(sim),
+                "surface_force_x": fx, "surface_force_y": fy}
 
 
 @hookimpl
