@@ -7,7 +7,9 @@
     porescale geometry micromodel --from-json mm.json|kunz2015_reference [--png preview.png]
 
 prints one line per statistic (pillars, porosity, throat width min / median / mean / max, mean and
-median pore diameter, a pillar model's pore bodies measured on its image at ``--dx``); a bad
+median pore diameter, a pillar model's pore bodies measured on its image at ``--dx``, and the
+narrowest throat of the easiest path from inlet to outlet, whose entry pressure is the smallest
+drive that can break through); a bad
 parameter is one ``error: --name: ...`` line and exit status 2.
 
 ``--png`` writes a preview to look at: the solid (drawn at pixel size ``--dx``) with the top and
@@ -129,6 +131,7 @@ def cmd_micromodel(args) -> int:
     print(f"throat width max: {s['throat_max'] * um:.1f} um ({int(s['throats'])} throats)")
     print(f"mean pore diameter: {s['pore_diameter_mean'] * um:.1f} um ({int(s['pores'])} pore bodies)")
     print(f"median pore diameter: {s['pore_diameter_median'] * um:.1f} um")
+    print(f"easiest path inlet to outlet, narrowest throat: {s['breakthrough_width'] * um:.1f} um")
     for path in (args.png, args.mask, args.json):
         if path:
             print(f"wrote: {path}")

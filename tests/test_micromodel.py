@@ -501,3 +501,45 @@ def test_single_phase_with_a_surface_model_is_one_line(tmp_path):
                    out_dir=tmp_path / "bad")
     assert len(exc.value.lines) == 1
     assert exc.value.lines[0].startswith("scene.params.single_phase:") and "surface_tension: csf" in exc.value.lines[0]
+
+
+def _barrier(mask, x0, slits):
+    """A 5-pixel-thick solid barrier across the image at columns x0..x0+4 with open slits (row0, row1)."""
+    mask[:, x0:x0 + 5] = True
+    for a, b in slits:
+        mask[a:b, x0:x0 + 5] = False
+
+
+def test_breakthrough_width_takes_the_widest_path_and_its_narrowest_throat():
+    """Barriers across a 100-pixel channel (pixel 1 um, open ends): parallel slits of 12 and 25 px
+    in the first barrier, then one 18 px slit: the widest path passes 25 then 18, so b* = 18 um;
+    with the second slit at 30 px the first barrier's 25 decides; with no slit in the second
+    barrier nothing crosses (0).  The inscribed-disk radius on the pixel centres resolves a slit
+    of w pixels to half a pixel (b* = 2 r + 1/2 px: w + 1/2 for odd w, w - 1/2 for even w)."""
+    from porescale.micromodel.percolation import mask_breakthrough_width
+
+    m = np.zeros((100, 300), dtype=bool)
+    _barrier(m, 80, [(10, 22), (60, 85)])
+    _barrier(m, 200, [(40, 58)])
+    assert mask_breakthrough_width(m, 1e-6) == pytest.approx(17.5e-6, abs=1e-12)
+    m2 = np.zeros((100, 300), dtype=bool)
+    _barrier(m2, 80, [(10, 22), (60, 85)])
+    _barrier(m2, 200, [(30, 60)])
+    assert mask_breakthrough_width(m2, 1e-6) == pytest.approx(25.5e-6, abs=1e-12)
+    m3 = np.zeros((100, 300), dtype=bool)
+    _barrier(m3, 80, [(10, 22), (60, 85)])
+    _barrier(m3, 200, [])
+    assert mask_breakthrough_width(m3, 1e-6) == 0.0
+    assert mask_breakthrough_width(np.zeros((40, 60), dtype=bool), 1e-6) == pytest.approx(39.5e-6)
+
+
+def test_reference_layout_breaks_through_between_the_papers_two_lowest_drives(reference):
+    """The easiest path through ``kunz2015_reference`` (2.5 um pixels) is held by an 80 um throat
+    (one pixel of tolerance: the image resolves the exact 80 um gap to about a pixel), so its
+    Eq. 29-30 entry pressure sigma cos(theta0) (2/b + 2/a) (sigma 0.055 N/m, 45 deg, depth a =
+    100 um) is ~1750 Pa: between Kunz's 1.678 kPa run, which stopped at a barrier, and his
+    1.86 kPa run, which broke through (Sect. 4.2.2)."""
+    b = reference.breakthrough_width(REF_PIXEL)
+    assert abs(b - 80e-6) <= REF_PIXEL
+    p_e = 0.055 * math.cos(math.radians(45.0)) * (2.0 / b + 2.0 / 100e-6)
+    assert 1678.0 < p_e < 1860.0

@@ -18,7 +18,9 @@
 # interfacial_areas over the porous part: L_wn_h, A_wn, A_ws, F, a_wn (Eq. 31-36) and p_c at the
 # interfaces of the continuous phases (Sect. 4.2.2).  The run stops at breakthrough (Fig. 9).
 # Post-processing: python -m porescale.analysis.drainage_report OUT_DIR PREFIX (pc-Sw-awn curves).
-# Geometry: the seed-3 stand-in has throats of 60-248 um, 28 of them closed at 1.86 kPa.  The shipped
+# Geometry: the seed-3 stand-in has throats of 60-248 um, 28 of them closed at 1.86 kPa, and its easiest
+# path from inlet to outlet is held by a 60 um throat (entry pressure 2070 Pa: at 1.86 kPa the front
+# stops before the outlet; `porescale geometry micromodel --seed 3`, last line).  The shipped
 # reference layout has the paper's statistics (mean pore diameter 160 um, throats 80-257 um, porosity
 # 0.725; docs/validation/31-micromodel-geometry.md); select it with
 #   --set scene.params.geometry=pillars --set scene.params.pillars_file=kunz2015_reference

@@ -11,6 +11,7 @@ import numpy as np
 
 from porescale.micromodel.distance import _mask_grids, _pillar_distance
 from porescale.micromodel.errors import GeometryError
+from porescale.micromodel.percolation import mask_breakthrough_width
 from porescale.micromodel.pores import mask_pore_diameters
 from porescale.micromodel.throats import _pillar_throats, mask_throat_widths, pillar_throat_segments
 
@@ -193,14 +194,26 @@ class MicroModel:
         model (:func:`mask_pore_diameters`) at pixel ``dx``: default min(min_throat, smallest
         radius) / 24 for pillars (2.5 um for the default model), the image's own pixels for a mask.
         The walls are solid.  Accurate to about one pixel."""
-        if self.is_image and dx is None:
-            mask, px = self.mask, self.pixel_size
-        else:
-            if dx is None:
-                dx = max(min(self.min_throat, float(np.min(self.radii)) if self.n_pillars else self.width) / 24.0,
-                         self.width / 4000.0)
-            mask, px = self.to_mask(dx), dx
+        mask, px = self._image(dx)
         return mask_pore_diameters(mask, px)
+
+    def breakthrough_width(self, dx: float | None = None) -> float:
+        """Width of the narrowest throat on the widest path from the inlet end (x = 0) to the outlet
+        end (x = length) [m] (:func:`mask_breakthrough_width`, on the image at pixel ``dx``:
+        default min(min_throat, smallest radius) / 24 for pillars, the image's own pixels for a
+        mask).  Its Eq. 29-30 entry pressure is the smallest pressure difference at which a
+        drainage front can cross the model.  Accurate to about one pixel."""
+        mask, px = self._image(dx)
+        return mask_breakthrough_width(mask, px)
+
+    def _image(self, dx: float | None):
+        """(mask, pixel size) for the image-based statistics (see :meth:`pore_diameters`)."""
+        if self.is_image and dx is None:
+            return self.mask, self.pixel_size
+        if dx is None:
+            dx = max(min(self.min_throat, float(np.min(self.radii)) if self.n_pillars else self.width) / 24.0,
+                     self.width / 4000.0)
+        return self.to_mask(dx), dx
 
     def stats(self, dx: float | None = None) -> dict[str, float]:
         """The numbers ``porescale geometry micromodel`` prints."""
@@ -214,7 +227,7 @@ class MicroModel:
                 "throats": float(t.size),
                 "pore_diameter_mean": float(np.mean(d)) if d.size else math.nan,
                 "pore_diameter_median": float(np.median(d)) if d.size else math.nan,
-                "pores": float(d.size)}
+                "pores": float(d.size), "breakthrough_width": self.breakthrough_width(dx)}
 
     # ---- mask internals -----------------------------------------------------------------
     def _pixel_coords(self, pts: np.ndarray):
