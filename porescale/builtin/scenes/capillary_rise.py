@@ -28,6 +28,10 @@ from porescale.hooks import hookimpl
 from porescale.interfaces import OpenBoundary, SceneBase, SceneSetup
 from porescale.particles import ParticleSet, Phase
 
+# particles across the gap from which the level at rest is within 2 % of h_eq (measured at 20 and 24
+# across with the wall_colour estimate; docs/validation/21-contact-line.md)
+RESTING_LEVEL_ACROSS = 20
+
 
 class CapillaryRiseParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
@@ -111,6 +115,11 @@ class CapillaryRise(SceneBase):
         self._trace: list[tuple[float, float, float, float]] = []
         notes = [f"capillary rise: gap {d:.4g} m, height {H:.4g} m, h_w0 = {P.h_w0:.4g} m, "
                  f"h_eq = {self.h_eq():.4g} m, p_bottom = {self.p_bottom():.4g} Pa, p_top = {P.p_top:.4g} Pa"]
+        across = d / dx
+        if across < RESTING_LEVEL_ACROSS - 1e-9:
+            notes.append(f"capillary rise: {across:.3g} particles across the gap; below {RESTING_LEVEL_ACROSS} the level at "
+                         "rest carries the surface forces' discretisation error, +2 to +4 % at 12-16 across "
+                         "(docs/validation/21-contact-line.md)")
         return SceneSetup(ps, (-t - dx, -pad), (d + t + dx, H + pad), gravity=(0.0, -P.g), sigma=P.sigma,
                           contact_angle=P.theta0, notes=notes)
 
