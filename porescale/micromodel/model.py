@@ -218,7 +218,8 @@ class MicroModel:
     def stats(self, dx: float | None = None) -> dict[str, float]:
         """The numbers ``porescale geometry micromodel`` prints."""
         t = self.throat_widths()
-        d = self.pore_diameters(dx)
+        mask, px = self._image(dx)  # one image for both image statistics
+        d = mask_pore_diameters(mask, px)
         return {"pillars": float(self.n_pillars), "porosity": self.porosity(),
                 "throat_min": float(np.min(t)) if t.size else math.nan,
                 "throat_median": float(np.median(t)) if t.size else math.nan,
@@ -227,7 +228,7 @@ class MicroModel:
                 "throats": float(t.size),
                 "pore_diameter_mean": float(np.mean(d)) if d.size else math.nan,
                 "pore_diameter_median": float(np.median(d)) if d.size else math.nan,
-                "pores": float(d.size), "breakthrough_width": self.breakthrough_width(dx)}
+                "pores": float(d.size), "breakthrough_width": mask_breakthrough_width(mask, px)}
 
     # ---- mask internals -----------------------------------------------------------------
     def _pixel_coords(self, pts: np.ndarray):

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from porescale.micromodel.pores import solid_edge_distance
+
 
 def mask_breakthrough_width(mask: np.ndarray, pixel: float) -> float:
     """Width b* [m] of the narrowest throat on the widest path from the left end to the right end
@@ -18,12 +20,9 @@ def mask_breakthrough_width(mask: np.ndarray, pixel: float) -> float:
     the two ends (8-connected).  Found by bisection over the distinct values of r.  Across a gap of
     w pixels the largest r is w / 2 (w odd: a pixel on the centre line) or w / 2 - 1/2 (w even), so
     b* = 2 r* + 1/2 pixel is within half a pixel of the gap.  0 when the ends are not connected."""
-    from scipy.ndimage import distance_transform_edt, label
+    from scipy.ndimage import label
 
-    ny, nx = mask.shape
-    m = np.ones((ny + 2, nx), dtype=bool)
-    m[1:-1] = mask
-    r = (distance_transform_edt(~m) - 0.5)[1:-1]
+    r = solid_edge_distance(mask)
     fluid = ~np.asarray(mask, dtype=bool)
     eight = np.ones((3, 3), dtype=bool)
 

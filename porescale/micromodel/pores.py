@@ -5,6 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 
+def solid_edge_distance(mask: np.ndarray) -> np.ndarray:
+    """Per pixel of an image (True = solid): the distance of its centre to the nearest solid
+    pixel's edge [pixels] (Euclidean distance transform minus half a pixel), with the rows just
+    above and below the image solid (the walls) and nothing solid beyond the open ends."""
+    from scipy.ndimage import distance_transform_edt
+
+    ny, nx = mask.shape
+    m = np.ones((ny + 2, nx), dtype=bool)
+    m[1:-1] = mask
+    return distance_transform_edt(~m)[1:-1] - 0.5
+
+
 def mask_pore_diameters(mask: np.ndarray, pixel: float) -> np.ndarray:
     """Pore bodies of an image, each measured by its maximal inscribed disk; returns the disk
     diameters 2 r [m], one per pore body.
@@ -25,12 +37,9 @@ def mask_pore_diameters(mask: np.ndarray, pixel: float) -> np.ndarray:
     Needs about 20 pixels across the narrowest throat: coarser images show spurious ridge
     maxima (on the seed-3 model of :func:`random_micromodel` the mean was 176, 174, 160, 149 um
     and the count 38, 38, 43, 49 at 2.5, 5, 7.5, 10 um pixels)."""
-    from scipy.ndimage import distance_transform_edt, label, maximum, maximum_filter, maximum_position
+    from scipy.ndimage import label, maximum, maximum_filter, maximum_position
 
-    ny, nx = mask.shape
-    m = np.ones((ny + 2, nx), dtype=bool)
-    m[1:-1] = mask
-    r = distance_transform_edt(~m)[1:-1] - 0.5  # distance of a pixel centre to the solid edge
+    r = solid_edge_distance(mask)
     rmax = float(r.max()) if r.size else 0.0
     if rmax < 1.0:
         return np.zeros(0)
