@@ -139,6 +139,34 @@ def test_quasistatic_protocol_relaxes_after_each_saturation_drop_and_stops():
     assert "relax" in modes and modes.index("relax") > 0
 
 
+def test_breakthrough_stop_ends_a_run_whose_front_has_stopped():
+    """``stall_time``: the run must be asked to stop once S_w has fallen by less than
+    ``stall_saturation`` over a full ``stall_time`` (a front held at a barrier, Kunz's 1.678 kPa),
+    and not while the front advances.  The stand-in drains one particle of 100 (0.01 of S_w) a
+    step for 30 steps, then holds still: with stall_time = 10 steps and stall_saturation = 5e-3,
+    no stop while it drains, a stop exactly when the last drained particle lies stall_time back
+    (the drop over the window is then 0; a step earlier it is 0.01 > 5e-3)."""
+    from porescale.builtin.controllers.drainage import BreakthroughStop
+
+    sim, stops = _fake_sim()
+    p = sim.particles
+    p.position[:, 0] -= 1.0  # the whole stand-in well away from the outlet at x = 1: no breakthrough
+    c = BreakthroughStop({"stall_time": 10 * sim.dt, "stall_saturation": 5e-3, "distance": 3.0})
+    c.setup(sim)
+    stopped_at = None
+    for step in range(1, 60):
+        sim.time = step * sim.dt
+        if step <= 30:
+            p.phase[step - 1] = Phase.NONWETTING
+        c.after_step(sim)
+        if stops:
+            stopped_at = step
+            break
+    assert stopped_at == 40, stopped_at
+    assert "stopped front" in stops[0] and "S_w = 0.7000" in stops[0]
+    assert c.summary(sim) == {"breakthrough": False, "stopped_front": True, "time": sim.time}
+
+
 def test_implicit_drag_bias_under_a_pressure_drive_and_auto_mode(tmp_path):
     """The implicit Hele-Shaw drag divides v* by 1 + c dt but not the projection's correction, so
     at a steady pressure-driven state the pressure force is amplified by 1 + c dt: the PI control

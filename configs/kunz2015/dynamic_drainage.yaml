@@ -62,7 +62,8 @@ models:
     hele_shaw: {depth: 100.0e-6, implicit: false}
     vertical_curvature: {depth: 100.0e-6, theta0_deg: 45.0}
     interfacial_areas: {depth: 100.0e-6, theta0: 45.0, region: porous}
-    breakthrough_stop: {boundary: outlet, distance: 3.0}
+    # a front that has moved S_w by less than 2e-3 in 5 ms counts as stopped (Kunz stopped 1.678 kPa at a barrier)
+    breakthrough_stop: {boundary: outlet, distance: 3.0, stall_time: 5.0e-3, stall_saturation: 2.0e-3}
 time:
   t_end: 0.1
   # 2.8 x Morris's 0.25: stable on the static drop, the capillary wave and this drainage; 1 - S_w

@@ -27,7 +27,10 @@ relaxation) and S_w are recorded; after ``stages`` relaxations the run stops.  T
 (the simulated p_c - S_w points) are in ``summary.json`` under ``controllers``.
 
 ``breakthrough_stop`` -- ends a run when the non-wetting phase reaches the outflow plane (within
-``distance`` of it): Kunz stop the dynamic drainage at breakthrough (Fig. 9).
+``distance`` of it): Kunz stop the dynamic drainage at breakthrough (Fig. 9).  With ``stall_time``
+set it also ends a run whose front has stopped: when S_w of the porous region has fallen by less
+than ``stall_saturation`` over the last ``stall_time`` seconds (Kunz stopped 1.678 kPa at a
+barrier).  The summary says which of the two ended the run.
 """
 
 from __future__ import annotations
@@ -188,6 +191,10 @@ class BreakthroughStopParams(BaseModel):
     boundary: str = Field("outlet", description="outflow plane the non-wetting phase must reach")
     distance: float = Field(3.0, ge=0.0, description="stop when a non-wetting particle is this close to the "
                                                      "plane [units of dx]")
+    stall_time: float | None = Field(None, gt=0.0, description="also stop when S_w fell by less than "
+                                                              "stall_saturation over this long [s]")
+    stall_saturation: float = Field(2.0e-3, gt=0.0, lt=1.0, description="S_w drop below which a front counts "
+                                                                        "as stopped over stall_time [-]")
 
 
 class BreakthroughStop(ControllerBase):
@@ -201,6 +208,8 @@ class BreakthroughStop(ControllerBase):
         self.plane = handler.plane(self.params.boundary)
         self.gap = np.inf
         self.reached = False
+        self.stopped_front = False
+        self.history: list[tuple[float, float]] = []   # (t, S_w), oldest first, spanning stall_time
 
     def after_step(self, sim) -> None:
         p = sim.particles
@@ -211,12 +220,28 @@ class BreakthroughStop(ControllerBase):
             self.reached = True
             sim.request_stop(f"breakthrough: the non-wetting phase reached {self.params.boundary!r} "
                              f"at t = {sim.time:.6g} s")
+        elif self.params.stall_time is not None:
+            self._check_stall(sim)
+
+    def _check_stall(self, sim) -> None:
+        """The front counts as stopped once a full ``stall_time`` of history lies behind and S_w has
+        fallen by less than ``stall_saturation`` from its value ``stall_time`` ago."""
+        t, s_w = sim.time, wetting_saturation(sim)
+        self.history.append((t, s_w))
+        horizon = t - self.params.stall_time
+        while len(self.history) > 1 and self.history[1][0] <= horizon:
+            self.history.pop(0)
+        t_old, s_old = self.history[0]
+        if t_old <= horizon and s_old - s_w < self.params.stall_saturation:
+            self.stopped_front = True
+            sim.request_stop(f"stopped front: S_w fell by {s_old - s_w:.3g} (< {self.params.stall_saturation:g}) "
+                             f"from t = {t_old:.6g} s to t = {t:.6g} s, S_w = {s_w:.4f}")
 
     def diagnostics(self, sim) -> dict[str, float]:
         return {"nonwetting_gap_to_outlet": self.gap if np.isfinite(self.gap) else -1.0}
 
     def summary(self, sim) -> dict:
-        return {"breakthrough": self.reached, "time": sim.time}
+        return {"breakthrough": self.reached, "stopped_front": self.stopped_front, "time": sim.time}
 
 
 @hookimpl
