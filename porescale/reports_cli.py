@@ -2,6 +2,7 @@
 
     porescale report drainage OUT [PREFIX] [--a A --b B --c C --every N]
     porescale report throats OUT [--snapshot K --dp PA --json FILE]
+    porescale report sweep OUT [OUT ...] --out PREFIX [--quasistatic QS_OUT --final OUT1,OUT2]
     porescale report poiseuille OUT [OUT.png]
     porescale report capillary-rise OUT [PREFIX] [--window S --skip S]
     porescale report motion OUT [--bands ... --speeds]
@@ -13,8 +14,9 @@ Each subcommand calls the ``main(argv)`` of its module in ``porescale.analysis``
 is built from the module's parser (its ``build_parser()``, else the parser its ``main`` makes), when
 the subcommand is used, so ``porescale report drainage --help`` shows the options of
 ``porescale.analysis.drainage_report``.  OUT is a run folder made by ``porescale run`` (or its
-``run.h5``); the files a report writes go into OUT unless named.  A missing run is one line and
-exit status 2: ``error: OUT: no run.h5 (a run folder made by porescale run)``.
+``run.h5``; ``sweep`` takes several, each checked); the files a report writes go into OUT unless
+named.  A missing run is one line and exit status 2: ``error: OUT: no run.h5 (a run folder made by
+porescale run)``.
 """
 
 from __future__ import annotations
@@ -47,6 +49,8 @@ REPORTS = (
            "(CSV, JSON, figure)", "dir", ("drainage_report",)),
     Report("throats", "throat_occupancy", "which throats of a micro-model the non-wetting phase holds, against "
            "their entry pressures", "dir"),
+    Report("sweep", "sweep_report", "a pressure sweep of dynamic drainage runs side by side: S_w, p_c, areas, "
+           "F against t, p_c - S_w, final states, table and checks (Kunz Fig. 9, 12, 13)", "dir"),
     Report("poiseuille", "poiseuille_report", "velocity profiles and pressure along the channel of a poiseuille "
            "run (Kunz Fig. 5)", "dir", ("poiseuille_report.png",)),
     Report("capillary-rise", "capillary_rise_report", "dynamic contact angle and h_w(t) of a capillary_rise run "
@@ -210,9 +214,11 @@ def run_report(args) -> int:
     for i, (orig, action) in enumerate(copies):
         value = getattr(args, action.dest, None)
         if i == 0 and report.run_arg is not None and value is not None:  # OUT (optional: --config X)
-            out_value = value
-            run_dir, h5 = _run_paths(value)
-            value = str(run_dir if report.run_arg == "dir" else h5)
+            values = list(value) if isinstance(value, (list, tuple)) else [value]  # nargs="+": OUT [OUT ...]
+            out_value = " ".join(values)
+            paths = [_run_paths(v) for v in values]
+            run_dir = paths[0][0]
+            value = [str(d if report.run_arg == "dir" else h5) for d, h5 in paths]
         elif orig.nargs in (None, "?") and i > 0:
             default = next(defaults, None)
             if value is None and orig.nargs is None and default is not None and run_dir is not None:

@@ -32,29 +32,39 @@ from pathlib import Path
 import numpy as np
 
 
-def _distance_to_segments(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
-    """(n, m) distance of each point to each segment (x_a, y_a, x_b, y_b, ...)."""
-    a = seg[None, :, 0:2]
-    b = seg[None, :, 2:4]
-    p = points[:, None, :]
+def _distance_to_segment(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """(n,) distance of each point to one segment (x_a, y_a, x_b, y_b, ...)."""
+    a, b = seg[0:2], seg[2:4]
     ab = b - a
-    t = np.clip(np.sum((p - a) * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=2), 1e-300), 0.0, 1.0)
-    q = a + t[..., None] * ab
-    return np.linalg.norm(p - q, axis=2)
+    t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
 
 
 def throat_state(positions: np.ndarray, phase: np.ndarray, seg: np.ndarray, dx: float) -> tuple[np.ndarray, np.ndarray]:
     """(non-wetting fraction, particle count) of the fluid particles within ``dx`` of each throat
-    segment (nan fraction where none is)."""
+    segment (nan fraction where none is).  Each segment looks only at the particles of a disk
+    around its midpoint (a k-d tree), so memory stays O(particles), not O(particles x throats)."""
+    from scipy.spatial import cKDTree
+
     from porescale.particles import Phase
 
     pos = np.asarray(positions)
     ph = np.asarray(phase)
     fluid = ph != int(Phase.SOLID)
-    near = _distance_to_segments(pos[fluid], seg) <= dx
-    nonwet = (ph[fluid] == int(Phase.NONWETTING))[:, None]
-    count = near.sum(axis=0)
-    frac = np.where(count > 0, (near & nonwet).sum(axis=0) / np.maximum(count, 1), np.nan)
+    pts = pos[fluid]
+    nonwet = ph[fluid] == int(Phase.NONWETTING)
+    seg = np.asarray(seg, dtype=float)
+    mid = 0.5 * (seg[:, 0:2] + seg[:, 2:4])
+    reach = 0.5 * np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]) + dx
+    tree = cKDTree(pts)
+    count = np.zeros(len(seg), dtype=np.int64)
+    n_nonwet = np.zeros(len(seg), dtype=np.int64)
+    for k, cand in enumerate(tree.query_ball_point(mid, reach * (1.0 + 1e-12))):
+        cand = np.asarray(cand, dtype=np.int64)
+        near = cand[_distance_to_segment(pts[cand], seg[k]) <= dx]
+        count[k] = near.size
+        n_nonwet[k] = np.count_nonzero(nonwet[near])
+    frac = np.where(count > 0, n_nonwet / np.maximum(count, 1), np.nan)
     return frac, count
 
 
