@@ -139,6 +139,34 @@ def test_quasistatic_protocol_relaxes_after_each_saturation_drop_and_stops():
     assert "relax" in modes and modes.index("relax") > 0
 
 
+def test_quasistatic_states_record_the_throats_where_the_scene_has_them():
+    """Where the scene provides ``throats``, each relaxed state must carry the non-wetting fraction
+    of every throat at that instant and the summary the throats' widths and entry pressures (what
+    the quasistatic p_c is set against); the stand-in scene's fractions follow the phase field."""
+    sim, stops = _fake_sim()
+    p = sim.particles
+
+    def throats(s):
+        frac = np.array([np.mean(p.phase[:50] == Phase.NONWETTING), np.mean(p.phase[50:] == Phase.NONWETTING)])
+        return {"width": np.array([80e-6, 120e-6]), "entry_pressure": np.array([1750.0, 1426.0]),
+                "nonwetting_fraction": frac}
+
+    sim.scene = SimpleNamespace(provides=lambda what: what == "throats", throats=throats)
+    c = QuasistaticDrainage({"stages": 1, "t_relax": 1e-3, "kp": 0.0, "ki": 1e5, "setpoint": 0.01})
+    c.setup(sim)
+    for step in range(100):
+        sim.time += sim.dt
+        p.phase[:min(step // 2, 30)] = Phase.NONWETTING
+        c.after_step(sim)
+        if stops:
+            break
+    assert stops
+    s = c.summary(sim)
+    assert s["throats"] == {"width_m": [80e-6, 120e-6], "entry_pressure_Pa": [1750.0, 1426.0]}
+    # the state at the end of the relaxation (the stand-in kept draining: 10 of the first 50)
+    assert s["relaxed_states"][0]["throat_nonwetting_fraction"] == list(throats(sim)["nonwetting_fraction"]) == [0.2, 0.0]
+
+
 def test_breakthrough_stop_ends_a_run_whose_front_has_stopped():
     """``stall_time``: the run must be asked to stop once S_w has fallen by less than
     ``stall_saturation`` over a full ``stall_time`` (a front held at a barrier, Kunz's 1.678 kPa),

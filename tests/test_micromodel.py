@@ -353,6 +353,26 @@ def test_throat_segments_and_occupancy_of_the_initial_state(tmp_path):
     assert all(x["particles"] > 0 and x["nonwetting_fraction"] == 0.0 and not x["invaded"] for x in t)
 
 
+def test_scene_throats_reads_the_state_it_is_given(tmp_path):
+    """``MicromodelDrainage.throats(sim)`` (the scene capability the quasistatic protocol records at
+    each relaxed state): widths and Eq. 29-30 entry pressures as the throat table of the config, a
+    non-wetting fraction 0 in every throat of the initial state (the porous part is all FC-43), and
+    1 once every fluid particle is made non-wetting -- exact counts, no tolerance."""
+    from porescale.analysis.throat_occupancy import entry_pressures
+
+    sim = Simulation(load_config(MINI, ["time.max_steps=1"]), out_dir=tmp_path / "m")
+    assert sim.scene.provides("throats")
+    t = sim.scene.throats(sim)
+    table = entry_pressures(MINI)["throats"]  # narrowest first
+    order = np.argsort(t["width"], kind="stable")
+    assert np.allclose(t["width"][order] * 1e6, [x["width_um"] for x in table], rtol=1e-9)
+    assert np.allclose(t["entry_pressure"][order], [x["entry_pressure_Pa"] for x in table], rtol=1e-9)
+    assert np.all(t["nonwetting_fraction"] == 0.0)
+    p = sim.particles
+    p.phase[p.fluid_mask] = Phase.NONWETTING
+    assert np.all(sim.scene.throats(sim)["nonwetting_fraction"] == 1.0)
+
+
 # ---------------------------------------------------------------------------------------------
 # pillar layout files and the shipped reference layout (docs/validation/31-micromodel-geometry.md)
 # ---------------------------------------------------------------------------------------------

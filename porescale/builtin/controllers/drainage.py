@@ -24,7 +24,10 @@ is v_dyn until the wetting saturation S_w of the porous region has dropped by ``
 last relaxed state, then 0 for ``t_relax`` (relaxation); at the end of each relaxation the
 capillary pressure p_c = p_in - p_out (averaged over the last ``average_fraction`` of the
 relaxation) and S_w are recorded; after ``stages`` relaxations the run stops.  The relaxed states
-(the simulated p_c - S_w points) are in ``summary.json`` under ``controllers``.
+(the simulated p_c - S_w points) are in ``summary.json`` under ``controllers``; where the scene
+provides ``throats`` (a pillar micro-model), each state also holds the non-wetting fraction of
+every throat, and the summary the throats' widths and Eq. 29-30 entry pressures, so that p_c can
+be set against the entry pressures of the throats invaded at each stage.
 
 ``breakthrough_stop`` -- ends a run when the non-wetting phase reaches the outflow plane (within
 ``distance`` of it): Kunz stop the dynamic drainage at breakthrough (Fig. 9).  With ``stall_time``
@@ -155,6 +158,7 @@ class QuasistaticDrainage(InletVelocityPI):
         self.relax_start = 0.0
         self.samples: list[tuple[float, float]] = []
         self.relaxed: list[dict] = []
+        self.throat_table: dict | None = None
 
     def after_step(self, sim) -> None:
         P = self.params
@@ -169,8 +173,15 @@ class QuasistaticDrainage(InletVelocityPI):
                 w = np.array([s[0] for s in self.samples])
                 pc = float(np.sum(w * np.array([s[1] for s in self.samples])) / np.sum(w)) if self.samples else \
                     float(self.plane.pressure) - self.p_ref()
-                self.relaxed.append({"stage": len(self.relaxed) + 1, "time": sim.time, "S_w": self.s_w,
-                                     "p_c": pc, "inflow_velocity": self.v_in})
+                state = {"stage": len(self.relaxed) + 1, "time": sim.time, "S_w": self.s_w,
+                         "p_c": pc, "inflow_velocity": self.v_in}
+                throats = sim.scene.throats(sim) if sim.scene.provides("throats") else None
+                if throats is not None:  # which throats hold the phases at this relaxed state
+                    self.throat_table = {"width_m": throats["width"].tolist(),
+                                         "entry_pressure_Pa": throats["entry_pressure"].tolist()}
+                    state["throat_nonwetting_fraction"] = [None if np.isnan(f) else round(float(f), 4)
+                                                           for f in throats["nonwetting_fraction"]]
+                self.relaxed.append(state)
                 self.mode, self.s_start = "displace", self.s_w
                 if len(self.relaxed) >= P.stages:
                     sim.request_stop(f"quasistatic drainage: {P.stages} relaxed states recorded")
@@ -183,7 +194,10 @@ class QuasistaticDrainage(InletVelocityPI):
         return out
 
     def summary(self, sim) -> dict:
-        return {"relaxed_states": list(self.relaxed)}
+        out = {"relaxed_states": list(self.relaxed)}
+        if getattr(self, "throat_table", None) is not None:
+            out["throats"] = self.throat_table
+        return out
 
 
 class BreakthroughStopParams(BaseModel):

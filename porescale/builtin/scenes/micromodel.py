@@ -140,7 +140,8 @@ class MicromodelDrainage(SceneBase):
 
     name = "micromodel_drainage"
     Params = MicromodelDrainageParams
-    capabilities = SceneBase.capabilities.replace(scene_provides=("wall_distance", "open_boundaries", "porous_region"))
+    capabilities = SceneBase.capabilities.replace(scene_provides=("wall_distance", "open_boundaries", "porous_region",
+                                                                  "throats"))
     diagnostic_names = ("S_w", "inflow_velocity", "volume_flux", "p_in", "p_out")
 
     def __init__(self, params=None):
@@ -390,6 +391,21 @@ class MicromodelDrainage(SceneBase):
         seg = self.throat_segments()
         frac, _ = throat_state(positions, phase, seg, dx)
         return seg[:, 4], frac > 0.5
+
+    def throats(self, sim) -> dict | None:
+        """The throats of a pillar model in the current state: ``width`` [m], ``entry_pressure``
+        (Eq. 29-30 with the selected vertical term) [Pa] and ``nonwetting_fraction`` (of the fluid
+        particles within one spacing of each throat segment); None for an image model."""
+        if self.micromodel().is_image:
+            return None
+        from porescale.analysis.throat_occupancy import throat_state
+
+        p = sim.particles
+        real = ~p.is_ghost
+        seg = self.throat_segments()
+        frac, _ = throat_state(p.position[real], p.phase[real], seg, sim.dx)
+        pe = self.entry_pressures(seg[:, 4], self.vertical_depth(sim.selected("dimension_reduction")))
+        return {"width": seg[:, 4], "entry_pressure": pe, "nonwetting_fraction": frac}
 
     def reference_errors(self, sim) -> dict[str, float]:
         p = sim.particles
