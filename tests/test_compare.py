@@ -37,6 +37,27 @@ axes:
     assert 'time.t_end=0.001' in plain[0].overrides
 
 
+def test_variant_axis_is_named_override_sets_not_a_config_path(tmp_path):
+    """The ``variant`` axis: each value names a set of overrides and writes no ``variant=...``
+    override of its own; the reference (no ``set``) runs the base config as it is."""
+    m = load_matrix(_write(tmp_path, f"""
+base: {DISK}
+axes:
+  variant:
+    - {{value: reference}}
+    - {{value: plain, set: {{models.correction: none, models.kernel: cubic_spline}}}}
+  scene.params.particles_per_radius: [4, 6]
+"""))
+    assert [(r.variant["variant"], r.resolution) for r in m.runs] == [("reference", 4), ("reference", 6),
+                                                                      ("plain", 4), ("plain", 6)]
+    assert not any(o.startswith("variant=") for r in m.runs for o in r.overrides)
+    assert m.runs[0].overrides == ["scene.params.particles_per_radius=4"]
+    assert 'models.correction="none"' in m.runs[2].overrides and 'models.kernel="cubic_spline"' in m.runs[2].overrides
+    from porescale.config import load_config
+    for r in m.runs:  # every run config validates
+        load_config(DISK, r.overrides)
+
+
 def test_listed_combinations_run_only_those(tmp_path):
     m = load_matrix(_write(tmp_path, f"""
 base: {DISK}

@@ -24,7 +24,10 @@ def test_meniscus_at_rest_carries_the_eq29_capillary_pressure(tmp_path):
     in-plane part; a meniscus without its contact-line force or at 90 deg (778 Pa) is far
     outside.  The flow through the wetting plane must be held near rest: |v| < 2e-3 m/s, 20 % of
     the 1e-2 m/s set point of Kunz's quasistatic protocol (the start-up overshoot is 2e-2 m/s,
-    measured 1e-4 to 7e-4 m/s after 2 ms).
+    measured 1e-4 to 7e-4 m/s after 2 ms).  The spurious speed at rest (exact: 0) as the capillary
+    number max(mu) <max |v|> / sigma over the window: measured 0.018 (0.2 m/s at the contact lines,
+    a median speed of 2.5 mm/s); bound 0.05, a guard against a contact-line runaway, not a claim
+    that the currents are small.
     """
     ov = ["scene.params.particles_across=10", "time.t_end=4.0e-3", "scene.params.average_after=2.0e-3",
           "output.every=100000"]
@@ -35,4 +38,5 @@ def test_meniscus_at_rest_carries_the_eq29_capillary_pressure(tmp_path):
     assert err["p_c_reference"] == pytest.approx(ref, rel=1e-12)
     assert ref == pytest.approx(1263.95, abs=0.01)
     assert err["p_c_rel_error"] < 0.03
+    assert 0.0 < err["capillary_number"] < 0.05
     assert abs(s["final_diagnostics"]["pi_inflow_velocity"]) < 2e-3

@@ -17,6 +17,9 @@ Matrix file (YAML)::
 ``base`` may instead be an inline mapping under ``base_config``.  An axis value is used as it is;
 an entry ``{value: V, label: L, set: {path: value, ...}}`` attaches a short label and extra
 overrides to a value (wrap a mapping-valued value the same way: ``{value: {...}}``).
+The axis ``variant`` is not a config path: each of its values is a named set of overrides,
+``{value: NAME, set: {path: value, ...}}`` (``value`` is the name; ``set`` may be empty for the
+reference), for a matrix whose variants each change other fields (one model of a reference set).
 ``combinations`` as a list runs exactly those combinations (each a mapping of axis path to value)
 instead of the full product.  Every run is a *variant* (its values on the axes other than the
 resolution axis) at one resolution.  ``resolution`` defaults to the first axis whose path is one of
@@ -81,6 +84,10 @@ class Matrix:
     resolution: str | None
     metrics: list[str] | None
     runs: list[RunSpec]
+
+
+#: the axis whose values are named override sets, not values of one config path
+VARIANT_AXIS = "variant"
 
 
 def _short(path: str) -> str:
@@ -219,7 +226,8 @@ def load_matrix(path: str | Path) -> Matrix:
     for combo in combos:
         ov = [override(k, v) for k, v in common.items()]
         for ap, av in combo.items():
-            ov.append(override(ap, av.value))
+            if ap != VARIANT_AXIS:
+                ov.append(override(ap, av.value))
             ov += [override(k, v) for k, v in av.extra]
         variant = {ap: av.label for ap, av in combo.items() if ap != resolution}
         res = combo.get(resolution) if resolution else None

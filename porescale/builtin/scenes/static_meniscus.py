@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from pydantic import Field
 
 from porescale.builtin.scenes.capillary_rise import CapillaryRise, CapillaryRiseParams
@@ -45,6 +47,7 @@ class StaticMeniscus(CapillaryRise):
         super().__init__(params)
         self._pc_sum = 0.0  # integral of p_c dt over t > average_after [Pa s]
         self._pc_time = 0.0  # the time it covers [s]
+        self._vmax_sum = 0.0  # integral of the largest fluid speed dt over the same window [m]
 
     def p_bottom(self) -> float:
         return float(self.params.p_bottom) if self.params.p_bottom is not None else 0.0
@@ -77,13 +80,18 @@ class StaticMeniscus(CapillaryRise):
         if sim.time > t0 and sim.dt > 0.0:
             self._pc_sum += pc * sim.dt
             self._pc_time += sim.dt
+            p = sim.particles
+            v = p.velocity[p.real_fluid_mask]
+            self._vmax_sum += float(np.sqrt(np.max(np.einsum("ij,ij->i", v, v)))) * sim.dt if len(v) else 0.0
         d.update({"p_c_planes": pc, "p_c_mean": self._pc_sum / self._pc_time if self._pc_time > 0 else pc,
                   "p_c_reference": self.p_c_reference(sim)})
         return d
 
     def reference_errors(self, sim) -> dict[str, float]:
-        """p_c averaged over t > average_after against Eq. 29-30, and the in-plane contact angle it
-        implies, arccos((p_c - vertical term) b / (2 sigma))."""
+        """p_c averaged over t > average_after against Eq. 29-30, the in-plane contact angle it
+        implies, arccos((p_c - vertical term) b / (2 sigma)), and the spurious speed of the meniscus
+        at rest as a capillary number, Ca = max(mu_w, mu_n) <max |v|> / sigma (the largest fluid
+        speed, time-averaged over the same window; the exact state is at rest)."""
         P = self.params
         ref = self.p_c_reference(sim)
         in_plane_ref = P.sigma * math.cos(math.radians(P.theta0)) * 2.0 / P.gap
@@ -93,7 +101,8 @@ class StaticMeniscus(CapillaryRise):
             mean = self._pc_sum / n
             cos_app = (mean - (ref - in_plane_ref)) * P.gap / (2.0 * P.sigma)
             out.update({"p_c_mean": mean, "p_c_rel_error": abs(mean - ref) / abs(ref), "p_c_averaged_over_s": n,
-                        "apparent_angle_deg": math.degrees(math.acos(max(-1.0, min(1.0, cos_app))))})
+                        "apparent_angle_deg": math.degrees(math.acos(max(-1.0, min(1.0, cos_app)))),
+                        "capillary_number": max(P.mu_w, P.mu_n) * (self._vmax_sum / n) / P.sigma})
         # the relaxed states of a quasistatic protocol (controller quasistatic_drainage): in a
         # straight throat each must carry the same p_c, whatever S_w (|p_c|: the controlled plane
         # may be either side)
