@@ -373,6 +373,25 @@ def test_scene_throats_reads_the_state_it_is_given(tmp_path):
     assert np.all(sim.scene.throats(sim)["nonwetting_fraction"] == 1.0)
 
 
+def test_breakthrough_errors_against_a_reference_run(tmp_path):
+    """The drainage comparison's measures: with the breakthrough distance set beyond the domain the
+    run breaks through after its first step, so t_bt is that step's time and S_w the porous part's
+    (all FC-43: 1 to within the first step's motion); against a reference (2 t_bt, S_w - 0.1) the
+    errors must be exactly 1/2 and 0.1.  Without a breakthrough there are no breakthrough errors."""
+    over = ["time.max_steps=1", "models.params.breakthrough_stop.distance=1000.0"]
+    s = Simulation(load_config(MINI, over), out_dir=tmp_path / "a").run()
+    e = s["reference_errors"]
+    t, sw = e["breakthrough_time"], e["breakthrough_saturation"]
+    assert t == pytest.approx(s["time"], rel=1e-12) and sw == pytest.approx(s["final_diagnostics"]["S_w"], rel=1e-12)
+    assert sw > 0.99 and "breakthrough_time_error" not in e
+    ref = [f"scene.params.reference_breakthrough=[{2 * t!r}, {sw - 0.1!r}]"]
+    e2 = Simulation(load_config(MINI, over + ref), out_dir=tmp_path / "b").run()["reference_errors"]
+    assert e2["breakthrough_time_error"] == pytest.approx(0.5, rel=1e-9)
+    assert e2["breakthrough_saturation_error"] == pytest.approx(0.1, rel=1e-9)
+    e3 = Simulation(load_config(MINI, ["time.max_steps=1"] + ref), out_dir=tmp_path / "c").run()["reference_errors"]
+    assert "breakthrough_time" not in e3 and "breakthrough_time_error" not in e3
+
+
 # ---------------------------------------------------------------------------------------------
 # pillar layout files and the shipped reference layout (docs/validation/31-micromodel-geometry.md)
 # ---------------------------------------------------------------------------------------------

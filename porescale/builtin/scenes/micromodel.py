@@ -41,10 +41,15 @@ the permeability ratio of the RSP rescaling (Eq. 37) follows; the config then se
 tension or contact-line model.
 
 There is no analytic reference for the whole drainage.  ``reference_errors`` are two checks that
-must hold whatever the layout:
+must hold whatever the layout (volume balance, invaded throats) and the breakthrough measures:
 
 * ``volume_balance_error``: |net volume in at the inlet - net volume out at the outlet| over the
   pore volume of the porous part (incompressible flow: what enters must leave);
+* ``breakthrough_time``, ``breakthrough_saturation`` (a run that ended at breakthrough), and with
+  the scene parameter ``reference_breakthrough`` (t, S_w) of a reference run (the reference models
+  at a finer resolution) ``breakthrough_time_error`` |t - t_ref| / t_ref and
+  ``breakthrough_saturation_error`` |S_w - S_w,ref|: the model comparison's measures on the drainage
+  (configs/compare/mini_drainage_models.yaml);
 * ``invaded_above_entry_pressure`` (pillar models only): the number of throats invaded at the end
   (non-wetting fraction > 1/2 within one spacing of the throat segment,
   ``porescale.analysis.throat_occupancy``) whose Eq. 29-30 entry pressure
@@ -109,6 +114,9 @@ class MicromodelDrainageParams(BaseModel):
                                                             "for the kernel support plus one spacing")
     initial_pressure: Literal["linear", "uniform"] = Field(
         "linear", description="initial pressure: linear from p_in to p_out, or p_out everywhere")
+    reference_breakthrough: tuple[float, float] | None = Field(
+        None, description="(t [s], S_w) at breakthrough of a reference run: adds breakthrough_time_error and "
+                          "breakthrough_saturation_error")
     single_phase: bool = Field(False, description="fill the whole domain with the non-wetting phase (water): the "
                                                   "single-phase flux of Kunz Sect. 5; no surface tension")
 
@@ -407,6 +415,20 @@ class MicromodelDrainage(SceneBase):
         pe = self.entry_pressures(seg[:, 4], self.vertical_depth(sim.selected("dimension_reduction")))
         return {"width": seg[:, 4], "entry_pressure": pe, "nonwetting_fraction": frac}
 
+    def _breakthrough_errors(self, sim) -> dict[str, float]:
+        """t and S_w at breakthrough (where a controller reports one), and against the
+        ``reference_breakthrough`` of a reference run: |t - t_ref| / t_ref and |S_w - S_w,ref|.  A
+        run that has not broken through gets neither (its status and stop reason say why)."""
+        if not any(c.summary(sim).get("breakthrough") for c in sim.selected("controller")):
+            return {}
+        t, s_w = float(sim.time), self._measure(sim).get("S_w", float("nan"))
+        out = {"breakthrough_time": t, "breakthrough_saturation": s_w}
+        if self.params.reference_breakthrough is not None:
+            t_ref, s_ref = self.params.reference_breakthrough
+            out.update({"breakthrough_time_error": abs(t - t_ref) / t_ref,
+                        "breakthrough_saturation_error": abs(s_w - s_ref)})
+        return out
+
     def reference_errors(self, sim) -> dict[str, float]:
         p = sim.particles
         mm = self.micromodel()
@@ -417,6 +439,7 @@ class MicromodelDrainage(SceneBase):
         if "inlet" in volumes and "outlet" in volumes:
             (in_ins, in_rem), (out_ins, out_rem) = volumes["inlet"], volumes["outlet"]
             out["volume_balance_error"] = abs((in_ins - in_rem) - (out_rem - out_ins)) / pore
+        out.update(self._breakthrough_errors(sim))
         if not mm.is_image and not self.params.single_phase:
             real = ~p.is_ghost
             widths, invaded = self.invaded_throats(p.position[real], p.phase[real], sim.dx)
