@@ -182,3 +182,30 @@ def test_missing_out_is_an_argparse_error(sweep, capsys):
     with pytest.raises(SystemExit) as exc:
         sweep_report.main([str(runs["dp4000"])])
     assert exc.value.code == 2 and "--out" in capsys.readouterr().err
+
+
+def test_quasistatic_stage_check_sets_p_c_against_the_throats_being_invaded():
+    """Three throats (entry pressures 1750, 1500, 1300 Pa).  Stage 1: the 1300 Pa throat is
+    invaded (fraction 0 -> 1) and the 1500 Pa one holds a meniscus (0.4), p_c = 1480 Pa: nearest
+    is 1500 Pa, error 1.33 % (passed).  Stage 2: the 1500 Pa throat is now invaded (0.4 -> 1) and
+    the 1750 Pa one holds a meniscus (0.3), p_c = 1600 Pa: nearest 1500 Pa, error 6.7 % (failed).
+    Stage 3 carries no fractions (a run of an older porescale) and is left out."""
+    from porescale.analysis.sweep_report import quasistatic_stage_check, stage_markdown
+
+    throats = {"width_m": [80e-6, 100e-6, 130e-6], "entry_pressure_Pa": [1750.0, 1500.0, 1300.0]}
+    states = [{"stage": 1, "S_w": 0.95, "p_c": 1480.0, "throat_nonwetting_fraction": [0.0, 0.4, 1.0]},
+              {"stage": 2, "S_w": 0.90, "p_c": 1600.0, "throat_nonwetting_fraction": [0.3, 1.0, None]},
+              {"stage": 3, "S_w": 0.85, "p_c": 1700.0}]
+    rows = quasistatic_stage_check(states, throats)
+    assert [r["stage"] for r in rows] == [1, 2]
+    a, b = rows
+    assert (a["newly_invaded"], a["menisci"]) == (1, 1) and a["nearest_entry_pressure_Pa"] == 1500.0
+    assert a["error"] == pytest.approx(20.0 / 1500.0) and a["passed"] is True
+    assert a["entry_pressure_range_Pa"] == [1300.0, 1500.0]
+    # stage 2: the 100 um throat went 0.4 -> 1.0 (newly invaded), the 80 um one holds a meniscus
+    assert (b["newly_invaded"], b["menisci"]) == (1, 1)
+    assert b["nearest_entry_pressure_Pa"] == 1500.0 and b["error"] == pytest.approx(100.0 / 1500.0)
+    assert b["passed"] is False
+    assert quasistatic_stage_check(states, None) == []
+    md = stage_markdown(rows)
+    assert md.count("\n") == 4 and "| 1 | 0.95 | 1480 |" in md

@@ -21,7 +21,11 @@ is read as far as it got) and writes
   balance error at the end; then the checks of the sweep: over the breakthrough runs, that S_w at
   breakthrough decreases and A_wn at breakthrough increases as dp increases; the highest dp with
   a stopped front against the lowest dp with breakthrough.  The .md is a table to paste into the
-  docs followed by the checks as bullets; the table and the checks are also printed.
+  docs followed by the checks as bullets; the table and the checks are also printed.  With
+  --quasistatic, the stage check of Sect. 4.2.3 follows: each relaxed state's p_c against the
+  Eq. 29-30 entry pressures of the throats being invaded at that stage (invaded since the last
+  state, or holding a meniscus), from the throat fractions the controller recorded
+  (:func:`quasistatic_stage_check`).
 
 How a run ended is read from its summary.json (controllers.breakthrough_stop: breakthrough or
 stopped_front) when that summary is of the run's last diagnostics row; a run without a summary,
@@ -231,6 +235,68 @@ def quasistatic_states(qs_dir) -> list[dict]:
         relaxed = relaxed_states_from_diagnostics(t, cols["qs_stage"], cols["qs_relaxing"], cols["qs_S_w"],
                                                   cols["dp"], *cols["qs_params"])
     return [{**r, "a_wn": float(np.interp(r["time"], t, cols["a_wn"]))} for r in relaxed]
+
+
+def quasistatic_throats(qs_dir) -> dict | None:
+    """The throat table (``width_m``, ``entry_pressure_Pa``) the quasistatic controller wrote into
+    the run's summary (a pillar micro-model; None otherwise or before a summary)."""
+    _, summary = load(run_folder(qs_dir))
+    return (summary.get("controllers", {}) or {}).get("quasistatic_drainage", {}).get("throats")
+
+
+#: a throat holds a meniscus at a relaxed state when its non-wetting fraction lies in this range
+MENISCUS_FRACTION = (0.1, 0.9)
+
+
+def quasistatic_stage_check(states: list[dict], throats: dict | None, tol: float = 0.05) -> list[dict]:
+    """Each relaxed state's p_c against the Eq. 29-30 entry pressures of the throats being invaded
+    at that stage: those invaded (non-wetting fraction > 1/2) since the previous state (the first:
+    since the start, when the porous part is all wetting) and those holding a meniscus (fraction in
+    MENISCUS_FRACTION).  ``error`` is |p_c - p_e| / p_e for the nearest of them; ``passed`` is
+    error <= tol (None where the state carries no throat fractions or no throat is being invaded)."""
+    if not throats:
+        return []
+    pe = np.asarray(throats["entry_pressure_Pa"], dtype=float)
+    width = np.asarray(throats["width_m"], dtype=float)
+    prev = np.zeros(pe.shape)
+    out = []
+    for s in states:
+        frac = s.get("throat_nonwetting_fraction")
+        if frac is None:
+            continue
+        f = np.array([0.0 if v is None else float(v) for v in frac])
+        new = (f > 0.5) & (prev <= 0.5)
+        meniscus = (f > MENISCUS_FRACTION[0]) & (f < MENISCUS_FRACTION[1])
+        cand = new | meniscus
+        row = {"stage": s["stage"], "S_w": s["S_w"], "p_c_Pa": s["p_c"], "newly_invaded": int(new.sum()),
+               "menisci": int(meniscus.sum())}
+        if cand.any():
+            k = np.flatnonzero(cand)[np.argmin(np.abs(s["p_c"] - pe[cand]) / pe[cand])]
+            err = abs(s["p_c"] - pe[k]) / pe[k]
+            row.update({"entry_pressure_range_Pa": [float(pe[cand].min()), float(pe[cand].max())],
+                        "nearest_entry_pressure_Pa": float(pe[k]), "nearest_width_um": float(width[k] * 1e6),
+                        "error": float(err), "passed": bool(err <= tol)})
+        else:
+            row.update({"entry_pressure_range_Pa": None, "nearest_entry_pressure_Pa": None,
+                        "nearest_width_um": None, "error": None, "passed": None})
+        out.append(row)
+        prev = f
+    return out
+
+
+def stage_markdown(stages: list[dict]) -> str:
+    """The quasistatic stage check as a markdown table."""
+    if not stages:
+        return ""
+    lines = ["| stage | S_w [-] | p_c [Pa] | throats invaded since the last state | menisci in throats | "
+             "their entry pressures [Pa] | nearest [Pa] (width [um]) | error | within 5 % |", "|" + "---|" * 9]
+    for r in stages:
+        rng = r["entry_pressure_range_Pa"]
+        lines.append(f"| {r['stage']} | {fmt(r['S_w'])} | {fmt(r['p_c_Pa'])} | {r['newly_invaded']} | {r['menisci']} | "
+                     + (f"{fmt(rng[0])}-{fmt(rng[1])} | {fmt(r['nearest_entry_pressure_Pa'])} "
+                        f"({fmt(r['nearest_width_um'], 3)}) | {fmt(r['error'], 2)} | {fmt(r['passed'])} |"
+                        if rng else "none | n/a | n/a | n/a |"))
+    return "\n".join(lines) + "\n"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -466,14 +532,16 @@ def report(run_dirs, prefix, quasistatic=None, final: list[str] | None = None, w
     qs_dir = run_folder(quasistatic) if quasistatic else None
     runs = sorted((load_run(d) for d in folders), key=lambda r: r.dp)
     states = quasistatic_states(qs_dir) if qs_dir else None
+    stages = quasistatic_stage_check(states, quasistatic_throats(qs_dir)) if qs_dir else []
     rows = [r.row for r in runs]
     checks_ = checks(rows)
     prefix = Path(prefix)
     prefix.parent.mkdir(parents=True, exist_ok=True)
     info = {"runs": rows, "checks": checks_, "window_rows": int(window),
-            "quasistatic": None if qs_dir is None else {"run": str(qs_dir), "relaxed_states": states}}
+            "quasistatic": None if qs_dir is None else {"run": str(qs_dir), "relaxed_states": states,
+                                                        "stage_check": stages}}
     _with(prefix, ".json").write_text(json.dumps(info, indent=1) + "\n")
-    _with(prefix, ".md").write_text(markdown(rows, checks_))
+    _with(prefix, ".md").write_text(markdown(rows, checks_) + ("\n" + stage_markdown(stages) if stages else ""))
     _series_figure(_with(prefix, ".png"), runs, states, window)
     _final_figure(_with(prefix, "_final.png"), _final_runs(runs, final))
     return info
@@ -503,6 +571,8 @@ def main(argv=None) -> int:
     final = [f for f in args.final.split(",") if f] if args.final else None
     info = report(args.run_dirs, args.out, args.quasistatic, final, args.window)
     sys.stdout.write(markdown(info["runs"], info["checks"]))
+    if info["quasistatic"] and info["quasistatic"]["stage_check"]:
+        sys.stdout.write("\n" + stage_markdown(info["quasistatic"]["stage_check"]))
     prefix = Path(args.out)
     for suffix in (".png", "_final.png", ".json", ".md"):
         print(f"wrote: {_with(prefix, suffix)}")
