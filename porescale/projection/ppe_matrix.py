@@ -462,15 +462,19 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
             out_val[t + 1] = vq
 
 
-@nb.njit(cache=True, parallel=True)
-def _compact_rows(src_ptr, counts, src_idx, src_val, dst_ptr, dst_idx, dst_val):
-    """Copy the first ``counts[k]`` entries of every slot to the exact CSR layout ``dst_ptr``."""
-    for k in nb.prange(counts.shape[0]):
+@nb.njit(cache=True)
+def _compact_rows(src_ptr, counts, idx, val, dst_ptr):
+    """Move the first ``counts[k]`` entries of every slot down to the exact CSR layout ``dst_ptr``,
+    in place: every row moves towards the front (dst_ptr[k] <= src_ptr[k]) and the rows go in
+    order, so no entry is overwritten before it is read (serial; one pass over the entries, no
+    second copy of the matrix)."""
+    for k in range(counts.shape[0]):
         s = src_ptr[k]
         t = dst_ptr[k]
-        for q in range(counts[k]):
-            dst_idx[t + q] = src_idx[s + q]
-            dst_val[t + q] = src_val[s + q]
+        if s != t:
+            for q in range(counts[k]):
+                idx[t + q] = idx[s + q]
+                val[t + q] = val[s + q]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -705,10 +709,8 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
     if nnz != int(out_ptr[-1]):
         dst_ptr = np.zeros(nrows + 1, dtype=np.int64)
         np.cumsum(counts, out=dst_ptr[1:])
-        dst_idx = np.empty(nnz, dtype=itype)
-        dst_val = np.empty(nnz, dtype=np.float64)
-        _compact_rows(out_ptr, counts, out_idx, out_val, dst_ptr, dst_idx, dst_val)
-        out_ptr, out_idx, out_val = dst_ptr, dst_idx, dst_val
+        _compact_rows(out_ptr, counts, out_idx, out_val, dst_ptr)
+        out_ptr, out_idx, out_val = dst_ptr, out_idx[:nnz], out_val[:nnz]
 
     indptr = out_ptr.astype(itype, copy=False)
     matrix = sp.csr_matrix((out_val, out_idx, indptr), shape=(nrows, nrows))
