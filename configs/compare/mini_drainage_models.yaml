@@ -8,10 +8,12 @@
 #   breakthrough_saturation_error  |S_w,bt - S_w,ref|
 #   volume_balance_error           |net volume in - net volume out| / pore volume
 #   invaded_above_entry_pressure   throats invaded whose Eq. 29-30 entry pressure exceeds dp (count)
-# against the reference set at dx = 8.33 um (60 across), reference_breakthrough below, from
+# against the reference set at dx = 8.33 um (60 across): breakthrough at t = 9.7145 ms, S_w = 0.2982
+# (3524 steps, volume balance 1.3e-3, no throat invaded above its entry pressure), from
 #   porescale run configs/kunz2015/mini_drainage.yaml --set resolution.dx=8.333333333333333e-6 \
 #       [the set: block below] --out out/mini_ref_dx8
-# A variant that does not break through before t_end has no breakthrough errors (its row says so).
+# Resolutions: dx = 16.7 and 12.5 um (30 and 40 across the 0.5 mm width; the 70 um throat is 4.2 and
+# 5.6 spacings wide).  A variant that does not break through before t_end has no breakthrough errors (its row says so).
 #   porescale compare configs/compare/mini_drainage_models.yaml --workers 2 --out out/compare/mini_drainage_models
 title: Models on the five-pillar drainage to breakthrough (dp = 1.86 kPa)
 base: ../kunz2015/mini_drainage.yaml
@@ -20,7 +22,7 @@ set:
   time.capillary_factor: 0.7
   models.params.pyamg_bicgstab: {tol: 1.0e-4, amg: rs, smoother: gs_fb, reuse: remap, backend: numba, fallback: direct}
   models.params.dfdi: {density_tol: 1.0e-2}
-  scene.params.reference_breakthrough: [REF_T, REF_S]
+  scene.params.reference_breakthrough: [9.7145e-3, 0.2982]
   output.every: 100000
 axes:
   variant:
@@ -31,6 +33,6 @@ axes:
     - {value: clf_local, set: {models.params.clf.angle: local}}
     - {value: incremental, set: {models.params.dfdi.projection: incremental}}
     - {value: df, set: {models.scheme: df, models.params.dfdi: null}}
-  resolution.dx: [12.5e-6, 10.0e-6]
+  resolution.dx: [16.666666666666668e-6, 12.5e-6]
 resolution: resolution.dx
 metrics: [breakthrough_time_error, breakthrough_saturation_error, volume_balance_error]
