@@ -64,7 +64,7 @@ class Capabilities:
     #: usable Laplace jump (None: none declared); a run above it warns (porescale.preflight)
     density_ratio_max: float | None = None
     #: scene: what its geometry offers (``wall_distance``, ``velocity``, ``open_boundaries``,
-    #: ``porous_region``); each named method is implemented when listed
+    #: ``porous_region``, ``throats``); each named method is implemented when listed
     scene_provides: tuple[str, ...] = ()
 
     def replace(self, **changes) -> "Capabilities":
@@ -75,7 +75,7 @@ class Capabilities:
 #: when the scene lacks it
 SCENE_NEEDS: dict[str, str] = {"two_phase": "the scene has one fluid phase", "walls": "the scene has no walls"}
 #: the geometry methods a scene may declare in ``Capabilities.scene_provides``
-SCENE_PROVIDES = ("wall_distance", "velocity", "open_boundaries", "porous_region")
+SCENE_PROVIDES = ("wall_distance", "velocity", "open_boundaries", "porous_region", "throats")
 
 
 @dataclass
@@ -635,6 +635,11 @@ class SceneBase(ModelBase):
 
     def porous_region(self):  # pragma: no cover
         raise NotImplementedError(f"scene {self.name!r} has no porous region")
+
+    def throats(self, sim) -> dict | None:  # pragma: no cover
+        """The throats in the current state: ``width`` [m], ``entry_pressure`` [Pa] and
+        ``nonwetting_fraction`` arrays, one entry a throat (None: the geometry has none)."""
+        raise NotImplementedError(f"scene {self.name!r} has no throats")
 
 
 class DiagnosticBase(ModelBase):
