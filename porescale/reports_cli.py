@@ -3,6 +3,7 @@
     porescale report drainage OUT [PREFIX] [--a A --b B --c C --every N]
     porescale report throats OUT [--snapshot K --dp PA --json FILE]
     porescale report sweep OUT [OUT ...] --out PREFIX [--quasistatic QS_OUT --final OUT1,OUT2]
+    porescale report resolution COARSE FINE [COARSE FINE ...] --out PREFIX [--tol 0.03]
     porescale report poiseuille OUT [OUT.png]
     porescale report capillary-rise OUT [PREFIX] [--window S --skip S]
     porescale report motion OUT [--bands ... --speeds]
@@ -51,6 +52,8 @@ REPORTS = (
            "their entry pressures", "dir"),
     Report("sweep", "sweep_report", "a pressure sweep of dynamic drainage runs side by side: S_w, p_c, areas, "
            "F against t, p_c - S_w, final states, table and checks (Kunz Fig. 9, 12, 13)", "dir"),
+    Report("resolution", "resolution_report", "one drainage at two resolutions: the largest S_w(t) difference and "
+           "the throats invaded in one run only", "dir"),
     Report("poiseuille", "poiseuille_report", "velocity profiles and pressure along the channel of a poiseuille "
            "run (Kunz Fig. 5)", "dir", ("poiseuille_report.png",)),
     Report("capillary-rise", "capillary_rise_report", "dynamic contact angle and h_w(t) of a capillary_rise run "

@@ -209,3 +209,38 @@ def test_quasistatic_stage_check_sets_p_c_against_the_throats_being_invaded():
     assert quasistatic_stage_check(states, None) == []
     md = stage_markdown(rows)
     assert md.count("\n") == 4 and "| 1 | 0.95 | 1480 |" in md
+
+
+def test_resolution_pair_measures_the_S_w_difference_and_the_throat_sets(sweep, tmp_path):
+    """`porescale report resolution`: two runs of one drainage whose S_w(t) fall linearly to 0.55
+    and 0.53 differ by at most 0.02 (at the end; the finer run interpolated onto the coarse times),
+    within 0.03, and hold the same throats (fronts 0.48 and 0.488 mm into the synthetic lattice);
+    a pair ending at 0.55 and 0.2 differs by 0.35, and the deeper front (0.62 mm) holds one throat
+    more, the 124.5 um one whose midpoint is at x = 0.615 mm, invaded in the finer run only."""
+    from porescale.analysis import resolution_report
+    from porescale.cli import main as cli
+
+    _, runs = sweep
+    near = write_run(tmp_path / "near", 4000.0, 0.53, 2e-7, summary=_breakthrough())
+    deep = write_run(tmp_path / "deep", 4000.0, 0.2, 2e-7, summary=_breakthrough())
+    close = resolution_report.compare_pair(runs["dp4000"], near)
+    assert close["max_abs_dS_w"] == pytest.approx(0.02, abs=1e-9) and close["S_w_agrees"] is True
+    assert close["t_max_abs_dS_w_ms"] == pytest.approx(199 * 5e-5 * 1e3)
+    assert close["end"] == ["breakthrough at t = 9.95 ms"] * 2
+    assert close["same_invaded_throats"] is True and close["invaded_throats"][0] > 0
+    far = resolution_report.compare_pair(runs["dp4000"], deep)
+    assert far["max_abs_dS_w"] == pytest.approx(0.35, abs=1e-9) and far["S_w_agrees"] is False
+    assert far["same_invaded_throats"] is False and not far["invaded_coarse_only"]
+    assert far["invaded_throats"][1] == far["invaded_throats"][0] + 1
+    (extra,) = far["invaded_fine_only"]
+    assert extra["width_um"] == pytest.approx(124.5, abs=0.1) and extra["x_mid_mm"] == pytest.approx(0.615, abs=1e-3)
+    prefix = tmp_path / "res" / "pair"
+    assert cli(["report", "resolution", str(runs["dp4000"]), str(near), str(runs["dp4000"]), str(deep),
+                "--out", str(prefix)]) == 0
+    for suffix in (".png", ".json", ".md"):
+        assert (tmp_path / "res" / f"pair{suffix}").is_file()
+    md = (tmp_path / "res" / "pair.md").read_text()
+    assert len([line for line in md.splitlines() if line.startswith("| ")]) == 3
+    assert "| yes (tol 0.03) |" in md and "| no (tol 0.03) |" in md and "fine: 125 um at (0.615, " in md
+    with pytest.raises(SystemExit, match="in pairs"):
+        resolution_report.report([runs["dp4000"]], prefix)
