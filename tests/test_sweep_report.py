@@ -110,6 +110,10 @@ def test_rows_read_the_end_from_the_summary(sweep):
     p = load_raw(MINI)["scene"]["params"]
     pore = p["length"] * p["width"] - sum(math.pi * r ** 2 for _, _, r in p["pillars"])
     assert rows["dp3000"]["volume_balance_error_end"] == pytest.approx(0.1e-7 * 199 / pore, rel=1e-9)
+    assert rows["dp3000"]["volume_balance_max_abs"] == pytest.approx(0.1e-7 * 199 / pore, rel=1e-9)
+    # the signed balance 0.1e-7 k / pore averaged over rows k = 100 ... 199 (t >= t_end / 2)
+    assert rows["dp3000"]["volume_balance_mean_second_half"] == pytest.approx(0.1e-7 * 149.5 / pore, rel=1e-9)
+    assert rows["dp1500"]["volume_balance_mean_second_half"] is None  # the diagnostic only: no sign
     assert r["throats"] > 0 and 0 <= r["invaded_throats"] <= r["throats"]
 
 

@@ -33,7 +33,10 @@ or with an older one (a run resumed since), is "not finished" (running/interrupt
 t).  dp is the config's scene.params.dp (else p_in - p_out of the first row).  The volume balance
 error is the diagnostic volume_balance_error where the run has it, else |net volume in at the
 inlet - net volume out at the outlet| / pore area from the open-plane volume diagnostics (the
-scene's reference error, at every row).
+scene's reference error, at every row); the table gives it at the end, its largest value, and the
+mean of the signed balance over the second half of the run (the open planes insert and remove
+whole particles at different moments, so the running balance jitters by a fraction of a particle
+layer, width x dx, while a volume gain or loss shows as a drift of its mean).
 """
 
 from __future__ import annotations
@@ -56,7 +59,9 @@ END_MARKERS = {"breakthrough": "*", "stopped front": "s", "not finished": "o"}
 TABLE = (("dp_kPa", "dp [kPa]"), ("end", "end"), ("t_end_ms", "t_end [ms]"), ("steps", "steps"),
          ("wall_time_s", "wall time [s]"), ("S_w_end", "S_w end [-]"), ("A_wn_end_mm2", "A_wn end [mm^2]"),
          ("a_wn_end_per_m", "a_wn end [1/m]"), ("p_c_median_second_half_Pa", "median p_c, 2nd half [Pa]"),
-         ("invaded_throats", "invaded throats"), ("volume_balance_error_end", "volume balance error end [-]"))
+         ("invaded_throats", "invaded throats"), ("volume_balance_error_end", "volume balance error end [-]"),
+         ("volume_balance_max_abs", "largest volume balance error [-]"),
+         ("volume_balance_mean_second_half", "mean signed volume balance, 2nd half [-]"))
 
 
 @dataclass
@@ -167,6 +172,22 @@ def volume_balance(diag: dict, geo) -> np.ndarray | None:
     return np.abs(net_in - net_out) / pore
 
 
+def volume_balance_signed(diag: dict, geo) -> np.ndarray | None:
+    """(net volume in at the inlet - net volume out at the outlet) / pore area [-] at every row from
+    the open-plane volume diagnostics (positive: the domain holds more particles than at the start);
+    None without them.  Its running value jitters by a fraction of a particle layer at the open
+    planes (they insert and remove whole particles, at different moments); a drift of its mean is
+    a volume gain or loss."""
+    keys = ("inlet_inserted_volume", "inlet_removed_volume", "outlet_inserted_volume", "outlet_removed_volume")
+    if not geo.micromodel or not all(k in diag for k in keys):
+        return None
+    mm = geo.mm
+    pore = mm.porosity() * mm.length * mm.width
+    net_in = diag["inlet_inserted_volume"] - diag["inlet_removed_volume"]
+    net_out = diag["outlet_removed_volume"] - diag["outlet_inserted_volume"]
+    return (net_in - net_out) / pore
+
+
 def invaded_throats(out_dir: Path, run, geo) -> tuple[int | None, int | None, str | None]:
     """(invaded, throats, note) at the last snapshot (porescale.analysis.throat_occupancy); None
     and a note for a run that is not a pillar micro-model or has no snapshot."""
@@ -194,6 +215,7 @@ def load_run(out_dir) -> SweepRun:
         geo = _Geometry(run)
         n_inv, n_throats, note = invaded_throats(out_dir, run, geo)
         vbe = volume_balance(d, geo)
+        vbs = volume_balance_signed(d, geo)
         inflow = np.asarray(d["inflow_velocity"], dtype=float) if "inflow_velocity" in d else None
         last_step = int(d["step"][-1])
     t = cols["time"]
@@ -213,7 +235,10 @@ def load_run(out_dir) -> SweepRun:
            "a_wn_end_per_m": float(cols["a_wn"][-1]),
            "p_c_median_second_half_Pa": second_half_median(t, cols["p_c_interfaces"]),
            "invaded_throats": n_inv, "throats": n_throats,
-           "volume_balance_error_end": float(vbe[-1]) if vbe is not None else None, "notes": notes}
+           "volume_balance_error_end": float(vbe[-1]) if vbe is not None else None,
+           "volume_balance_max_abs": float(np.max(np.abs(vbe))) if vbe is not None else None,
+           "volume_balance_mean_second_half": (float(np.mean(vbs[t >= 0.5 * (t[0] + t[-1])]))
+                                               if vbs is not None else None), "notes": notes}
     return SweepRun(out_dir, row, cols, inflow)
 
 
