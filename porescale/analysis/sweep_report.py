@@ -162,14 +162,8 @@ def volume_balance(diag: dict, geo) -> np.ndarray | None:
     reference error) from the open-plane volumes of a micro-model; None without either."""
     if "volume_balance_error" in diag:
         return np.asarray(diag["volume_balance_error"], dtype=float)
-    keys = ("inlet_inserted_volume", "inlet_removed_volume", "outlet_inserted_volume", "outlet_removed_volume")
-    if not geo.micromodel or not all(k in diag for k in keys):
-        return None
-    mm = geo.mm
-    pore = mm.porosity() * mm.length * mm.width
-    net_in = diag["inlet_inserted_volume"] - diag["inlet_removed_volume"]
-    net_out = diag["outlet_removed_volume"] - diag["outlet_inserted_volume"]
-    return np.abs(net_in - net_out) / pore
+    signed = volume_balance_signed(diag, geo)
+    return None if signed is None else np.abs(signed)
 
 
 def volume_balance_signed(diag: dict, geo) -> np.ndarray | None:
