@@ -11,8 +11,9 @@ resolution uncertainty of a drainage curve (Kunz Fig. 9) explicit:
   sweep asks of two resolutions).
 * **Invaded throats** (pillar micro-models): the throats with a non-wetting fraction above 1/2
   (``porescale.analysis.throat_occupancy``) in one snapshot of each run: the last of each when both
-  ended at breakthrough (the same event), else the last snapshot of each at or before the earlier
-  end; the throats invaded in one run only are listed (by position and width).
+  ended at breakthrough (the same event), else two snapshots close in time at or before the
+  earlier end (the latest of one run and the other's nearest to it); the throats invaded in one
+  run only are listed (by position and width).
 
 Writes PREFIX.png (S_w(t) of every pair and their difference), PREFIX.json and PREFIX.md.
 """
@@ -31,14 +32,13 @@ __all__ = ["compare_pair", "report", "main"]
 
 
 def _history(out_dir: Path, run) -> dict:
-    from porescale.config import load_config
+    from porescale.analysis.phase_snapshots import _Geometry
     from porescale.io import read_summary
 
     d = run.diagnostics
     if "S_w" not in d or len(d["time"]) == 0:
         raise SystemExit(f"error: resolution report: {out_dir / 'run.h5'} has no S_w diagnostics")
-    resolved = load_config(raw=run.config)
-    dx = resolved.config.resolution.dx
+    dx = _Geometry(run).dx  # resolution.dx, else the scene's own (e.g. from particles_across)
     summary_path = out_dir / "summary.json"
     summary = read_summary(summary_path) if summary_path.is_file() else {}
     t = np.asarray(d["time"], dtype=float)
@@ -64,6 +64,17 @@ def _snapshot_at_or_before(times: np.ndarray, t: float) -> int:
     return max(k, 0)
 
 
+def _snapshot_pair(coarse_times: np.ndarray, fine_times: np.ndarray, t_common: float) -> tuple[int, int]:
+    """Snapshots of the two runs close in time, at or before ``t_common``: the latest of the run
+    whose latest such snapshot is earlier, and the other run's nearest to it."""
+    kc, kf = _snapshot_at_or_before(coarse_times, t_common), _snapshot_at_or_before(fine_times, t_common)
+    if coarse_times[kc] <= fine_times[kf]:
+        kf = int(np.argmin(np.abs(fine_times[: kf + 1] - coarse_times[kc])))
+    else:
+        kc = int(np.argmin(np.abs(coarse_times[: kc + 1] - fine_times[kf])))
+    return kc, kf
+
+
 def _key(throat: dict) -> tuple[float, float]:
     """A throat's identity across resolutions: its midpoint [mm], to 1 um (the geometry is the same)."""
     return (round(throat["x_mid_mm"], 3), round(throat["y_mid_mm"], 3))
@@ -81,11 +92,14 @@ def compare_pair(coarse_dir, fine_dir, tol: float = 0.03) -> dict:
             hist.append(_history(p, run))
         both_bt = all(h["end"] == "breakthrough" for h in hist)
         t_common = min(float(h["time"][-1]) for h in hist)
-        for p, run, h in zip(dirs, runs, hist):
-            times = h["snapshot_times"]
-            k = len(times) - 1 if both_bt else _snapshot_at_or_before(times, t_common)
-            snap_t.append(float(times[k]) if len(times) else float("nan"))
-            invaded.append(_invaded(p, run, k) if len(times) else None)
+        times = [h["snapshot_times"] for h in hist]
+        if all(len(ts) for ts in times):
+            ks = [len(ts) - 1 for ts in times] if both_bt else _snapshot_pair(times[0], times[1], t_common)
+            for p, run, ts, k in zip(dirs, runs, times, ks):
+                snap_t.append(float(ts[k]))
+                invaded.append(_invaded(p, run, k))
+        else:
+            snap_t, invaded = [float("nan")] * 2, [None, None]
     finally:
         for run in runs:
             run.close()
