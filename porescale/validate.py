@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import datetime
 import math
+import os
 import platform
+import re
 import shlex
 import sys
 import time
@@ -221,6 +223,23 @@ def _fmt(v) -> str:
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.3g}"
 
 
+_MD_LINK = re.compile(r"(!?\[[^\]]*\])\(([^)\s]+)\)")
+
+
+def relink(text: str, source_dir: Path, doc_dir: Path) -> str:
+    """``text`` (Markdown written in ``source_dir``) with its relative link and image targets
+    rewritten to point at the same files from ``doc_dir`` (a fragment's ``micromodel/a.png`` is
+    ``validation/micromodel/a.png`` in docs/validation.md); anchors, absolute paths and URLs stay."""
+    def sub(m: re.Match) -> str:
+        target = m.group(2)
+        if target.startswith(("#", "/")) or "://" in target or target.startswith("mailto:"):
+            return m.group(0)
+        new = os.path.relpath(Path(source_dir) / target, doc_dir)
+        return f"{m.group(1)}({Path(new).as_posix()})"
+
+    return _MD_LINK.sub(sub, text)
+
+
 def write_report(doc: Path, command: str, quick: bool, results: list[tuple[Case, dict, Path]],
                  uncovered: list[str], fragments_dir: Path | None = FRAGMENTS,
                  elapsed_s: float | None = None) -> tuple[Path, int]:
@@ -277,7 +296,8 @@ def write_report(doc: Path, command: str, quick: bool, results: list[tuple[Case,
         lines += [f"Scenes with a reference but no validation case: {', '.join(uncovered)}.", ""]
     lines += ["## Generated results", ""] + details
     for frag in sorted(Path(fragments_dir).glob("*.md")) if fragments_dir is not None else []:
-        lines += [f"<!-- included verbatim from docs/validation/{frag.name} -->", "", frag.read_text().rstrip(), ""]
+        text = relink(frag.read_text().rstrip(), frag.parent, doc.parent)
+        lines += [f"<!-- included verbatim from docs/validation/{frag.name} -->", "", text, ""]
     doc.parent.mkdir(parents=True, exist_ok=True)
     doc.write_text("\n".join(lines) + "\n")
     return doc, n_bad
