@@ -26,37 +26,25 @@ from pathlib import Path
 
 import numpy as np
 
-from porescale.analysis.sweep_report import end_state, fmt, run_folder, summary_is_current
+from porescale.analysis.sweep_report import end_state, fmt, run_folder, summary_is_current, throat_rows
 
 __all__ = ["compare_pair", "report", "main"]
 
 
-def _history(out_dir: Path, run) -> dict:
-    from porescale.analysis.phase_snapshots import _Geometry
+def _history(out_dir: Path, run, geo) -> dict:
     from porescale.io import read_summary
 
     d = run.diagnostics
     if "S_w" not in d or len(d["time"]) == 0:
         raise SystemExit(f"error: resolution report: {out_dir / 'run.h5'} has no S_w diagnostics")
-    dx = _Geometry(run).dx  # resolution.dx, else the scene's own (e.g. from particles_across)
     summary_path = out_dir / "summary.json"
     summary = read_summary(summary_path) if summary_path.is_file() else {}
     t = np.asarray(d["time"], dtype=float)
     current = summary_is_current(summary, float(t[-1]))
     end, words = end_state(summary, current, float(t[-1]))
     return {"time": t, "S_w": np.asarray(d["S_w"], dtype=float), "end": end, "end_words": words,
-            "dx": float(dx) if dx else None, "snapshot_times": run.snapshots.times,
-            "particles": int(d["particles"][0]) if "particles" in d else None}
-
-
-def _invaded(out_dir: Path, run, snapshot: int) -> list[dict] | None:
-    from porescale.analysis.phase_snapshots import _Geometry
-    from porescale.analysis.throat_occupancy import occupancy
-
-    geo = _Geometry(run)
-    if not geo.micromodel or geo.mm.is_image:
-        return None
-    return [t for t in occupancy(out_dir, snapshot=snapshot, run=run)["throats"] if t["invaded"]]
+            # resolution.dx, else the scene's own (e.g. from particles_across)
+            "dx": float(geo.dx) if geo.dx else None, "snapshot_times": run.snapshots.times}
 
 
 def _snapshot_at_or_before(times: np.ndarray, t: float) -> int:
@@ -82,22 +70,25 @@ def _key(throat: dict) -> tuple[float, float]:
 
 def compare_pair(coarse_dir, fine_dir, tol: float = 0.03) -> dict:
     """The comparison of one pair (JSON-ready), and the two histories under ``"_series"``."""
+    from porescale.analysis.phase_snapshots import _Geometry
     from porescale.io import open_run
 
     dirs = (run_folder(coarse_dir), run_folder(fine_dir))
     hist, invaded, snap_t = [], [], []
     runs = [open_run(p / "run.h5") for p in dirs]
     try:
-        for p, run in zip(dirs, runs):
-            hist.append(_history(p, run))
+        geos = [_Geometry(run) for run in runs]
+        for p, run, geo in zip(dirs, runs, geos):
+            hist.append(_history(p, run, geo))
         both_bt = all(h["end"] == "breakthrough" for h in hist)
         t_common = min(float(h["time"][-1]) for h in hist)
         times = [h["snapshot_times"] for h in hist]
         if all(len(ts) for ts in times):
             ks = [len(ts) - 1 for ts in times] if both_bt else _snapshot_pair(times[0], times[1], t_common)
-            for p, run, ts, k in zip(dirs, runs, times, ks):
+            for p, run, geo, ts, k in zip(dirs, runs, geos, times, ks):
                 snap_t.append(float(ts[k]))
-                invaded.append(_invaded(p, run, k))
+                rows = throat_rows(p, run, geo, k)
+                invaded.append(None if rows is None else [t for t in rows if t["invaded"]])
         else:
             snap_t, invaded = [float("nan")] * 2, [None, None]
     finally:

@@ -182,17 +182,24 @@ def volume_balance_signed(diag: dict, geo) -> np.ndarray | None:
     return (net_in - net_out) / pore
 
 
-def invaded_throats(out_dir: Path, run, geo) -> tuple[int | None, int | None, str | None]:
-    """(invaded, throats, note) at the last snapshot (porescale.analysis.throat_occupancy); None
-    and a note for a run that is not a pillar micro-model or has no snapshot."""
-    if not geo.micromodel or geo.mm.is_image:
-        return None, None, "throats: not a pillar micro-model"
-    if len(run.snapshots) == 0:
-        return None, None, "throats: no snapshot"
+def throat_rows(out_dir: Path, run, geo, snapshot: int | None = None) -> list[dict] | None:
+    """The throat table of ``snapshot`` (default the last; porescale.analysis.throat_occupancy),
+    None for a run that is not a pillar micro-model or has no snapshot."""
+    if not geo.micromodel or geo.mm.is_image or len(run.snapshots) == 0:
+        return None
     from porescale.analysis.throat_occupancy import occupancy
 
-    r = occupancy(out_dir, run=run)
-    return sum(t["invaded"] for t in r["throats"]), len(r["throats"]), None
+    return occupancy(out_dir, snapshot=snapshot, run=run)["throats"]
+
+
+def invaded_throats(out_dir: Path, run, geo) -> tuple[int | None, int | None, str | None]:
+    """(invaded, throats, note) at the last snapshot; None and a note for a run that is not a
+    pillar micro-model or has no snapshot."""
+    rows = throat_rows(out_dir, run, geo)
+    if rows is None:
+        note = "throats: not a pillar micro-model" if not geo.micromodel or geo.mm.is_image else "throats: no snapshot"
+        return None, None, note
+    return sum(t["invaded"] for t in rows), len(rows), None
 
 
 def load_run(out_dir) -> SweepRun:
