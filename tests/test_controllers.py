@@ -102,6 +102,34 @@ def _fake_sim(n_w=100, n_n=0):
     return sim, stops
 
 
+def test_displacement_measure_reads_the_motion_of_the_particles_not_their_velocity():
+    """``measure: displacement`` must read the band's mean displacement over the last step / dt,
+    which includes the scheme's position corrections, where ``velocity`` reads the velocity field
+    alone.  The stand-in particles have zero velocity and are moved by 1e-3 into the domain per
+    step (dt = 1e-4, so 10 m/s), a first-order exact rate: the reading must be 10 m/s to round-off
+    (1e-9 relative) from the second call on, 0 at the first (nothing to difference yet), while the
+    velocity measure reads 0.  Particles that enter or leave the band during the step (the band
+    is the first 10 dx = 0.1 from the inlet plane) are not counted."""
+    from porescale.builtin.controllers.drainage import InletVelocityPI
+
+    sim, _ = _fake_sim()
+    sim.particles.ident = np.arange(100, dtype=np.int64)[::-1].copy()  # not sorted: matched by id
+    readings = {}
+    for measure in ("velocity", "displacement"):
+        c = InletVelocityPI({"measure": measure, "window": 10.0})
+        c.setup(sim)
+        x0 = sim.particles.position.copy()
+        got = []
+        for step in range(3):
+            got.append(c.inflow_velocity(sim))
+            sim.particles.position[:, 0] += 1e-3
+        sim.particles.position[:] = x0
+        readings[measure] = got
+    assert readings["velocity"] == [0.0, 0.0, 0.0]
+    assert readings["displacement"][0] == 0.0
+    assert readings["displacement"][1:] == pytest.approx([10.0, 10.0], rel=1e-9)
+
+
 def test_quasistatic_protocol_relaxes_after_each_saturation_drop_and_stops():
     """The protocol of Kunz Sect. 4.2.3 on a stand-in state (no flow is computed: the controller's
     logic alone).  Each time 5 % of the wetting volume has been replaced, the set point must go to

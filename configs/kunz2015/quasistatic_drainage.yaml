@@ -67,8 +67,11 @@ models:
     interfacial_areas: {depth: 100.0e-6, theta0: 45.0, region: porous}
     # gains (docs/models.md, Controllers): R ~ 2.5e4 Pa s/m (Hele-Shaw through the inflow channel and
     # the pores), rho L ~ 8 kg/m^2, dt ~ 1.6e-6 s: dt (k_p + R) / (rho L) ~ 0.01, integral time 2.5 ms
+    # measure: displacement -- the inflow is the particles' motion through the inflow channel, which
+    # carries the density-invariant correction; their velocity alone under-reads it (at 50 across it
+    # turned negative while the inlet kept inserting; docs/validation/33-pressure-sweep.md)
     quasistatic_drainage: {boundary: inlet, reference: outlet, setpoint: 1.0e-2, kp: 2.5e4, ki: 1.0e7,
-                           delta_s: 0.05, t_relax: 1.0e-2, stages: 8}
+                           delta_s: 0.05, t_relax: 1.0e-2, stages: 8, measure: displacement}
 time:
   t_end: 0.5
 output:

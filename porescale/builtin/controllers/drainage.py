@@ -6,9 +6,15 @@ that holds the mean inflow velocity through that plane at a set point:
 
     e = v_set - v_in,    p_in = p_ref + k_p e + k_i integral(e dt),
 
-where v_in is the mean velocity component along -n (into the domain) of the real fluid particles
-within ``window`` of the plane (a band of the inflow channel) and p_ref is the pressure of the
-plane named ``reference`` (the outlet) or 0.  The output is clamped to [p_ref + p_min, p_ref + p_max]
+where v_in is the mean inflow (along -n, into the domain) of the real fluid particles within
+``window`` of the plane (a band of the inflow channel) and p_ref is the pressure of the plane named
+``reference`` (the outlet) or 0.  ``measure`` says what is averaged: ``velocity``, the particles'
+velocity, or ``displacement``, their displacement over the last step divided by dt (the particles
+in the band at both ends of the step).  The two differ by the position corrections of the scheme
+(the density-invariant correction, shifting): where those carry a share of the transport the
+velocity no longer measures the flux of fluid through the plane, and the displacement does
+(docs/validation/32-single-phase-flux.md: at 30 across in the micro-model the particles cross the
+inflow channel twice as fast as their velocity).  The output is clamped to [p_ref + p_min, p_ref + p_max]
 and the integral stops growing while the output sits on a clamp (anti-windup).  Kunz: set point
 v_dyn = 1e-2 m/s, outlet at 1.0 kPa.
 
@@ -37,6 +43,8 @@ barrier).  The summary says which of the two ended the run.
 """
 
 from __future__ import annotations
+
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -78,6 +86,8 @@ class InletVelocityPIParams(BaseModel):
     window: float = Field(10.0, gt=0.0, description="depth of the band next to the plane where the inflow "
                                                     "velocity is averaged [units of dx]")
     p_min: float = Field(-1.0e4, description="lower clamp of p_in - p_ref [Pa]")
+    measure: Literal["velocity", "displacement"] = Field(
+        "velocity", description="inflow measure: the band's mean velocity, or its particles' displacement / dt")
     p_max: float = Field(1.0e4, description="upper clamp of p_in - p_ref [Pa]")
 
 
@@ -100,18 +110,31 @@ class InletVelocityPI(ControllerBase):
         self.v_in = 0.0
         self.error = 0.0
         self.current_setpoint = P.setpoint
+        self._band_before = None  # (sorted ident, position along -n) of the band at the last update
 
     def p_ref(self) -> float:
         return float(self.ref_plane.pressure) if self.ref_plane is not None else 0.0
 
     def inflow_velocity(self, sim) -> float:
-        """Mean v . (-n) of the real fluid particles within ``window`` dx of the plane [m/s]."""
+        """The mean inflow of the real fluid particles within ``window`` dx of the plane [m/s]:
+        v . (-n) (``measure: velocity``), or (r^{n+1} - r^n) . (-n) / dt over the particles in the
+        band now and at the last call (``displacement``; 0 at the first call)."""
         p = sim.particles
         x0, n = _frame(self.plane)
         f = np.flatnonzero(p.real_fluid_mask)
         depth = -((p.position[f] - x0) @ n)
         band = f[(depth >= 0.0) & (depth < self.params.window * sim.dx)]
-        return float(-(p.velocity[band] @ n).mean()) if band.size else 0.0
+        if self.params.measure == "velocity":
+            return float(-(p.velocity[band] @ n).mean()) if band.size else 0.0
+        ident, along = p.ident[band], depth[(depth >= 0.0) & (depth < self.params.window * sim.dx)]
+        order = np.argsort(ident)
+        ident, along = ident[order], along[order]
+        before, self._band_before = self._band_before, (ident, along)
+        if before is None or ident.size == 0 or before[0].size == 0 or not sim.dt > 0.0:
+            return 0.0
+        k = np.minimum(np.searchsorted(before[0], ident), before[0].size - 1)
+        both = before[0][k] == ident
+        return float(np.mean(along[both] - before[1][k[both]]) / sim.dt) if both.any() else 0.0
 
     def update(self, sim, setpoint: float) -> None:
         P = self.params
