@@ -1,0 +1,194 @@
+"""How far the velocity field of the pressure projection is from conserving volume in the
+micro-model (quoted in docs/validation/32-single-phase-flux.md, "Where the gap comes from").
+
+    PYTHONPATH=. .venv/bin/python studies/projection_consistency.py profile RUN_FOLDER [--snapshot K]
+    PYTHONPATH=. .venv/bin/python studies/projection_consistency.py residual ACROSS STEPS [--passes P]
+        [--exact] [--set KEY=VALUE ...]
+
+``profile``: the volume flux of the velocity field through 15 slabs along x, sum_i V_i u_i / dx_slab
+over the real fluid particles of each slab (V_i = dx^2; ghosts and walls left out), divided by its
+mean over the first four slabs (the inflow channel).  An incompressible velocity field has the
+same flux through every slab; the particle counts per slab beside it.
+
+``residual``: ``configs/kunz2015/single_phase_flux.yaml`` at ACROSS spacings with the ``df`` scheme,
+STEPS steps from rest; then one more predictor v* and P projections of it on the same pairs
+(the first is the scheme's own).  Printed per pass: the rms of the Eq. 19 divergence x dt over the
+fluid rows (a relative volume change per step), split into rows with a wall neighbour and the
+others, and the slab flux profile.  ``--exact``: one exact projection instead, the system
+D (dt G p) = -D v* assembled from the divergence D and the pressure force G themselves (fluid rows;
+the wall rows of the PPE kept) and solved by sparse LU, small runs only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+CONFIG = ROOT / "configs" / "kunz2015" / "single_phase_flux.yaml"
+SLABS = 15
+
+
+def slab_flux(x: np.ndarray, u: np.ndarray, length: float) -> np.ndarray:
+    """Flux sum u / slab width of each of SLABS slabs over [0, length], over the inflow channel's."""
+    e = np.linspace(0.0, length, SLABS + 1)
+    q = np.array([u[(x >= a) & (x < b)].sum() / (b - a) for a, b in zip(e[:-1], e[1:])])
+    return q / q[:4].mean()
+
+
+def profile(a) -> None:
+    from porescale.io import open_run
+
+    with open_run(Path(a.run) / "run.h5") as run:
+        s = run.snapshots[a.snapshot]
+        real = (s.phase < 2) & (s.fields["ghost_of"] < 0)
+        x, u = s.position[real, 0], s.velocity[real, 0]
+        length = float(x.max())
+        q = slab_flux(x, u, length)
+        e = np.linspace(0.0, length, SLABS + 1)
+        n = [int(((x >= lo) & (x < hi)).sum()) for lo, hi in zip(e[:-1], e[1:])]
+        print(f"{a.run}: snapshot at t = {s.time * 1e3:.3f} ms, step {s.step}")
+        print("slab flux / inflow channel:", " ".join(f"{v:.2f}" for v in q))
+        print("particles per slab:        ", " ".join(str(v) for v in n))
+
+
+def _operators(sim, proj):
+    """(full, divergence): ghost velocities from their sources, and the projection's Eq. 19."""
+    p = sim.particles
+    ghost = p.is_ghost
+
+    def full(v):
+        vv = v.copy()
+        if ghost.any():
+            vv[ghost] = vv[p.ghost_of[ghost]]
+        return vv
+
+    return full, lambda v: proj.divergence(sim, full(v))
+
+
+def _report(tag, sim, div, v, near):
+    p = sim.particles
+    f = p.real_fluid_mask
+    d = div(v) * sim.dt
+    x = p.position[:, 0]
+    q = slab_flux(x[f], v[f, 0], float(x[f].max()))
+    print(f"{tag:9s} rms div*dt {np.sqrt(np.mean(d[f] ** 2)):.3g} (rows next to a wall "
+          f"{np.sqrt(np.mean(d[near] ** 2)):.3g}, others {np.sqrt(np.mean(d[f & ~near] ** 2)):.3g}); "
+          "slab flux:", " ".join(f"{w:.2f}" for w in q))
+
+
+def _exact(sim, proj, v_star):
+    """v* + dt G p with D(v* + dt G p) = 0 on the fluid rows, by sparse LU (module docstring)."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as sla
+
+    from porescale.particles import Phase
+    from porescale.projection.boundary_terms import PPETerms
+
+    p = sim.particles
+    n, dt = p.count, sim.dt
+    f, solid, ghost = p.real_fluid_mask, p.phase == Phase.SOLID, p.is_ghost
+    sim.fields["v_star"] = v_star
+    terms = PPETerms.default(p, ghost)
+    for b in sim.selected("boundary"):
+        b.ppe_terms(sim, terms)
+    system = proj._system(sim, terms)
+    rows = system.rows
+    nr = rows.size
+    pos_of = np.full(n, -1, dtype=np.int64)
+    pos_of[rows] = np.arange(nr)
+    # the matrices of the operators, from their probes: D v and G p are linear in v and p
+    cols = np.arange(nr)
+    gi = np.flatnonzero(ghost)
+    h = sim.open_boundary_handler
+    ga, gb, th = h.ghost_a[gi], h.ghost_b[gi], h.ghost_theta[gi]
+    qr = np.r_[rows, gi, gi]
+    qc = np.r_[cols, pos_of[ga], pos_of[gb]]
+    qv = np.r_[np.ones(nr), -(1.0 - th), -th]
+    ok = qc >= 0
+    Q = sp.csr_matrix((qv[ok], (qr[ok], qc[ok])), shape=(n, nr))  # all pressures from the unknowns
+    c = np.zeros(n)
+    c[gi] = 2.0 * h.ghost_pw[gi]
+    full, div = _operators(sim, proj)
+
+    def correction(pressure):
+        acc = proj.pressure_acceleration(sim, pressure)
+        dv = np.zeros((n, 2))
+        dv[f] = dt * acc[f]
+        return dv
+
+    # columns of D(dt G Q e_k): a dense probe per unknown is affordable at 30 across only
+    m_f = np.empty((nr, nr))
+    base = div(correction(np.zeros(n)))
+    for k in range(nr):
+        e = np.zeros(nr)
+        e[k] = 1.0
+        m_f[:, k] = (div(correction(Q @ e)) - base)[rows]
+    fluid_rows = ~solid[rows]
+    a_sys = system.matrix.tocsr()
+    rhs_sys = system.rhs(np.zeros(n))
+    b_f = -(div(v_star) + div(correction(c)))[rows]
+    mat = sp.vstack([sp.csr_matrix(m_f[fluid_rows]), a_sys[np.flatnonzero(~fluid_rows)]]).tocsc()
+    rhs = np.r_[b_f[fluid_rows], rhs_sys[~fluid_rows]]
+    x = sla.spsolve(mat, rhs)
+    pressure = Q @ x + c
+    v = v_star.copy()
+    v[f] += correction(pressure)[f]
+    return v
+
+
+def residual(a) -> None:
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+    from porescale.particles import Phase
+
+    ov = [f"scene.params.particles_across={a.across}", "models.scheme=df", "models.params.dfdi=null",
+          "models.params.pyamg_bicgstab.fallback=direct"] + list(a.set or [])
+    sim = Simulation(load_config(CONFIG, ov), out_dir=None)
+    for _ in range(a.steps):
+        sim.step()
+    proj = sim.scheme.projection
+    p = sim.particles
+    solid = p.phase == Phase.SOLID
+    rowsof = np.repeat(np.arange(p.count), np.diff(sim.pairs.ptr))
+    near = np.zeros(p.count, dtype=bool)
+    near[rowsof[solid[sim.pairs.idx]]] = True
+    near &= p.real_fluid_mask
+    full, div = _operators(sim, proj)
+    v_star = sim.scheme.predictor.velocity(sim, sim.dt)
+    print(f"{a.across} across, after {a.steps} steps: dt = {sim.dt:.3g} s, {int(p.real_fluid_mask.sum())} fluid "
+          f"particles, {int(near.sum())} of them next to a wall")
+    _report("v*", sim, div, v_star, near)
+    if a.exact:
+        _report("exact", sim, div, _exact(sim, proj, full(v_star)), near)
+        return
+    v = full(v_star)
+    for k in range(a.passes):
+        proj.project(sim, v, sim.dt)
+        v = full(p.velocity)
+        _report(f"pass {k + 1}", sim, div, v, near)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="what", required=True)
+    a1 = sub.add_parser("profile")
+    a1.add_argument("run")
+    a1.add_argument("--snapshot", type=int, default=-1)
+    a2 = sub.add_parser("residual")
+    a2.add_argument("across", type=int)
+    a2.add_argument("steps", type=int)
+    a2.add_argument("--passes", type=int, default=1)
+    a2.add_argument("--exact", action="store_true")
+    a2.add_argument("--set", action="append", metavar="KEY=VALUE")
+    a = ap.parse_args(argv)
+    profile(a) if a.what == "profile" else residual(a)
+
+
+if __name__ == "__main__":
+    main()
