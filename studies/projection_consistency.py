@@ -16,7 +16,12 @@ STEPS steps from rest; then one more predictor v* and P projections of it on the
 fluid rows (a relative volume change per step), split into rows with a wall neighbour and the
 others, and the slab flux profile.  ``--exact``: one exact projection instead, the system
 D (dt G p) = -D v* assembled from the divergence D and the pressure force G themselves (fluid rows;
-the wall rows of the PPE kept) and solved by sparse LU, small runs only.
+the wall rows of the PPE kept) and solved by sparse LU, small runs only.  ``--adjoint``: one
+exact projection with an adjoint pair instead, the plain kernel gradient in both the divergence
+(difference form, walls at rest) and the pressure force (Eq. 6 sum form), the wall particles next
+to the fluid as pressure unknowns whose rows are their own no-flux condition D_W(v) = 0; the open
+planes' ghosts as in the run (velocity copied, pressure 2 p_w - p), which breaks the adjointness
+there.
 """
 
 from __future__ import annotations
@@ -142,6 +147,53 @@ def _exact(sim, proj, v_star):
     return v
 
 
+def _adjoint(sim, v_star):
+    """The ``--adjoint`` projection of v* (module docstring), by sparse LU."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as sla
+
+    from porescale.particles import Phase
+
+    p = sim.particles
+    n, dt = p.count, sim.dt
+    f, solid, ghost = p.real_fluid_mask, p.phase == Phase.SOLID, p.is_ghost
+    pr = sim.pairs
+    ri, cj = np.repeat(np.arange(n), np.diff(pr.ptr)), pr.idx
+    g = np.asarray(pr.grad_w)
+    V, rho = p.volume, p.density
+    wall = np.zeros(n, dtype=bool)
+    wall[cj[f[ri] & solid[cj]]] = True
+    unk = np.flatnonzero(f | wall)
+    pos_of = np.full(n, -1, dtype=np.int64)
+    pos_of[unk] = np.arange(unk.size)
+    gi, fi = np.flatnonzero(ghost), np.flatnonzero(f)
+    h = sim.open_boundary_handler
+    ga, gb, th = h.ghost_a[gi], h.ghost_b[gi], h.ghost_theta[gi]
+    qr, qc = np.r_[unk, gi, gi], np.r_[np.arange(unk.size), pos_of[ga], pos_of[gb]]
+    qv = np.r_[np.ones(unk.size), -(1.0 - th), -th]
+    ok = qc >= 0
+    Q = sp.csr_matrix((qv[ok], (qr[ok], qc[ok])), shape=(n, unk.size))
+    c = np.zeros(n)
+    c[gi] = 2.0 * h.ghost_pw[gi]
+    T = sp.csr_matrix((np.ones(fi.size + gi.size), (np.r_[fi, gi], np.r_[fi, p.ghost_of[gi]])), shape=(n, n))
+    md, mg = (f | wall)[ri], f[ri]
+    D = [sp.csr_matrix((np.r_[V[cj[md]] * g[md, k], -V[cj[md]] * g[md, k]], (np.r_[ri[md], ri[md]], np.r_[cj[md], ri[md]])),
+                       shape=(n, n)) for k in (0, 1)]
+    G = [sp.csr_matrix((np.r_[V[cj[mg]] * g[mg, k], V[cj[mg]] * g[mg, k]] / np.r_[rho[ri[mg]], rho[ri[mg]]],
+                        (np.r_[ri[mg], ri[mg]], np.r_[cj[mg], ri[mg]])), shape=(n, n)) for k in (0, 1)]
+    vs = v_star.copy()
+    vs[~f] = 0.0
+    mat = dt * sum(D[k][unk] @ T @ G[k] @ Q for k in (0, 1))
+    rhs = sum(D[k][unk] @ (T @ vs[:, k]) for k in (0, 1)) - dt * sum(D[k][unk] @ (T @ (G[k] @ c)) for k in (0, 1))
+    x = sla.spsolve(mat.tocsc(), rhs)
+    pressure = Q @ x + c
+    v = v_star.copy()
+    v[f] -= dt * np.c_[G[0] @ pressure, G[1] @ pressure][f]
+    print(f"adjoint: {unk.size} unknowns ({int(wall.sum())} wall particles), {mat.nnz} nonzeros; "
+          f"max |v| {np.abs(v[f]).max():.3g} m/s (v*: {np.abs(v_star[f]).max():.3g})")
+    return v
+
+
 def residual(a) -> None:
     from porescale.config import load_config
     from porescale.engine import Simulation
@@ -167,6 +219,9 @@ def residual(a) -> None:
     if a.exact:
         _report("exact", sim, div, _exact(sim, proj, full(v_star)), near)
         return
+    if a.adjoint:
+        _report("adjoint", sim, div, _adjoint(sim, full(v_star)), near)
+        return
     v = full(v_star)
     for k in range(a.passes):
         proj.project(sim, v, sim.dt)
@@ -185,6 +240,7 @@ def main(argv=None) -> None:
     a2.add_argument("steps", type=int)
     a2.add_argument("--passes", type=int, default=1)
     a2.add_argument("--exact", action="store_true")
+    a2.add_argument("--adjoint", action="store_true")
     a2.add_argument("--set", action="append", metavar="KEY=VALUE")
     a = ap.parse_args(argv)
     profile(a) if a.what == "profile" else residual(a)
