@@ -45,12 +45,19 @@ class PressureProjection:
         Density of a wall particle in the pair coefficients: its own, or its fluid partner's.
     max_failures : int
         Non-converged solves tolerated before the run stops.
+    operator : "approximate" | "exact"
+        The divergence-free projection with the Eq. 18 Laplacian (Kunz), or with the divergence of
+        the adjoint pressure force (``porescale.projection.exact``): the projected velocity then
+        has zero discrete divergence and conserves volume.
     """
 
     def __init__(self, solver, corrected: bool = True,
                  pressure_force: Literal["auto", "eq6", "pair_density"] = "auto",
-                 wall_density: Literal["particle", "fluid"] = "particle", max_failures: int = 0):
+                 wall_density: Literal["particle", "fluid"] = "particle", max_failures: int = 0,
+                 operator: Literal["approximate", "exact"] = "approximate"):
         self.solver = solver
+        self.operator = operator
+        self._exact_solver = None
         self.corrected = bool(corrected)
         self.pressure_force = pressure_force
         self.wall_density = wall_density
@@ -122,6 +129,9 @@ class PressureProjection:
         ``increment_weight`` (lambda; None: the standard projection): the incremental projection,
         whose predictor carries -lambda grad p^n / rho, so the PPE solves for the increment and a
         steady state satisfies div(v* - dt grad p / rho) = 0 in the discrete divergence of Eq. 19."""
+        if self.operator == "exact":
+            self._project_exact(sim, v_star, dt)
+            return
         p = sim.particles
         sim.fields["v_star"] = v_star
         v_src = v_star
@@ -136,6 +146,52 @@ class PressureProjection:
         div = self.divergence(sim, v_src)
         self.solve(sim, div / dt, dt, out=p.pressure, increment_weight=increment_weight)
         self.correct_velocity(sim, v_star, p.pressure, dt)
+
+    def _project_exact(self, sim, v_star: np.ndarray, dt: float) -> None:
+        """The exact projection (``porescale.projection.exact``): solve dt B M^-1 B^T y = dt B g_w - B v*
+        for y = V p on the fluid and the wall particles next to it, then v = v* - dt G p.  The
+        solve has its own solver instance (its setup is not the Eq. 18 matrix's); an unanchored
+        system (no open plane) has its first unknown pinned to 0.  The ghosts follow the pressure
+        as after any solve (``after_solve``)."""
+        import copy
+
+        from porescale.projection.exact import ExactSystem
+
+        p = sim.particles
+        sim.fields["v_star"] = v_star
+        system = ExactSystem(sim, self.corrected, dt)
+        if self._exact_solver is None:
+            self._exact_solver = copy.deepcopy(self.solver)
+        matrix, rhs = system.matrix, system.rhs(v_star[system.fluid], dt)
+        x0 = p.pressure[system.unknowns] * system.volume
+        if not system.anchored:  # the gauge: y_0 = 0, row and column 0 replaced (stays symmetric)
+            matrix = matrix.tolil()
+            matrix[0, :] = 0.0
+            matrix[:, 0] = 0.0
+            matrix[0, 0] = 1.0
+            matrix = matrix.tocsr()
+            rhs[0] = 0.0
+            x0[0] = 0.0
+        matrix.porescale_row_ids = p.ident[system.unknowns]
+        res = self._exact_solver.solve(matrix, rhs, x0=x0)
+        self.last["ppe"] = res
+        if not res.converged:
+            self.failures += 1
+            if self.failures > self.max_failures:
+                from porescale.failures import simulation_failure
+
+                raise simulation_failure(sim, "PPE did not converge", f"exact projection: residual "
+                                         f"{res.residual:.3g} after {res.iterations} iterations", [], [], "",
+                                         step=sim.step_count + 1, time=sim.time + dt)
+        pressure = res.x / system.volume
+        if not system.anchored:
+            f = system.fluid
+            pressure -= np.sum(p.volume[f] * pressure[:f.size]) / np.sum(p.volume[f])
+        p.pressure[system.unknowns] = pressure
+        for b in sim.selected("boundary"):
+            b.after_solve(sim)
+        acc = system.acceleration(res.x)
+        p.velocity[system.fluid] = v_star[system.fluid] - dt * acc
 
     # -- one solve ----------------------------------------------------------------------------
     def _system(self, sim, terms):

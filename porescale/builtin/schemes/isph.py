@@ -27,6 +27,8 @@ class ISPHParams(BaseModel):
     projection: Literal["standard", "incremental", "auto"] = Field(
         "standard", description="solve for p^{n+1} (Eq. 17-21), for its increment over p^n, or auto: the "
                                 "increment where it is stable (incremental_is_stable), else standard")
+    operator: Literal["approximate", "exact"] = Field(
+        "approximate", description="divergence-free PPE: the Eq. 18 Laplacian, or the divergence of the adjoint pressure force")
     increment_weight: float = Field(
         1.0, ge=0.0, le=1.0, description="lambda of the incremental projection (1: pure increment)")
     pressure_force: Literal["auto", "eq6", "pair_density"] = Field(
@@ -91,6 +93,11 @@ class ISPHScheme(SchemeBase):
 
     def setup(self, sim) -> None:
         P = self.params
+        if P.operator == "exact" and P.projection != "standard":
+            from porescale.errors import ConfigError
+
+            raise ConfigError([f"models.params.{self.name}.operator: exact solves for p^(n+1) only; "
+                               f"projection must be standard, got {P.projection!r}"])
         self._projection = P.projection
         if P.projection != "standard":
             stable, why = incremental_is_stable(sim)
@@ -108,7 +115,7 @@ class ISPHScheme(SchemeBase):
         self.predictor = Predictor(P.corrected, P.viscous_eta2, P.viscous_time)
         self.projection = PressureProjection.for_simulation(
             sim, corrected=P.corrected, pressure_force=P.pressure_force, wall_density=P.wall_density,
-            max_failures=P.max_ppe_failures)
+            max_failures=P.max_ppe_failures, operator=P.operator)
         self.shifting = next(iter(sim.selected("shifting")), None)
 
     def max_dt(self, sim) -> dict[str, float]:
