@@ -177,7 +177,7 @@ class DFDI(_DensityInvariantScheme):
     def stages(self) -> list[str]:
         return ["half_drift r + dt/2 v^n", "number_density",
                 "ppe_density_invariant (Eq. 17 right, 18; Lagrange multiplier)", "position_correction",
-                "viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", "ppe_divergence_free (Eq. 17-19)",
+                "viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", self.divergence_free_stage(),
                 "corrector (Eq. 21)", "half_drift r + dt/2 v^{n+1}"]
 
     def advance(self, sim, dt: float) -> None:

@@ -18,7 +18,7 @@ class DivergenceFree(ISPHScheme):
     name = "df"
 
     def stages(self) -> list[str]:
-        return ["viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", "ppe_divergence_free (Eq. 17-19)",
+        return ["viscous_force (Morris, Eq. 5)", "predictor (Eq. 20)", self.divergence_free_stage(),
                 "corrector (Eq. 21)", "position_update"]
 
     def advance(self, sim, dt: float) -> None:

@@ -118,6 +118,12 @@ class ISPHScheme(SchemeBase):
             max_failures=P.max_ppe_failures, operator=P.operator)
         self.shifting = next(iter(sim.selected("shifting")), None)
 
+    def divergence_free_stage(self) -> str:
+        """The plan's name of the divergence-free solve: Kunz's Eq. 17-19, or the exact projection."""
+        if self.params.operator == "exact":
+            return "ppe_divergence_free (exact: adjoint Eq. 19 / Eq. 6, wall no-flux rows)"
+        return "ppe_divergence_free (Eq. 17-19)"
+
     def max_dt(self, sim) -> dict[str, float]:
         return self.predictor.max_dt(sim)
 
