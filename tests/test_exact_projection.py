@@ -26,14 +26,14 @@ def _slab_flux(sim, slabs=15):
     return q / q[:4].mean()
 
 
-def _after(steps, extra, tmp_path):
+def _after(steps, extra):
     sim = Simulation(load_config(FLUX, DF + extra), out_dir=None)
     for _ in range(steps):
         sim.step()
     return sim
 
 
-def test_exact_projection_keeps_the_flux_of_the_micromodel_uniform(tmp_path):
+def test_exact_projection_keeps_the_flux_of_the_micromodel_uniform():
     """The single-phase micro-model at 30 across, eight `df` steps from rest.  Incompressible flow
     carries the same flux through every cross-section.  Measured through 15 slabs along x (flux
     over the inflow channel's): the approximate projection's grows to 2.5 at the outlet slab
@@ -41,20 +41,20 @@ def test_exact_projection_keeps_the_flux_of_the_micromodel_uniform(tmp_path):
     within 0.92-1.01.  Bounds: > 1.5 for the approximate run (the defect, so that the comparison can
     fail), and every slab within 15 % for the exact one (its measured spread of 8 % plus the solver
     tolerance's share and platform differences)."""
-    approx = _slab_flux(_after(8, [], tmp_path))
-    exact = _slab_flux(_after(8, ["models.params.df.operator=exact"], tmp_path))
+    approx = _slab_flux(_after(8, []))
+    exact = _slab_flux(_after(8, ["models.params.df.operator=exact"]))
     assert approx[-1] > 1.5
     assert np.all(np.abs(exact - 1.0) < 0.15), exact
 
 
-def test_exact_system_is_symmetric_and_its_pair_antisymmetric(tmp_path):
+def test_exact_system_is_symmetric_and_its_pair_antisymmetric():
     """The pair vector of the exact projection must be antisymmetric, g_ij = -g_ji for every pair
     with its reverse (that makes Eq. 19 and Eq. 6 adjoint), and the assembled matrix
     dt B M^-1 B^T + alpha dt L_M symmetric, to round-off (1e-12 relative): an asymmetric matrix would
     mean the pair is not adjoint somewhere, as with the open planes' mirrored ghost pressure."""
     from porescale.projection.exact import _reverse_pairs
 
-    sim = _after(2, [], tmp_path)
+    sim = _after(2, [])
     g = antisymmetric_gradient(sim.pairs, corrected=True)
     rev = _reverse_pairs(sim.pairs.ptr, sim.pairs.idx)
     ok = rev >= 0
@@ -65,7 +65,7 @@ def test_exact_system_is_symmetric_and_its_pair_antisymmetric(tmp_path):
     assert abs(m - m.T).max() <= 1e-12 * abs(m).max()
 
 
-def test_exact_operator_needs_the_standard_projection(tmp_path):
+def test_exact_operator_needs_the_standard_projection():
     with pytest.raises(ConfigError, match="operator: exact solves for p"):
         Simulation(load_config(FLUX, DF + ["models.params.df.operator=exact",
                                            "models.params.df.projection=incremental"]), out_dir=None)

@@ -116,19 +116,16 @@ class ExactSystem:
         upos[self.unknowns] = np.arange(nu)
         fpos = np.full(n, -1, dtype=np.int64)
         fpos[self.fluid] = np.arange(nf)
-        # the fluid column of a neighbour's velocity: itself; none for walls and ghosts
-        vcol = fpos.copy()
         gi = np.flatnonzero(ghost)
         V = p.volume[:n]
         # the open planes' ghosts drop out of D (as if they moved with the row: a one-sided
         # divergence in the plane's layer), so no ghost column enters B and its adjoint
-        vcol[gi] = -1
         use = (upos[row] >= 0) & ~(row == col) & ~ghost[col]
         r, c, w = row[use], col[use], V[col[use]][:, None] * g[use]
-        nb_ = vcol[c] >= 0  # neighbour terms V_j v_j . g_ij
+        nb_ = fluid[c]  # neighbour terms V_j v_j . g_ij (walls are at rest)
         self_ = fluid[r]  # -v_i . sum_j V_j g_ij (a wall row has v_i = 0)
         rows = np.r_[upos[r[nb_]], upos[r[self_]]]
-        cols = np.r_[vcol[c[nb_]], fpos[r[self_]]]
+        cols = np.r_[fpos[c[nb_]], fpos[r[self_]]]
         self.B = [sp.csr_matrix((np.r_[w[nb_, k], -w[self_, k]], (rows, cols)), shape=(nu, nf)) for k in (0, 1)]
         rho_v = p.density[self.fluid] * V[self.fluid]
         self._rho_v = rho_v

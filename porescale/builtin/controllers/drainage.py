@@ -86,9 +86,9 @@ class InletVelocityPIParams(BaseModel):
     window: float = Field(10.0, gt=0.0, description="depth of the band next to the plane where the inflow "
                                                     "velocity is averaged [units of dx]")
     p_min: float = Field(-1.0e4, description="lower clamp of p_in - p_ref [Pa]")
+    p_max: float = Field(1.0e4, description="upper clamp of p_in - p_ref [Pa]")
     measure: Literal["velocity", "displacement"] = Field(
         "velocity", description="inflow measure: the band's mean velocity, or its particles' displacement / dt")
-    p_max: float = Field(1.0e4, description="upper clamp of p_in - p_ref [Pa]")
 
 
 class InletVelocityPI(ControllerBase):
@@ -123,10 +123,11 @@ class InletVelocityPI(ControllerBase):
         x0, n = _frame(self.plane)
         f = np.flatnonzero(p.real_fluid_mask)
         depth = -((p.position[f] - x0) @ n)
-        band = f[(depth >= 0.0) & (depth < self.params.window * sim.dx)]
+        inside = (depth >= 0.0) & (depth < self.params.window * sim.dx)
+        band = f[inside]
         if self.params.measure == "velocity":
             return float(-(p.velocity[band] @ n).mean()) if band.size else 0.0
-        ident, along = p.ident[band], depth[(depth >= 0.0) & (depth < self.params.window * sim.dx)]
+        ident, along = p.ident[band], depth[inside]
         order = np.argsort(ident)
         ident, along = ident[order], along[order]
         before, self._band_before = self._band_before, (ident, along)
