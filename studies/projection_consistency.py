@@ -3,12 +3,14 @@ micro-model (quoted in docs/validation/32-single-phase-flux.md, "Where the gap c
 
     PYTHONPATH=. .venv/bin/python studies/projection_consistency.py profile RUN_FOLDER [--snapshot K]
     PYTHONPATH=. .venv/bin/python studies/projection_consistency.py residual ACROSS STEPS [--passes P]
-        [--exact] [--set KEY=VALUE ...]
+        [--exact | --adjoint] [--set KEY=VALUE ...]
+    PYTHONPATH=. .venv/bin/python studies/projection_consistency.py hydrostatic STEP [STEP ...] [--set KEY=VALUE ...]
 
 ``profile``: the volume flux of the velocity field through 15 slabs along x, sum_i V_i u_i / dx_slab
 over the real fluid particles of each slab (V_i = dx^2; ghosts and walls left out), divided by its
 mean over the first four slabs (the inflow channel).  An incompressible velocity field has the
-same flux through every slab; the particle counts per slab beside it.
+same flux through every slab; the particle counts per slab beside it, and the mean pressure of
+the first layer of particles at the inlet plane (x < dx).
 
 ``residual``: ``configs/kunz2015/single_phase_flux.yaml`` at ACROSS spacings with the ``df`` scheme,
 STEPS steps from rest; then one more predictor v* and P projections of it on the same pairs
@@ -22,6 +24,13 @@ exact projection with an adjoint pair instead, the plain kernel gradient in both
 to the fluid as pressure unknowns whose rows are their own no-flux condition D_W(v) = 0; the open
 planes' ghosts as in the run (velocity copied, pressure 2 p_w - p), which breaks the adjointness
 there.
+
+``--alpha A`` (``residual``), and ``run --alpha A ARGS``, a ``porescale run ARGS`` in this process:
+the exact projection's stabilisation (``STABILISATION`` of porescale/projection/exact.py) for that
+call.
+
+``hydrostatic``: the hydrostatic box at 16 across, stepped in-process; the largest and mean fluid
+speed after each listed step.
 """
 
 from __future__ import annotations
@@ -60,6 +69,12 @@ def profile(a) -> None:
         print(f"{a.run}: snapshot at t = {s.time * 1e3:.3f} ms, step {s.step}")
         print("slab flux / inflow channel:", " ".join(f"{v:.2f}" for v in q))
         print("particles per slab:        ", " ".join(str(v) for v in n))
+        from porescale.analysis.phase_snapshots import _Geometry
+
+        dx = _Geometry(run).dx
+        first = x < dx
+        print(f"pressure of the first layer at the inlet (x < dx = {dx:.3g} m): {s.pressure[real][first].mean():.1f} Pa "
+              f"({int(first.sum())} particles)")
 
 
 def _operators(sim, proj):
@@ -229,6 +244,27 @@ def residual(a) -> None:
         _report(f"pass {k + 1}", sim, div, v, near)
 
 
+def hydrostatic(a) -> None:
+    """The closed hydrostatic box (configs/kunz2015/hydrostatic.yaml, 16 across) with the --set
+    overrides: the largest and the mean fluid speed after the steps listed."""
+    from porescale.config import load_config
+    from porescale.engine import Simulation
+
+    cfg = ROOT / "configs" / "kunz2015" / "hydrostatic.yaml"
+    sim = Simulation(load_config(cfg, ["scene.params.particles_across=16"] + list(a.set or [])), out_dir=None)
+    g_dt = None
+    for k in range(1, max(a.steps) + 1):
+        sim.step()
+        g_dt = g_dt or float(np.linalg.norm(sim.setup.gravity)) * sim.dt
+        if k in a.steps:
+            p = sim.particles
+            f = p.real_fluid_mask
+            speed = np.hypot(p.velocity[f, 0], p.velocity[f, 1])
+            i = int(np.argmax(speed))
+            print(f"step {k}: max |v| {speed[i]:.3g} m/s at {p.position[f][i]} m, mean |v| {speed.mean():.3g} m/s "
+                  f"(g dt of the first step {g_dt:.3g} m/s)")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="what", required=True)
@@ -242,8 +278,23 @@ def main(argv=None) -> None:
     a2.add_argument("--exact", action="store_true")
     a2.add_argument("--adjoint", action="store_true")
     a2.add_argument("--set", action="append", metavar="KEY=VALUE")
+    a2.add_argument("--alpha", type=float, help="the exact projection's STABILISATION for this call")
+    a4 = sub.add_parser("run", help="porescale run with the exact projection's STABILISATION set")
+    a4.add_argument("--alpha", type=float, required=True)
+    a4.add_argument("args", nargs=argparse.REMAINDER, help="the arguments of porescale run")
+    a3 = sub.add_parser("hydrostatic")
+    a3.add_argument("steps", type=int, nargs="+")
+    a3.add_argument("--set", action="append", metavar="KEY=VALUE")
     a = ap.parse_args(argv)
-    profile(a) if a.what == "profile" else residual(a)
+    if getattr(a, "alpha", None) is not None:
+        import porescale.projection.exact as exact
+
+        exact.STABILISATION = a.alpha
+    if a.what == "run":
+        from porescale.cli import main as porescale_main
+
+        return porescale_main(["run"] + a.args)
+    {"profile": profile, "residual": residual, "hydrostatic": hydrostatic}[a.what](a)
 
 
 if __name__ == "__main__":

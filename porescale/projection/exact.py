@@ -21,15 +21,14 @@ the pressures of both are the unknowns.  At an open plane the ghosts leave D (a 
 divergence in the plane's layer) and enter G as data only, with the pressure 2 p_w: the sum
 form then reads (1 / rho_i) [sum_{j real} V_j (p_j - p_i) g_ij + sum_{ghosts} V_j (2 p_w - 2 p_i)
 g_ij] up to sum_j V_j g_ij ~ 0, a ghost value 2 p_w - p_i (Eq. 22 with the row's own pressure).
-The unknown part of G stays the adjoint of D.  (Copying the sources' velocity into the ghosts
-of D, Eq. 23, with its adjoint in G, gave a pressure jump of ~1.4 kPa of the 1.86 kPa across the
-inlet plane of the micro-model; with the mirrored ghost pressure 2 p_w - p it is not adjoint and
-blew up: docs/validation/32-single-phase-flux.md.)
+The unknown part of G stays the adjoint of D.  (With the sources' velocity copied into the ghosts
+of D, Eq. 23, and the mirrored ghost pressure 2 p_w - p, the pair is not adjoint, and it blew up at
+the outlet: docs/validation/32-single-phase-flux.md.)
 
 The Morris pair Laplacian among the unknowns, alpha = ``STABILISATION`` times, is added to the
 matrix: G does not see the lattice checkerboard of the pressure (G p = 0 for it on a regular
 lattice), the AMG-preconditioned BiCGStab then stalls at 500 iterations and the pressure is
-noise of 10 kPa; with alpha = 0.05 it converges in ~6 iterations.  It leaves a divergence of
+noise of MPa; with alpha = 0.05 it converges in ~6 iterations.  It leaves a divergence of
 alpha dt L_M y per step.
 
 With B = the rows of D on the fluid velocities,
