@@ -204,8 +204,13 @@ def _adjoint(sim, v_star):
     pressure = Q @ x + c
     v = v_star.copy()
     v[f] -= dt * np.c_[G[0] @ pressure, G[1] @ pressure][f]
+    speed = np.hypot(v[:, 0], v[:, 1])
+    speed[~f] = 0.0
+    i = int(np.argmax(speed))
+    ghosts_of_i = int(np.sum(ghost[cj[ri == i]]))
     print(f"adjoint: {unk.size} unknowns ({int(wall.sum())} wall particles), {mat.nnz} nonzeros; "
-          f"max |v| {np.abs(v[f]).max():.3g} m/s (v*: {np.abs(v_star[f]).max():.3g})")
+          f"largest speed {speed[i]:.3g} m/s at x = {p.position[i, 0]:.4g} m ({ghosts_of_i} ghost neighbours; "
+          f"v*: {np.hypot(v_star[f, 0], v_star[f, 1]).max():.3g} m/s)")
     return v
 
 
