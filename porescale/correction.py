@@ -25,18 +25,29 @@ import numpy as np
 
 
 @nb.njit(cache=True, inline="always")
-def _zero_row(ptr, i, w_out, grad_out):
-    """Zero corrected kernel values and gradients of row i (no included neighbour)."""
+def _zero_row(ptr, i, grad_out):
+    """Zero corrected gradients of row i (no included neighbour)."""
     for k in range(ptr[i], ptr[i + 1]):
-        w_out[k] = 0.0
         grad_out[k, 0] = 0.0
         grad_out[k, 1] = 0.0
 
 
 @nb.njit(cache=True, parallel=True)
-def shepard_kernel(ptr, idx, w, grad_w, volume, include, w_out, grad_out, shepard_out, rows):
-    """Fill the Shepard-corrected kernel and gradient (Eq. 13-14) of the rows i with ``rows[i]``;
-    returns nothing.
+def shepard_kernel_values(ptr, idx, w, shepard, include, rows, w_out):
+    """The Shepard kernel W_ij / S_i (Eq. 13) of the rows i with ``rows[i]`` and ``S_i > 0``, over
+    the neighbours in ``include``; 0 elsewhere.  The corrections store S_i, not these values."""
+    n = ptr.shape[0] - 1
+    for i in nb.prange(n):
+        s = shepard[i]
+        inv = 1.0 / s if (rows[i] and s > 0.0) else 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            w_out[k] = w[k] * inv if include[idx[k]] else 0.0
+
+
+@nb.njit(cache=True, parallel=True)
+def shepard_kernel(ptr, idx, w, grad_w, volume, include, grad_out, shepard_out, rows):
+    """Fill the Shepard-corrected gradient (Eq. 13-14) and S_i of the rows i with ``rows[i]``;
+    returns nothing (the kernel values W_ij / S_i: :func:`shepard_kernel_values`).
 
     Pairs whose neighbour is not in ``include`` get zero corrected values (they take no part in
     the corrected sum).  Rows with S_i == 0 (no included neighbour) get zeros; rows left out are
@@ -63,15 +74,13 @@ def shepard_kernel(ptr, idx, w, grad_w, volume, include, w_out, grad_out, shepar
             inv = 1.0 / s
             for k in range(ptr[i], ptr[i + 1]):
                 if include[idx[k]]:
-                    w_out[k] = w[k] * inv
                     grad_out[k, 0] = (grad_w[k, 0] - w[k] * gx) * inv
                     grad_out[k, 1] = (grad_w[k, 1] - w[k] * gy) * inv
                 else:
-                    w_out[k] = 0.0
                     grad_out[k, 0] = 0.0
                     grad_out[k, 1] = 0.0
         else:
-            _zero_row(ptr, i, w_out, grad_out)
+            _zero_row(ptr, i, grad_out)
 
 
 @nb.njit(cache=True, inline="always")
@@ -91,7 +100,7 @@ def _checked_inverse(m00, m01, m10, m11, min_singular):
 
 
 @nb.njit(cache=True, parallel=True)
-def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, w_out, grad_out, shepard_out,
+def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, grad_out, shepard_out,
                     matrix_out, fallback_out, rows):
     """:func:`shepard_kernel` followed by the first-order correction L_i = M_i^-1 (Eq. 15-16), in one
     read of each row, for the rows i with ``rows[i]`` (the others are not written: the caller passes
@@ -158,15 +167,13 @@ def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, w_o
                     wk = w[k]
                     hx = (grad_w[k, 0] - wk * gx) * inv
                     hy = (grad_w[k, 1] - wk * gy) * inv
-                    w_out[k] = wk * inv
                     grad_out[k, 0] = l00 * hx + l01 * hy
                     grad_out[k, 1] = l10 * hx + l11 * hy
                 else:
-                    w_out[k] = 0.0
                     grad_out[k, 0] = 0.0
                     grad_out[k, 1] = 0.0
         else:
-            _zero_row(ptr, i, w_out, grad_out)
+            _zero_row(ptr, i, grad_out)
         fallback_out[i] = fallback
         matrix_out[i, 0, 0] = l00
         matrix_out[i, 0, 1] = l01
@@ -175,14 +182,31 @@ def bonet_lok_fused(ptr, idx, w, grad_w, rij, volume, include, min_singular, w_o
 
 
 class CorrectionResult:
-    """What a correction computed: corrected kernel and gradient per pair, plus per-particle data."""
+    """What a correction computed: corrected gradient per pair, plus per-particle data.
 
-    def __init__(self, w, grad, shepard, matrix=None, fallback=None):
-        self.w = w
+    ``w``, the corrected kernel W_ij / S_i, is made on first access from the pair cache's kernel
+    values and ``shepard`` (8 bytes a pair that no built-in model reads); ``corrected_kernel`` is
+    that function, for ``pairs.w_corr``.  Read it before the pair cache is refilled.
+    """
+
+    def __init__(self, grad, shepard, matrix=None, fallback=None, pairs=None, include=None, rows=None):
         self.grad = grad
         self.shepard = shepard
         self.matrix = matrix
         self.fallback = fallback
+        self._source = (pairs, include, rows)
+        self._w = None
+
+    def corrected_kernel(self) -> np.ndarray:
+        if self._w is None:
+            pairs, include, rows = self._source
+            self._w = np.empty_like(pairs.w)
+            shepard_kernel_values(pairs.ptr, pairs.idx, pairs.w, self.shepard, include, rows, self._w)
+        return self._w
+
+    @property
+    def w(self) -> np.ndarray:
+        return self.corrected_kernel()
 
     @property
     def n_fallback(self) -> int:
@@ -190,13 +214,15 @@ class CorrectionResult:
 
 
 def correct(pairs, volume: np.ndarray, order: int, include: np.ndarray | None = None,
-            min_singular: float = 0.1, rows: np.ndarray | None = None) -> CorrectionResult:
+            min_singular: float = 0.1, rows: np.ndarray | None = None,
+            grad_out: np.ndarray | None = None) -> CorrectionResult:
     """Corrected kernel values and gradients over the pair cache ``pairs``.
 
     ``order`` 0: Shepard only; 1: Shepard + first-order (Bonet–Lok) gradient correction.
     ``include`` (bool per particle) restricts the neighbour set of the corrected sums (for
     example fluid particles only for the colour normal, Kunz Fig. 3b).  ``rows`` (bool per
-    particle; None: all) restricts the rows computed; the others are zero.
+    particle; None: all) restricts the rows computed; the others are zero.  ``grad_out``: the
+    (npairs, 2) array to write the corrected gradient into (all rows only; None: a new one).
     """
     n = pairs.ptr.shape[0] - 1
     if include is None:
@@ -207,17 +233,19 @@ def correct(pairs, volume: np.ndarray, order: int, include: np.ndarray | None = 
         alloc = np.empty
     else:  # rows left out stay zero (fresh zeroed pages: no write pass over them)
         alloc = np.zeros
-    w_out = alloc(pairs.w.shape)
-    grad_out = alloc(pairs.grad_w.shape)
+    if grad_out is None or alloc is np.zeros:
+        grad_out = alloc(pairs.grad_w.shape)
+    elif grad_out.shape != pairs.grad_w.shape or grad_out.dtype != np.float64:
+        raise ValueError(f"grad_out must be float64 of shape {pairs.grad_w.shape}, got {grad_out.dtype} {grad_out.shape}")
     shep = alloc(n)
     if order == 0:
-        shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, volume, include, w_out, grad_out, shep, rows)
-        return CorrectionResult(w_out, grad_out, shep)
+        shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, volume, include, grad_out, shep, rows)
+        return CorrectionResult(grad_out, shep, pairs=pairs, include=include, rows=rows)
     matrix = alloc((n, 2, 2))
     fallback = alloc(n, dtype=np.bool_)
     bonet_lok_fused(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, pairs.rij, volume, include, float(min_singular),
-                    w_out, grad_out, shep, matrix, fallback, rows)
-    return CorrectionResult(w_out, grad_out, shep, matrix, fallback)
+                    grad_out, shep, matrix, fallback, rows)
+    return CorrectionResult(grad_out, shep, matrix, fallback, pairs=pairs, include=include, rows=rows)
 
 
 @nb.njit(cache=True, parallel=True)

@@ -331,16 +331,18 @@ class Simulation:
         """Neighbours -> pair cache -> kernel correction -> required fields, at current positions."""
         p = self.particles
         t0 = _time.perf_counter()
-        same_n = self.nlist is not None and self.nlist.n == p.count
+        # the previous list's and pair cache's buffers are reused also when particles were inserted
+        # or removed (open planes): a fresh set beside the old one would double the pair memory
         try:
             self.nlist = build_neighbours(p.position, self.support_radius, self.setup.box_lo, self.setup.box_hi,
-                                          self.setup.periodic, reuse=self.nlist if same_n else None)
+                                          self.setup.periodic, reuse=self.nlist)
         except ValueError:
             if not np.all(np.isfinite(p.position)):  # blown up inside a step: the failure names the particles
                 self._check_finite(during_step=self._advancing)
             raise
         t1 = _time.perf_counter()
-        if same_n and self.pairs is not None:
+        if self.pairs is not None:
+            self.fields = {}  # the previous pairs' fields (corrected gradients) go before the refill
             self.pairs.refill(p.position, self.nlist)  # reuses the buffers when the pairs fit
         else:
             self.pairs = PairCache.build(p.position, self.nlist, self.kernel, self.h, self.setup.box_lo,

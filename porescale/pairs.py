@@ -3,17 +3,21 @@
 For every stored pair ``p`` (row ``i``, column ``j = idx[p]``) the cache holds
 
 * ``rij[p] = r_i - r_j`` (minimum image in periodic directions), ``r[p] = |rij[p]|``;
-* ``w[p] = W(r, h)`` and ``dwdr[p] = dW/dr(r, h)`` from ``kernel.evaluate``;
+* ``w[p] = W(r, h)`` from ``kernel.evaluate``;
 * ``grad_w[p] = grad_i W(r_ij, h) = dW/dr * rij / r`` (exactly zero where ``r == 0``, i.e. the
   self pair, so no NaN appears).
+
+``dW/dr`` itself is not stored (no model reads it; 8 bytes a pair): ``dwdr`` evaluates it on
+access.
 
 ``w_corr`` and ``grad_corr`` are what models read; by default they *are* ``w`` and ``grad_w``
 (the same array objects); a kernel-correction model (Bonet & Lok 1999; Kunz et al. 2015
 Eq. 13-16) replaces them with corrected copies.
 
-The fill is three passes over the pairs: a geometry pass (parallel over rows, gathering
-``position[j]``: rij and r), ``kernel.evaluate(r, h, w, dwdr)`` (the kernel's own parallel
-loop), and a vectorised gradient pass ``grad_w = dwdr / r * rij`` (parallel over pairs).  The
+The fill is a geometry pass (parallel over rows, gathering ``position[j]``: rij and r), then,
+in blocks of ``_BLOCK`` pairs, ``kernel.evaluate(r, h, w, dwdr)`` (the kernel's own parallel
+loop) into a block-sized ``dwdr`` scratch and a vectorised gradient pass
+``grad_w = dwdr / r * rij`` (parallel over pairs) while the block is in cache.  The
 arrays are views of buffers with ~3 % headroom, so ``refill`` after a neighbour-list rebuild
 that changed the pair count a little allocates nothing (fresh memory is page-faulted in at a
 few GB/s, which on small VMs can cost as much as the fill itself; see docs/performance.md).
@@ -29,6 +33,9 @@ import numpy as np
 from porescale.neighbours import NeighbourList, _capacity, min_image
 
 __all__ = ["PairCache", "row_of_pair", "pair_sum_scalar", "pair_sum_vector"]
+
+#: pairs per block of the kernel / gradient pass (1 MB of dW/dr scratch)
+_BLOCK = 1 << 17
 
 
 # ---------------------------------------------------------------------------------------------
@@ -135,9 +142,13 @@ class PairCache:
     ptr, idx : the CSR structure (shared with the ``NeighbourList``, not copied)
     rij : (npairs, 2) float64, ``r_i - r_j`` (minimum image)
     r : (npairs,) float64, ``|rij|``
-    w, dwdr : (npairs,) float64, kernel value and radial derivative
+    w : (npairs,) float64, kernel value
+    dwdr : (npairs,) float64, radial derivative, evaluated on access (not stored)
     grad_w : (npairs, 2) float64, ``dW/dr * rij / r`` (0 where ``r == 0``)
-    w_corr, grad_corr : the kernel and gradient models read; ``w`` and ``grad_w`` by default
+    w_corr, grad_corr : the kernel and gradient models read; ``w`` and ``grad_w`` by default.
+        A correction may set ``w_corr`` to a function of no arguments: it is then evaluated on
+        the first access after the correction (the corrected kernel values are 8 bytes a pair
+        that no built-in model reads)
     h : smoothing length; kernel : the kernel object
     """
 
@@ -157,6 +168,7 @@ class PairCache:
             if per[d] and not length > 0.0:
                 raise ValueError(f"periodic direction {'xy'[d]} needs box_hi > box_lo")
         self._bufs = None
+        self._corrected_buf = None
         self._allocate(nlist.npairs)
 
     # -- construction --------------------------------------------------------------------------
@@ -177,16 +189,14 @@ class PairCache:
         return cache
 
     def refill(self, position, nlist: NeighbourList | None = None) -> "PairCache":
-        """Refill for new positions (and optionally a new neighbour list).
+        """Refill for new positions (and optionally a new neighbour list, of any number of rows).
 
         The buffers are reused when the pairs fit (same count, or up to the ~3 % headroom they
         were allocated with), otherwise reallocated; the public arrays are views of the first
         ``npairs`` rows.  ``w_corr`` / ``grad_corr`` are reset to ``w`` / ``grad_w`` (a
         correction model must re-apply itself after a refill).
         """
-        if nlist is not None:
-            if nlist.n != self.n:
-                raise ValueError(f"neighbour list has {nlist.n} rows, the cache {self.n}")
+        if nlist is not None:  # any number of rows: particles may have been inserted or removed
             self.nlist = nlist
             self.ptr = nlist.ptr
             self.idx = nlist.idx
@@ -200,15 +210,15 @@ class PairCache:
         if bufs is None or not (npairs <= bufs[1].shape[0] <= 2 * _capacity(npairs)):
             # drop the old buffers first so the peak is one set, not two
             self._bufs = bufs = None
-            self.rij = self.r = self.w = self.dwdr = self.grad_w = self.w_corr = self.grad_corr = None
+            self._corrected_buf = None
+            self.rij = self.r = self.w = self.grad_w = self.w_corr = self.grad_corr = None
             cap = _capacity(npairs)
-            bufs = (np.empty((cap, 2)), np.empty(cap), np.empty(cap), np.empty(cap), np.empty((cap, 2)))
+            bufs = (np.empty((cap, 2)), np.empty(cap), np.empty(cap), np.empty((cap, 2)))
             self._bufs = bufs
         self.rij = bufs[0][:npairs]
         self.r = bufs[1][:npairs]
         self.w = bufs[2][:npairs]
-        self.dwdr = bufs[3][:npairs]
-        self.grad_w = bufs[4][:npairs]
+        self.grad_w = bufs[3][:npairs]
         self.w_corr = self.w
         self.grad_corr = self.grad_w
 
@@ -221,12 +231,46 @@ class PairCache:
             position, self.ptr, self.idx, lx, ly, 1.0 / lx if lx else 0.0, 1.0 / ly if ly else 0.0,
             self.rij, self.r,
         )
-        self.kernel.evaluate(self.r, self.h, self.w, self.dwdr)
-        _fill_gradient(self.rij, self.r, self.dwdr, self.grad_w)
+        n = self.r.shape[0]
+        scratch = np.empty(min(n, _BLOCK))
+        for s in range(0, n, _BLOCK):
+            e = min(n, s + _BLOCK)
+            d = scratch[: e - s]
+            self.kernel.evaluate(self.r[s:e], self.h, self.w[s:e], d)
+            _fill_gradient(self.rij[s:e], self.r[s:e], d, self.grad_w[s:e])
         self.w_corr = self.w
         self.grad_corr = self.grad_w
         #: per-row column sort of the pairs, made by the first PPE assembly on these pairs
         self.column_order = None
+
+    def corrected_gradient_buffer(self) -> np.ndarray:
+        """An (npairs, 2) float64 array for a correction to write ``grad_corr`` into: the same
+        buffer every fill (allocated on first use, with the cache's headroom), so that a step
+        does not fault in fresh pages for it.  Its content is invalid after the next refill."""
+        cap = self._bufs[1].shape[0]
+        if getattr(self, "_corrected_buf", None) is None or self._corrected_buf.shape[0] != cap:
+            self._corrected_buf = np.empty((cap, 2))
+        return self._corrected_buf[: self.npairs]
+
+    # -- derived on access ----------------------------------------------------------------------
+    @property
+    def dwdr(self) -> np.ndarray:
+        """dW/dr of every pair (a fresh array: the cache does not store it)."""
+        w = np.empty_like(self.r)
+        d = np.empty_like(self.r)
+        self.kernel.evaluate(self.r, self.h, w, d)
+        return d
+
+    @property
+    def w_corr(self) -> np.ndarray:
+        v = self._w_corr
+        if callable(v):
+            v = self._w_corr = v()
+        return v
+
+    @w_corr.setter
+    def w_corr(self, value) -> None:
+        self._w_corr = value
 
     # -- sizes ---------------------------------------------------------------------------------
     @property
@@ -238,10 +282,11 @@ class PairCache:
         return int(self.idx.shape[0])
 
     def nbytes(self) -> int:
-        """Bytes of the pair arrays as views (ptr, idx, rij, r, w, dwdr, grad_w; corrected copies
-        counted when distinct).  The buffers behind them carry ~3 % untouched headroom."""
-        views = (self.ptr, self.idx, self.rij, self.r, self.w, self.dwdr, self.grad_w, self.w_corr, self.grad_corr)
-        arrays = {id(a): a for a in views}
+        """Bytes of the pair arrays as views (ptr, idx, rij, r, w, grad_w; corrected copies
+        counted when distinct and made).  The buffers behind them carry ~3 % untouched headroom."""
+        w_corr = self._w_corr if isinstance(self._w_corr, np.ndarray) else None
+        views = (self.ptr, self.idx, self.rij, self.r, self.w, self.grad_w, w_corr, self.grad_corr)
+        arrays = {id(a): a for a in views if a is not None}
         return int(sum(a.nbytes for a in arrays.values()))
 
     def __repr__(self) -> str:

@@ -132,8 +132,10 @@ def test_fused_bonet_lok_equals_the_two_passes():
     include = pts[:, 1] > 2.5
     res = correct(pairs, vol, order=1, include=include, min_singular=0.1)
     n = len(pts)
-    w2, g2, s2 = np.empty_like(pairs.w), np.empty_like(pairs.grad_w), np.empty(n)
-    shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, vol, include, w2, g2, s2, np.ones(n, dtype=bool))
+    g2, s2 = np.empty_like(pairs.grad_w), np.empty(n)
+    shepard_kernel(pairs.ptr, pairs.idx, pairs.w, pairs.grad_w, vol, include, g2, s2, np.ones(n, dtype=bool))
+    inv = np.divide(1.0, s2, out=np.zeros(n), where=s2 > 0)
+    w2 = np.where(include[pairs.idx], pairs.w * np.repeat(inv, np.diff(pairs.ptr)), 0.0)
     m2, fb2 = np.empty((n, 2, 2)), np.empty(n, dtype=np.bool_)
     first_order_correction(pairs.ptr, pairs.idx, pairs.rij, vol, include, 0.1, g2, m2, fb2)
     assert 0 < res.n_fallback < n
@@ -205,3 +207,32 @@ def test_colour_gradient_on_the_band_gives_the_full_colour_normal_and_curvature(
     sim.fields["colour_gradient"] = full
     kappa_full = st.interface_state(sim)[3]
     np.testing.assert_array_equal(kappa_band, kappa_full)
+
+
+@pytest.mark.parametrize("name", ["shepard", "bonet_lok"])
+def test_correction_writes_into_the_pair_cache_buffer(name):
+    """``apply`` writes ``grad_corr`` into the pair cache's one corrected-gradient buffer (no fresh
+    pages a step): the same memory after a refill at moved positions, the values of a fresh
+    ``correct`` there, and ``w_corr`` (made when read) the Shepard kernel W_ij / S_i (Eq. 13)."""
+    from porescale.builtin.corrections.standard import BonetLokCorrection, ShepardCorrection
+
+    pts, dx = _free_block(4)
+    pairs = _setup(pts, 2.1 * dx)
+    vol = np.full(len(pts), dx * dx)
+    model = {"shepard": ShepardCorrection, "bonet_lok": BonetLokCorrection}[name]()
+    order = 0 if name == "shepard" else 1
+
+    class _P:
+        volume = vol
+
+    model.apply(_P, pairs, {})
+    first = pairs.grad_corr
+    moved = pts + np.random.default_rng(0).uniform(-0.05, 0.05, pts.shape)
+    pairs.refill(moved)
+    assert pairs.grad_corr is pairs.grad_w
+    model.apply(_P, pairs, {})
+    assert np.shares_memory(pairs.grad_corr, first)
+    ref = correct(pairs, vol, order=order)
+    np.testing.assert_array_equal(pairs.grad_corr, ref.grad)
+    s = np.repeat(ref.shepard, np.diff(pairs.ptr))
+    np.testing.assert_allclose(pairs.w_corr, pairs.w / s, rtol=1e-15, atol=0)

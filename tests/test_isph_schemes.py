@@ -76,12 +76,14 @@ def test_density_invariant_schemes_run_taylor_green(tmp_path, scheme):
     assert s["final_diagnostics"]["density_error_max"] < 0.02
 
 
+@pytest.mark.parametrize("in_place", [True, False])
 @pytest.mark.parametrize("column_order", ["sorted", "pairs"])
-def test_row_replacements_equal_the_sparse_algebra(column_order):
+def test_row_replacements_equal_the_sparse_algebra(column_order, in_place):
     """``apply_row_replacements`` (compiled row copy) against its definition in scipy algebra:
     diag(keep) A + scale R with R the replacement rows (fixed columns moved to the right-hand
     side), on the Poiseuille walls (extrapolated wall pressure rows) with Dirichlet ghosts.  Same
-    operator to round-off, the same offsets, the diagonal first in every row when A had it."""
+    operator to round-off, the same offsets, the diagonal first in every row when A had it; written
+    over A's own arrays (``in_place``, no second matrix) or into new ones."""
     import scipy.sparse as sp
 
     sim = Simulation(load_config(POIS, ["scene.params.particles_across=10", "models.scheme=dfdi"]), out_dir=None)
@@ -94,8 +96,10 @@ def test_row_replacements_equal_the_sparse_algebra(column_order):
                           p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(), use_corrected=True,
                           column_order=column_order)
     A = system.matrix.copy()
+    data0 = system.matrix.data
     off0 = system.rhs_offset.copy()
-    rr = apply_row_replacements(system, terms.row_replacements, terms.p_fixed)
+    rr = apply_row_replacements(system, terms.row_replacements, terms.p_fixed, in_place=in_place)
+    assert np.shares_memory(system.matrix.data, data0) == in_place
     # the definition
     keep = np.ones(A.shape[0])
     keep[rr] = 0.0

@@ -200,10 +200,10 @@ def test_pair_cache_refill_reuses_arrays():
     radius = kernel.support_radius(h)
     nl = build_neighbours(pos, radius)
     pc = PairCache.build(pos, nl, kernel, h)
-    arrays = [pc.rij, pc.r, pc.w, pc.dwdr, pc.grad_w]
+    arrays = [pc.rij, pc.r, pc.w, pc.grad_w]
     moved = pos + rng.uniform(-1e-3, 1e-3, pos.shape)
     pc.refill(moved)  # same list: same arrays, new values
-    assert all(a is b for a, b in zip(arrays, [pc.rij, pc.r, pc.w, pc.dwdr, pc.grad_w]))
+    assert all(a is b for a, b in zip(arrays, [pc.rij, pc.r, pc.w, pc.grad_w]))
     ref = PairCache.build(moved, nl, kernel, h)
     np.testing.assert_array_equal(pc.rij, ref.rij)
     np.testing.assert_array_equal(pc.grad_w, ref.grad_w)
@@ -260,3 +260,22 @@ def test_spatial_order_is_cell_major_permutation():
     np.testing.assert_array_equal(keys_sorted, pair_keys(nl))
     assert inv[perm[7]] == 7
     assert spatial_order(np.zeros((0, 2)), 0.1).shape == (0,)
+
+
+def test_pair_cache_blocked_fill_matches_one_block(monkeypatch):
+    """The kernel and gradient pass runs in blocks of ``_BLOCK`` pairs with a block-sized dW/dr
+    scratch; blocks that split rows (here 97 pairs, a prime, against ~50 pairs a row) must give
+    the same bits as one block, and ``dwdr`` (evaluated on access) the kernel's derivative."""
+    import porescale.pairs as pairs_mod
+
+    rng = np.random.default_rng(5)
+    kernel, h = WendlandC2(), 0.03
+    pos = rng.uniform(0, 1, (1500, 2))
+    nl = build_neighbours(pos, kernel.support_radius(h))
+    one = PairCache.build(pos, nl, kernel, h)
+    assert one.npairs < pairs_mod._BLOCK
+    monkeypatch.setattr(pairs_mod, "_BLOCK", 97)
+    blocked = PairCache.build(pos, nl, kernel, h)
+    np.testing.assert_array_equal(blocked.w, one.w)
+    np.testing.assert_array_equal(blocked.grad_w, one.grad_w)
+    np.testing.assert_array_equal(blocked.dwdr, kernel.dwdr(one.r, h))

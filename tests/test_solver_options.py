@@ -222,3 +222,37 @@ def test_remap_carries_the_hierarchy_over_inserted_and_removed_unknowns(amg):
     A4.porescale_row_ids = np.concatenate([ids[1:], [10 ** 7]])  # one row out, one in: same shape
     r4 = swap.solve(A4, b)
     assert r4.reused_hierarchy and swap.remaps == 1 and r4.converged
+
+
+@pytest.mark.parametrize("amg", ["sa", "rs"])
+def test_setup_on_a_diagonal_first_matrix_sorts_in_place_and_restores(amg):
+    """The AMG setup of a diagonal-first PPE matrix (``column_order="pairs"``, as the projection
+    assembles it) sorts it in place for pyamg and moves the diagonals back to the front after:
+    the same operator (bit for bit per entry), the diagonal first in every row, no second copy of
+    the matrix, and the same hierarchy as a setup on a sorted copy (same V-cycle to 1e-12)."""
+    from porescale.projection.ppe_matrix import is_diagonal_first
+
+    pts = jittered(square_lattice((0.0, 0.0), (30.0, 30.0), 1.0), 1.0, 0.1, 3)
+    h, lo, hi = 2.1, (-1.0, -1.0), (31.0, 31.0)
+    nl = build_neighbours(pts, KERNEL.support_radius(h), lo, hi, (False, False))
+    pairs = PairCache.build(pts, nl, KERNEL, h, lo, hi, (False, False))
+    edge = np.min(np.minimum(pts, 30.0 - pts), axis=1)
+    system = assemble_ppe(pairs, np.ones(len(pts)), 1000.0, h, unknown=edge > 3.0, p_fixed=np.zeros(len(pts)),
+                          column_order="pairs")
+    A = system.matrix
+    assert is_diagonal_first(A) and not A.has_sorted_indices
+    ref = A.copy()
+    data0 = A.data
+    setup = PyamgBicgstab({"backend": "numba", "amg": amg, "reuse": "remap"})._build(A)
+    assert A.data is data0 and is_diagonal_first(A) and not A.has_sorted_indices
+    assert np.all(A.indices[A.indptr[:-1]] == np.arange(A.shape[0]))
+    assert abs(A - ref).max() == 0.0
+    copy_setup = PyamgBicgstab({"backend": "numba", "amg": amg, "reuse": "same_pattern"})._build(ref.copy())
+    b = np.random.default_rng(2).uniform(-1, 1, A.shape[0])
+    z = {}
+    for name, s in (("in_place", setup), ("copy", copy_setup)):
+        dinv = np.empty(A.shape[0])
+        _nb_inv_diagonal(A.indptr, A.indices, A.data, dinv, 1)
+        z[name] = np.empty_like(b)
+        _nb_vcycle(A.indptr, A.indices, A.data, dinv, *s.nh.arrays, b, z[name])
+    assert np.abs(z["in_place"] - z["copy"]).max() <= 1e-12 * np.abs(z["copy"]).max()

@@ -82,8 +82,13 @@ class PPETerms:
         )
 
 
-def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: np.ndarray) -> np.ndarray:
+def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: np.ndarray,
+                           in_place: bool = True) -> np.ndarray:
     """Replace the rows of ``system`` (a ``porescale.projection.ppe_matrix.PPESystem``) named by ``replacements``.
+
+    ``in_place``: write the new matrix over the assembled one's arrays when no output row needs
+    more room than the rows before it freed (the usual case: a wall row's extrapolation stencil is
+    shorter than its Laplacian row); the assembled matrix is then no longer valid.
 
     Returns the per-row source mask correction: the replaced rows get their own right-hand side
     in ``system.rhs_offset`` and must receive a zero projection source (the caller zeroes the
@@ -139,12 +144,20 @@ def apply_row_replacements(system, replacements: list[RowReplacement], p_fixed: 
     _count_replaced(a_ptr, keep, eptr, e_cols, counts)
     out_ptr = np.zeros(nrows + 1, dtype=np.int64)
     np.cumsum(counts, out=out_ptr[1:])
-    out_idx = np.empty(int(out_ptr[-1]), dtype=A.indices.dtype)
-    out_val = np.empty(int(out_ptr[-1]), dtype=np.float64)
+    a_diag_first = is_diagonal_first(A)
+    nnz = int(out_ptr[-1])
+    if in_place and A.data.dtype == np.float64 and np.all(out_ptr <= a_ptr):
+        # every output row starts at or before its row of A: the rows are written forward over A's
+        # arrays (each write lands on entries already read), so no second matrix is allocated
+        out_idx, out_val = A.indices, A.data
+    else:
+        out_idx = np.empty(nnz, dtype=A.indices.dtype)
+        out_val = np.empty(nnz, dtype=np.float64)
     diag_first = _fill_replaced(a_ptr, A.indices, A.data, keep, eptr, e_cols, e_vals, out_ptr, out_idx, out_val)
-    M = sp.csr_matrix((out_val, out_idx, out_ptr.astype(A.indices.dtype, copy=False)), shape=A.shape)
+    M = sp.csr_matrix((out_val[:nnz], out_idx[:nnz], out_ptr.astype(A.indices.dtype, copy=False)), shape=A.shape,
+                      copy=False)
     M.has_sorted_indices = False
-    M.porescale_diagonal_first = bool(diag_first and is_diagonal_first(A))
+    M.porescale_diagonal_first = bool(diag_first and a_diag_first)
     system.matrix = M
     system.rhs_offset = system.rhs_offset.copy()
     system.rhs_offset[rr] = offset
@@ -177,7 +190,11 @@ def _count_replaced(a_ptr, keep, eptr, e_cols, counts):
 def _fill_replaced(a_ptr, a_idx, a_val, keep, eptr, e_cols, e_vals, out_ptr, out_idx, out_val):
     """Copy the kept rows of A; write the replaced rows from their entries (duplicates summed,
     the diagonal moved first when present).  Returns True when every replaced row has its
-    diagonal (the kept rows keep A's layout)."""
+    diagonal (the kept rows keep A's layout).
+
+    ``out_idx`` / ``out_val`` may be ``a_idx`` / ``a_val`` themselves when ``out_ptr <= a_ptr``
+    row by row: rows are processed in order, a kept row is copied forward entry by entry, and a
+    replaced row reads only its own entries and what it has written."""
     all_diag = True
     for k in range(keep.shape[0]):
         t = out_ptr[k]

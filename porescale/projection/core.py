@@ -208,6 +208,8 @@ class PressureProjection:
             system = cached[1]
             system.rhs_offset = offset
             return system
+        # release the previous step's matrix before the new one is assembled (one matrix at the peak)
+        self._system_cache = cached = None
         system = assemble_ppe(sim.pairs, terms.assembly_volume, self.pair_density(p), sim.h, unknown=terms.unknown,
                               p_fixed=terms.p_fixed, ghosts=terms.merged_ghosts(), use_corrected=self.corrected,
                               column_order="pairs")

@@ -369,8 +369,8 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
     linear for the already sorted rows, it only moves the diagonal and the entries ghosts
     appended.  ``counts[k]`` receives the entries written (diagonal included), ``dirichlet[k]``
     whether the row has a fixed neighbour or a ghost.  With
-    ``sort_rows`` False the row is left in visiting order (diagonal first: ``order`` is then the
-    identity and no sort is done).  A slot
+    ``sort_rows`` False the row is left in visiting order (diagonal first: ``order`` is not read
+    and no sort is done).  A slot
     may be longer than its row (an upper bound: the entries left out are not written); a row that
     does not fit sets ``overflow[k]`` (its slot content is then invalid)."""
     nrows = rows.shape[0]
@@ -385,7 +385,7 @@ def _fill_rows(rows, row_of, ptr, idx, rij, r, grad, volume, density, eta2, p_fi
         rhs = 0.0
         rho_i = density[i]
         for q0 in range(_u(ptr[i]), _u(ptr[i + 1])):
-            p = _u(order[q0])
+            p = _u(order[q0]) if sort_rows else q0
             j = idx[p]
             if j == i:
                 continue
@@ -580,16 +580,6 @@ def ghost_coefficients(rij, grad, volume_ghost, density_row, density_ghost, h: f
     return np.asarray(volume_ghost) * 4.0 / (np.asarray(density_row) + np.asarray(density_ghost)) * dot / (r2 + eta2)
 
 
-_IDENTITY = [np.zeros(0, dtype=np.int64)]
-
-
-def _identity(n: int) -> np.ndarray:
-    """0, 1, ..., n-1 (a kept array, grown when needed; read-only use)."""
-    if _IDENTITY[0].shape[0] < n:
-        _IDENTITY[0] = np.arange(max(n, int(1.25 * _IDENTITY[0].shape[0])), dtype=np.int64)
-    return _IDENTITY[0][:n]
-
-
 def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p_fixed=None,
                  ghosts: GhostPairs | None = None, use_corrected: bool = False,
                  column_order: str = "sorted") -> PPESystem:
@@ -668,8 +658,9 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
         raise ValueError(f"column_order must be 'sorted' or 'pairs', got {column_order!r}")
     sort_rows = column_order == "sorted"
     args = (rows, row_of, pairs.ptr, pairs.idx, pairs.rij, pairs.r, grad, vol, rho, eta2)
-    order = getattr(pairs, "column_order", None) if sort_rows else _identity(pairs.idx.shape[0])
-    if order is None or order.shape[0] != pairs.idx.shape[0]:
+    # visiting order (sort_rows False): the pair index itself, no order array is read
+    order = getattr(pairs, "column_order", None) if sort_rows else np.zeros(0, dtype=np.int64)
+    if sort_rows and (order is None or order.shape[0] != pairs.idx.shape[0]):
         # depends on the neighbour lists only: kept on the pair cache until its next fill
         order, cnt, trow, tpair = _scratch(pairs.idx.shape[0], n)
         _row_sort_order(pairs.ptr, pairs.idx, n, order, cnt, trow, tpair)

@@ -9,6 +9,12 @@ from porescale.hooks import hookimpl
 from porescale.interfaces import CorrectionBase
 
 
+def _buffer(pairs):
+    """The pair cache's reusable corrected-gradient buffer (a pairs-like object without one: None)."""
+    make = getattr(pairs, "corrected_gradient_buffer", None)
+    return make() if make is not None else None
+
+
 class NoCorrection(CorrectionBase):
     """Plain SPH kernel and gradient (no correction)."""
 
@@ -31,8 +37,8 @@ class ShepardCorrection(CorrectionBase):
     name = "shepard"
 
     def apply(self, particles, pairs, fields) -> int:
-        res = correct(pairs, particles.volume, order=0)
-        pairs.w_corr = res.w
+        res = correct(pairs, particles.volume, order=0, grad_out=_buffer(pairs))
+        pairs.w_corr = res.corrected_kernel  # made on first access
         pairs.grad_corr = res.grad
         fields["shepard"] = res.shepard
         return 0
@@ -57,8 +63,9 @@ class BonetLokCorrection(CorrectionBase):
     Params = BonetLokParams
 
     def apply(self, particles, pairs, fields) -> int:
-        res = correct(pairs, particles.volume, order=1, min_singular=self.params.min_singular)
-        pairs.w_corr = res.w
+        res = correct(pairs, particles.volume, order=1, min_singular=self.params.min_singular,
+                      grad_out=_buffer(pairs))
+        pairs.w_corr = res.corrected_kernel  # made on first access
         pairs.grad_corr = res.grad
         fields["shepard"] = res.shepard
         fields["correction_matrix"] = res.matrix

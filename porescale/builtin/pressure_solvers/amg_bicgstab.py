@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numba as nb
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
@@ -37,6 +38,7 @@ from porescale.builtin.pressure_solvers.amg_cycle import (
 from porescale.builtin.pressure_solvers.common import _bicgstab, _rel_residual
 from porescale.builtin.pressure_solvers.reuse import ReuseParams, _ReusingSolver
 from porescale.hooks import hookimpl
+from porescale.projection.ppe_matrix import is_diagonal_first
 
 __all__ = ["PyamgBicgstab", "Pyamg", "AmgParams"]
 
@@ -64,6 +66,23 @@ class _AmgSetup:
         self.nh = numba_hierarchy
 
 
+@nb.njit(cache=True, parallel=True)
+def _diagonal_to_front(indptr, indices, data):
+    """Move every row's diagonal entry to the row's first slot, in place (the entries before it
+    shift by one).  A row without a diagonal is left as it is."""
+    for k in nb.prange(indptr.shape[0] - 1):
+        s = indptr[k]
+        for u in range(s, indptr[k + 1]):
+            if indices[u] == k:
+                c, v = indices[u], data[u]
+                for t in range(u, s, -1):
+                    indices[t] = indices[t - 1]
+                    data[t] = data[t - 1]
+                indices[s] = c
+                data[s] = v
+                break
+
+
 def _fine(A):
     return (np.ascontiguousarray(A.indptr), np.ascontiguousarray(A.indices), np.ascontiguousarray(A.data))
 
@@ -75,8 +94,17 @@ class _AmgBase(_ReusingSolver):
         import pyamg
 
         prm = self.params
+        restore = False
         if sp.isspmatrix_csr(A) and not A.has_sorted_indices:
-            A = A.sorted_indices()  # pyamg's setup expects canonical CSR; the cycles do not
+            # pyamg's setup expects canonical CSR; the cycles do not.  A diagonal-first matrix is
+            # sorted in place and its diagonals moved back to the front after the setup (no copy of
+            # the matrix at the setup's peak; the off-diagonals then stay in column order, so not
+            # with reuse "same_pattern", whose key is the assembled order)
+            if is_diagonal_first(A) and A.data.dtype == np.float64 and prm.reuse != "same_pattern":
+                A.sort_indices()
+                restore = True
+            else:
+                A = A.sorted_indices()
         if prm.smoother == "gs_fb":
             pre, post = ("gauss_seidel", {"sweep": "forward"}), ("gauss_seidel", {"sweep": "backward"})
         else:
@@ -96,6 +124,10 @@ class _AmgBase(_ReusingSolver):
                                               max_coarse=prm.max_coarse, max_levels=prm.max_levels)
         finally:
             np.random.set_state(state)
+            if restore:
+                _diagonal_to_front(A.indptr, A.indices, A.data)
+                A.has_sorted_indices = False
+                A.porescale_diagonal_first = True
         use_numba = prm.backend == "numba" and prm.cycle == "V" and _csr_f64(A)
         return _AmgSetup(ml, self._numba_hierarchy(ml) if use_numba else None)
 
@@ -132,6 +164,9 @@ class _AmgBase(_ReusingSolver):
         # Gauss-Seidel reads the matrix at call time, so swapping the fine level is consistent;
         # the numba cycle is handed the current matrix at every call.
         setup.ml.levels[0].A = A
+
+    def _release(self, setup) -> None:
+        setup.ml.levels[0].A = None
 
     def _numba_loop(self, kernel, setup, A, b, x, normb, maxiter):
         """Run a compiled solve loop; restart (as ``_bicgstab``) until the explicit residual meets tol."""

@@ -98,6 +98,10 @@ class _ReusingSolver(PressureSolverBase):
     def _refresh(self, setup, A) -> None:
         """Adapt a reused setup to the new matrix ``A`` (default: nothing)."""
 
+    def _release(self, setup) -> None:
+        """Drop the setup's references to the matrix of the solve just done (default: nothing), so
+        that it is freed before the next step assembles its own; ``_refresh`` gives it the next."""
+
     def _remap(self, setup, A, old_ids, new_ids):
         """The kept setup carried over to the rows ``new_ids`` of ``A`` from the rows ``old_ids`` it
         was made for (particle identities), or None where the solver cannot (default)."""
@@ -181,6 +185,8 @@ class _ReusingSolver(PressureSolverBase):
             ry = _rel_residual(A, b, y, normb) if y is not None else math.inf
             if math.isfinite(ry) and ry < res:
                 x, res, fallback = y, ry, True
+        if self._setup is not None:
+            self._release(self._setup)
         total = time.perf_counter() - t0
         return SolveResult(x=x, iterations=int(iterations), residual=float(res), converged=bool(res <= tol),
                            setup_time=setup_time, solve_time=max(total - setup_time, 0.0), reused_hierarchy=reused,
