@@ -213,6 +213,23 @@ class CorrectionResult:
         return 0 if self.fallback is None else int(np.count_nonzero(self.fallback))
 
 
+def sparse_zeros(shape, dtype=np.float64) -> np.ndarray:
+    """``np.zeros`` whose untouched pages stay unmapped: numpy asks the kernel for 2 MB pages on
+    large arrays, so that one written row maps 2 MB; an array of which only some rows are written
+    (the colour band's corrected gradient: ~2 % of the rows, spread over the whole array) is
+    allocated with that advice off and holds ~4 kB a written row instead.  Plain ``np.zeros``
+    where numpy has no such switch."""
+    toggle = getattr(getattr(np, "_core", None), "multiarray", None)
+    toggle = getattr(toggle, "_set_madvise_hugepage", None)
+    if toggle is None:
+        return np.zeros(shape, dtype=dtype)
+    previous = toggle(False)
+    try:
+        return np.zeros(shape, dtype=dtype)
+    finally:
+        toggle(previous)
+
+
 def correct(pairs, volume: np.ndarray, order: int, include: np.ndarray | None = None,
             min_singular: float = 0.1, rows: np.ndarray | None = None,
             grad_out: np.ndarray | None = None) -> CorrectionResult:
@@ -231,9 +248,9 @@ def correct(pairs, volume: np.ndarray, order: int, include: np.ndarray | None = 
     if rows is None:
         rows = np.ones(n, dtype=np.bool_)
         alloc = np.empty
-    else:  # rows left out stay zero (fresh zeroed pages: no write pass over them)
-        alloc = np.zeros
-    if grad_out is None or alloc is np.zeros:
+    else:  # rows left out stay zero (fresh zeroed pages: no write pass over them, no memory)
+        alloc = sparse_zeros
+    if grad_out is None or alloc is sparse_zeros:
         grad_out = alloc(pairs.grad_w.shape)
     elif grad_out.shape != pairs.grad_w.shape or grad_out.dtype != np.float64:
         raise ValueError(f"grad_out must be float64 of shape {pairs.grad_w.shape}, got {grad_out.dtype} {grad_out.shape}")

@@ -236,3 +236,23 @@ def test_correction_writes_into_the_pair_cache_buffer(name):
     np.testing.assert_array_equal(pairs.grad_corr, ref.grad)
     s = np.repeat(ref.shepard, np.diff(pairs.ptr))
     np.testing.assert_allclose(pairs.w_corr, pairs.w / s, rtol=1e-15, atol=0)
+
+
+def test_sparse_zeros_is_zeros_and_leaves_numpy_as_it_was():
+    """``sparse_zeros`` (the band-restricted corrections' outputs) gives zeros of the shape and
+    dtype asked, and gives numpy's huge-page setting back as it found it."""
+    from porescale.correction import sparse_zeros
+
+    toggle = getattr(getattr(np, "_core", None), "multiarray", None)
+    toggle = getattr(toggle, "_set_madvise_hugepage", None)
+    before = toggle(True) if toggle is not None else None
+    try:
+        a = sparse_zeros((1 << 20, 2))
+        b = sparse_zeros(7, dtype=np.bool_)
+        assert a.shape == (1 << 20, 2) and a.dtype == np.float64 and not a.any()
+        assert b.dtype == np.bool_ and not b.any()
+        if toggle is not None:
+            assert toggle(True) is True  # still on after the calls
+    finally:
+        if toggle is not None:
+            toggle(before)

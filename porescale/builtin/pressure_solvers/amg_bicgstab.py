@@ -158,7 +158,9 @@ class _AmgBase(_ReusingSolver):
         level0.R = level0.P.T.tocsr()
         moved = copy.copy(ml)
         moved.levels = [level0] + list(ml.levels[1:])
-        return _AmgSetup(moved, self._numba_hierarchy(moved) if setup.nh is not None else None)
+        compiled = setup.nh is not None
+        setup.nh = None  # the kept setup is replaced: its compiled arrays go before the new ones are made
+        return _AmgSetup(moved, self._numba_hierarchy(moved) if compiled else None)
 
     def _refresh(self, setup, A) -> None:
         # Gauss-Seidel reads the matrix at call time, so swapping the fine level is consistent;

@@ -406,17 +406,21 @@ class _NumbaHierarchy:
         np.cumsum(n_l, out=voff[1:])
 
         def flat(mats):
-            ptrs, idxs, vals, ptr_off, nnz_off = [], [], [], [0], [0]
-            for m in mats:
-                m = sp.csr_matrix(m)
-                ptrs.append(m.indptr.astype(np.int64))
-                idxs.append(m.indices.astype(np.int64))
-                vals.append(m.data.astype(np.float64))
-                ptr_off.append(ptr_off[-1] + m.shape[0] + 1)
-                nnz_off.append(nnz_off[-1] + m.nnz)
-            cat = (lambda a, dt: np.concatenate(a).astype(dt) if a else np.zeros(1, dt))
-            return (cat(ptrs, np.int64), cat(idxs, np.int64), cat(vals, np.float64),
-                    np.array(ptr_off, dtype=np.int64), np.array(nnz_off, dtype=np.int64))
+            """The CSR arrays of ``mats`` one after the other, written straight into the result
+            (no per-matrix converted copies beside it)."""
+            mats = [sp.csr_matrix(m) for m in mats]
+            ptr_off = np.zeros(len(mats) + 1, dtype=np.int64)
+            nnz_off = np.zeros(len(mats) + 1, dtype=np.int64)
+            np.cumsum([m.shape[0] + 1 for m in mats], out=ptr_off[1:])
+            np.cumsum([m.nnz for m in mats], out=nnz_off[1:])
+            ptr = np.zeros(max(int(ptr_off[-1]), 1), dtype=np.int64)
+            idx = np.zeros(max(int(nnz_off[-1]), 1), dtype=np.int64)
+            val = np.zeros(max(int(nnz_off[-1]), 1), dtype=np.float64)
+            for k, m in enumerate(mats):
+                ptr[ptr_off[k]:ptr_off[k + 1]] = m.indptr
+                idx[nnz_off[k]:nnz_off[k + 1]] = m.indices
+                val[nnz_off[k]:nnz_off[k + 1]] = m.data
+            return ptr, idx, val, ptr_off, nnz_off
 
         # level l of the flat A arrays is level l of the hierarchy (slot 0: a placeholder)
         A = flat([sp.csr_matrix((1, 1))] + [lv.A for lv in levels[1:]])
