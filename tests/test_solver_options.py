@@ -227,9 +227,10 @@ def test_remap_carries_the_hierarchy_over_inserted_and_removed_unknowns(amg):
 @pytest.mark.parametrize("amg", ["sa", "rs"])
 def test_setup_on_a_diagonal_first_matrix_sorts_in_place_and_restores(amg):
     """The AMG setup of a diagonal-first PPE matrix (``column_order="pairs"``, as the projection
-    assembles it) sorts it in place for pyamg and moves the diagonals back to the front after:
-    the same operator (bit for bit per entry), the diagonal first in every row, no second copy of
-    the matrix, and the same hierarchy as a setup on a sorted copy (same V-cycle to 1e-12)."""
+    assembles it) sorts it in place for pyamg and puts its entries back in their own order after:
+    the same arrays bit for bit (so the cycles' rounding is that of the assembled matrix), no
+    second copy of the matrix, and the same hierarchy as a setup on a sorted copy (same V-cycle
+    to 1e-12)."""
     from porescale.projection.ppe_matrix import is_diagonal_first
 
     pts = jittered(square_lattice((0.0, 0.0), (30.0, 30.0), 1.0), 1.0, 0.1, 3)
@@ -245,8 +246,9 @@ def test_setup_on_a_diagonal_first_matrix_sorts_in_place_and_restores(amg):
     data0 = A.data
     setup = PyamgBicgstab({"backend": "numba", "amg": amg, "reuse": "remap"})._build(A)
     assert A.data is data0 and is_diagonal_first(A) and not A.has_sorted_indices
-    assert np.all(A.indices[A.indptr[:-1]] == np.arange(A.shape[0]))
-    assert abs(A - ref).max() == 0.0
+    np.testing.assert_array_equal(A.indices, ref.indices)
+    np.testing.assert_array_equal(A.data, ref.data)
+    np.testing.assert_array_equal(A.indptr, ref.indptr)
     copy_setup = PyamgBicgstab({"backend": "numba", "amg": amg, "reuse": "same_pattern"})._build(ref.copy())
     b = np.random.default_rng(2).uniform(-1, 1, A.shape[0])
     z = {}

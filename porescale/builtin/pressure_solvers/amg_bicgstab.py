@@ -67,20 +67,27 @@ class _AmgSetup:
 
 
 @nb.njit(cache=True, parallel=True)
-def _diagonal_to_front(indptr, indices, data):
-    """Move every row's diagonal entry to the row's first slot, in place (the entries before it
-    shift by one).  A row without a diagonal is left as it is."""
+def _restore_entry_order(indptr, indices, data, original):
+    """Put every row of a column-sorted CSR matrix (unique columns) back in the entry order whose
+    column indices are ``original``, in place: each original column's value is found in the
+    sorted row by bisection."""
     for k in nb.prange(indptr.shape[0] - 1):
         s = indptr[k]
-        for u in range(s, indptr[k + 1]):
-            if indices[u] == k:
-                c, v = indices[u], data[u]
-                for t in range(u, s, -1):
-                    indices[t] = indices[t - 1]
-                    data[t] = data[t - 1]
-                indices[s] = c
-                data[s] = v
-                break
+        m = indptr[k + 1] - s
+        cols = indices[s:s + m].copy()
+        vals = data[s:s + m].copy()
+        for q in range(m):
+            c = original[s + q]
+            lo = 0
+            hi = m
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if cols[mid] < c:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            indices[s + q] = c
+            data[s + q] = vals[lo]
 
 
 def _fine(A):
@@ -94,15 +101,15 @@ class _AmgBase(_ReusingSolver):
         import pyamg
 
         prm = self.params
-        restore = False
+        order = None
         if sp.isspmatrix_csr(A) and not A.has_sorted_indices:
-            # pyamg's setup expects canonical CSR; the cycles do not.  A diagonal-first matrix is
-            # sorted in place and its diagonals moved back to the front after the setup (no copy of
-            # the matrix at the setup's peak; the off-diagonals then stay in column order, so not
-            # with reuse "same_pattern", whose key is the assembled order)
-            if is_diagonal_first(A) and A.data.dtype == np.float64 and prm.reuse != "same_pattern":
+            # pyamg's setup expects canonical CSR; the cycles do not.  A diagonal-first matrix (unique
+            # columns) is sorted in place and put back in its own entry order after the setup: a
+            # copy of its column indices (4 bytes an entry) instead of a copy of the matrix at the
+            # setup's peak, and the same bits as a setup on a sorted copy
+            if is_diagonal_first(A) and A.data.dtype == np.float64:
+                order = (A.indptr.copy(), A.indices.copy())
                 A.sort_indices()
-                restore = True
             else:
                 A = A.sorted_indices()
         if prm.smoother == "gs_fb":
@@ -124,8 +131,10 @@ class _AmgBase(_ReusingSolver):
                                               max_coarse=prm.max_coarse, max_levels=prm.max_levels)
         finally:
             np.random.set_state(state)
-            if restore:
-                _diagonal_to_front(A.indptr, A.indices, A.data)
+            if order is not None:
+                if not np.array_equal(A.indptr, order[0]):  # pragma: no cover - pyamg changed the pattern
+                    raise RuntimeError("the AMG setup changed the matrix pattern it was given")
+                _restore_entry_order(A.indptr, A.indices, A.data, order[1])
                 A.has_sorted_indices = False
                 A.porescale_diagonal_first = True
         use_numba = prm.backend == "numba" and prm.cycle == "V" and _csr_f64(A)
