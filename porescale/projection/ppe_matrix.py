@@ -720,16 +720,22 @@ def assemble_ppe(pairs, volume, density, h: float | None = None, unknown=None, p
 def _csr_diagonal(indptr, indices, data, out):
     """Diagonal of a canonical (sorted, duplicate-free) CSR matrix by binary search per row."""
     for i in range(out.shape[0]):
-        lo = indptr[i]
-        hi = indptr[i + 1]
-        end = hi
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if indices[mid] < i:
-                lo = mid + 1
-            else:
-                hi = mid
+        end = indptr[i + 1]
+        lo = lower_bound(indices, indptr[i], end, i)
         out[i] = data[lo] if lo < end and indices[lo] == i else 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def lower_bound(sorted_values, lo, hi, value):
+    """The first position in ``sorted_values[lo:hi]`` (ascending) whose entry is not below
+    ``value`` (``hi`` when there is none)."""
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if sorted_values[mid] < value:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
 
 
 @nb.njit(cache=True)

@@ -38,7 +38,7 @@ from porescale.builtin.pressure_solvers.amg_cycle import (
 from porescale.builtin.pressure_solvers.common import _bicgstab, _rel_residual
 from porescale.builtin.pressure_solvers.reuse import ReuseParams, _ReusingSolver
 from porescale.hooks import hookimpl
-from porescale.projection.ppe_matrix import is_diagonal_first
+from porescale.projection.ppe_matrix import is_diagonal_first, lower_bound
 
 __all__ = ["PyamgBicgstab", "Pyamg", "AmgParams"]
 
@@ -78,16 +78,8 @@ def _restore_entry_order(indptr, indices, data, original):
         vals = data[s:s + m].copy()
         for q in range(m):
             c = original[s + q]
-            lo = 0
-            hi = m
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if cols[mid] < c:
-                    lo = mid + 1
-                else:
-                    hi = mid
             indices[s + q] = c
-            data[s + q] = vals[lo]
+            data[s + q] = vals[lower_bound(cols, 0, m, c)]
 
 
 def _fine(A):
