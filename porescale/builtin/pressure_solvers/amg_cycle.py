@@ -24,7 +24,7 @@ import numba as nb
 import numpy as np
 import scipy.sparse as sp
 
-from porescale.projection.ppe_matrix import is_diagonal_first
+from porescale.projection.ppe_matrix import is_diagonal_first, lower_bound
 
 
 def _layout(A) -> int:
@@ -105,14 +105,7 @@ def _nb_inv_diagonal(ptr, idx, val, out, sorted_rows):
         if sorted_rows == 2 and ptr[i + 1] > ptr[i] and idx[ptr[i]] == i:
             d = val[ptr[i]]
         elif sorted_rows == 1:
-            lo = ptr[i]
-            hi = ptr[i + 1]
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if idx[mid] < i:
-                    lo = mid + 1
-                else:
-                    hi = mid
+            lo = lower_bound(idx, ptr[i], ptr[i + 1], i)
             if lo < ptr[i + 1] and idx[lo] == i:
                 d = val[lo]
         else:  # any layout (and a diagonal-first row that lacks its diagonal): scan, duplicates summed
