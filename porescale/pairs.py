@@ -248,7 +248,7 @@ class PairCache:
         buffer every fill (allocated on first use, with the cache's headroom), so that a step
         does not fault in fresh pages for it.  Its content is invalid after the next refill."""
         cap = self._bufs[1].shape[0]
-        if getattr(self, "_corrected_buf", None) is None or self._corrected_buf.shape[0] != cap:
+        if self._corrected_buf is None or self._corrected_buf.shape[0] != cap:
             self._corrected_buf = np.empty((cap, 2))
         return self._corrected_buf[: self.npairs]
 
